@@ -1,0 +1,240 @@
+"""Inlet pressures ``P_in(T)`` (nondimensional pressure ``p/E`` against beam time ``T = Ωt``).
+
+Every inlet is an ``eqx.Module`` whose array fields are its parameters, so responses are
+differentiable in them. An inlet whose waveform for ``T > 0`` is a finite sum of exponentials
+``Σ_k c_k e^{s_k T}`` (step, smoothed step, sine, release) exposes those terms through
+``exponential_terms()`` and admits the exact ``closed`` response; the others (bump, samples)
+are propagated exactly by ``lti`` (samples) or integrated by ``ode``.
+
+``initial_level`` is the steady inlet pressure before ``T = 0`` (non-zero only for the
+release experiment, in which the actuator starts at rest in its pressurised steady state).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._validate import check_positive, check_real, is_concrete
+
+__all__ = [
+    "Bump",
+    "Inlet",
+    "Release",
+    "Samples",
+    "Sine",
+    "SmoothedStep",
+    "Step",
+]
+
+
+class Inlet(eqx.Module):
+    """Base class of inlet pressures ``P_in(T)``."""
+
+    def __call__(self, T) -> jax.Array:
+        raise NotImplementedError
+
+    @property
+    def initial_level(self):
+        """Steady inlet pressure held before ``T = 0`` (the state the actuator starts in)."""
+        return 0.0
+
+    def exponential_terms(self):
+        """``(coefficients, rates)`` with ``P_in(T) = Re Σ c_k e^{s_k T}`` for ``T > 0``.
+
+        Returns ``None`` when the inlet is not a finite sum of exponentials.
+        """
+        return None
+
+    def breakpoints(self) -> np.ndarray:
+        """Times where ``P_in`` or its derivative jumps (ODE solvers restart there)."""
+        return np.zeros(0)
+
+
+class Step(Inlet):
+    """Heaviside step ``P_in(T) = P̄ H(T)`` (paper §IV-A).
+
+    Attributes:
+        amplitude: ``P̄ = p̄/E`` (dimensionless).
+
+    Example:
+        >>> import efn_jax
+        >>> float(efn_jax.Step(0.05)(1.0))
+        0.05
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("Step.amplitude", self.amplitude)
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        return jnp.where(T >= 0, self.amplitude, 0.0) * jnp.ones_like(T, dtype=float)
+
+    def exponential_terms(self):
+        return jnp.stack([self.amplitude + 0j]), jnp.zeros(1, dtype=complex)
+
+
+class SmoothedStep(Inlet):
+    """Smoothed step ``P_in(T) = P̄ (1 − e^{−T/δ})`` for ``T ≥ 0`` (paper §V).
+
+    Attributes:
+        amplitude: ``P̄`` (dimensionless).
+        delta: rise time ``δ > 0`` in units of ``1/Ω``.
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    delta: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("SmoothedStep.amplitude", self.amplitude)
+        check_positive("SmoothedStep.delta", self.delta, "a rise time in units of 1/Omega")
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        Tp = jnp.maximum(T, 0.0)
+        return jnp.where(T >= 0, -self.amplitude * jnp.expm1(-Tp / self.delta), 0.0)
+
+    def exponential_terms(self):
+        a = self.amplitude + 0j
+        return jnp.stack([a, -a]), jnp.stack([0j * self.delta, -1.0 / self.delta + 0j])
+
+
+class Release(Inlet):
+    """Reverse step (paper §V): ``P̄`` held until steady state, dropped to 0 at ``T = 0``.
+
+    The actuator starts at rest in the steady state of ``P̄`` (``D = −K I₂[Φ] P̄``, uniform
+    pressure ``P̄``); ``P_in(T) = 0`` for ``T > 0``.
+
+    Attributes:
+        amplitude: ``P̄`` held before the release (dimensionless).
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("Release.amplitude", self.amplitude)
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        return jnp.where(T < 0, self.amplitude, 0.0) * jnp.ones_like(T, dtype=float)
+
+    @property
+    def initial_level(self):
+        return self.amplitude
+
+    def exponential_terms(self):
+        return jnp.zeros(1, dtype=complex) * self.amplitude, jnp.zeros(1, dtype=complex)
+
+
+class Sine(Inlet):
+    """Sine switched on at rest, ``P_in(T) = P̄ sin(νT + θ)`` for ``T ≥ 0``.
+
+    Attributes:
+        amplitude: ``P̄`` (dimensionless).
+        frequency: ``ν = ω/Ω ≥ 0`` (dimensionless angular frequency).
+        phase: ``θ`` in radians (a cosine is ``θ = π/2``, which starts with a jump).
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    frequency: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    phase: jax.Array = eqx.field(default=0.0, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("Sine.amplitude", self.amplitude)
+        check_real("Sine.phase", self.phase)
+        if is_concrete(self.frequency):
+            check_real("Sine.frequency", self.frequency)
+            if float(self.frequency) < 0:
+                raise ValueError(
+                    f"Sine.frequency must be a finite angular frequency >= 0, "
+                    f"got {float(self.frequency)!r}"
+                )
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        return jnp.where(T >= 0, self.amplitude * jnp.sin(self.frequency * T + self.phase), 0.0)
+
+    def exponential_terms(self):
+        # P̄ sin(νT + θ) = Re[−i P̄ e^{iθ} e^{iνT}]: one complex term whose real part is taken.
+        c = -1j * self.amplitude * jnp.exp(1j * self.phase)
+        return jnp.stack([c]), jnp.stack([1j * self.frequency + 0j])
+
+
+class Bump(Inlet):
+    """Smooth compactly supported pulse, the paper's impulse approximation (Fig. 4a).
+
+    ``P_in(T) = P̄ exp(1 − 1/(1 − u²))`` with ``u = 2T/w − 1`` for ``0 < T < w``, zero
+    elsewhere: C^∞, peak ``P̄`` at ``T = w/2``.
+
+    Attributes:
+        amplitude: peak ``P̄`` (dimensionless).
+        width: duration ``w > 0`` in units of ``1/Ω``.
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    width: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("Bump.amplitude", self.amplitude)
+        check_positive("Bump.width", self.width, "a duration in units of 1/Omega")
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        u = 2.0 * T / self.width - 1.0
+        inside = jnp.abs(u) < 1.0
+        # Double-where: the unused branch must stay finite so that gradients are not NaN.
+        u_safe = jnp.where(inside, u, 0.0)
+        return jnp.where(inside, self.amplitude * jnp.exp(1.0 - 1.0 / (1.0 - u_safe**2)), 0.0)
+
+    def breakpoints(self):
+        return np.zeros(0)
+
+
+class Samples(Inlet):
+    """Measured inlet: piecewise-linear interpolation of samples, held at the ends.
+
+    ``P_in(T) = 0`` before ``times[0]`` if ``times[0] > 0``; after the last sample the last value
+    is held.
+
+    Attributes:
+        times: sample times, shape ``(S,)``, strictly increasing, ``times[0] ≥ 0``.
+        values: sampled ``P_in``, shape ``(S,)``.
+    """
+
+    times: jax.Array = eqx.field(converter=jnp.asarray)
+    values: jax.Array = eqx.field(converter=jnp.asarray)
+
+    def __check_init__(self):
+        if not is_concrete(self.times, self.values):
+            return
+        t = np.asarray(self.times)
+        v = np.asarray(self.values)
+        if t.ndim != 1 or t.size < 2:
+            raise ValueError(f"Samples.times must be 1-D with >= 2 entries, got shape {t.shape}")
+        if v.shape != t.shape:
+            raise ValueError(
+                f"Samples.values must have the shape of Samples.times {t.shape}, got {v.shape}"
+            )
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(v)))[0])
+            raise ValueError(f"Samples: non-finite sample at index {bad}")
+        if t[0] < 0:
+            raise ValueError(f"Samples.times must start at T >= 0, got {t[0]!r}")
+        if np.any(np.diff(t) <= 0):
+            bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+            raise ValueError(
+                f"Samples.times must be strictly increasing; entry {bad} ({t[bad]!r}) "
+                f"does not exceed entry {bad - 1} ({t[bad - 1]!r})"
+            )
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        value = jnp.interp(T, self.times, self.values)
+        return jnp.where(T < self.times[0], 0.0, value)
+
+    def breakpoints(self):
+        return np.asarray(self.times)

@@ -1,0 +1,204 @@
+"""Clamped-free Euler–Bernoulli modes and the sealed-channel pressure modes.
+
+The beam modes solve ``Ψ'''' = α⁴ Ψ`` on ``0 ≤ X ≤ 1`` with ``Ψ(0) = Ψ'(0) = 0`` and
+``Ψ''(1) = Ψ'''(1) = 0`` (paper eqs. (5), (15)); the eigenvalues are the roots of
+``cosh α cos α + 1 = 0``. The pressure modes ``sin(β_m X_f)``, ``β_m = (2m − 1)π/2``, solve the
+channel diffusion problem (13) with ``P(0) = 0`` and ``∂P/∂X_f(1) = 0`` (eqs. (18)–(20)).
+
+The printed form (15), ``cosh αX − cos αX + C (sin αX − sinh αX)``, subtracts two numbers of
+size ``e^α`` and loses every digit in float64 once ``α ≳ 36`` (``n ≈ 12``). We evaluate the
+algebraically identical form
+
+    Ψ(X) = R₁ e^{−α(1−X)} + R₂ e^{−αX} − cos αX + C sin αX,
+
+    R₁ = (sin α − cos α − e^{−α}) / (1 + 2 e^{−α} sin α − e^{−2α}),   R₂ = (1 + C)/2,
+    C  = (1 + 2 e^{−α} cos α + e^{−2α}) / (1 + 2 e^{−α} sin α − e^{−2α}),
+
+in which every term is bounded by a small constant for every ``n`` and ``X``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+__all__ = [
+    "EulerBernoulliBasis",
+    "cantilever_eigenvalues",
+    "mode_shape",
+    "pressure_mode",
+    "pressure_wavenumbers",
+]
+
+
+@functools.lru_cache(maxsize=64)
+def _eigenvalues_float64(n_modes: int) -> np.ndarray:
+    """Roots of ``cosh α cos α + 1 = 0`` in float64 (numpy, cached).
+
+    Writing ``α = α₀ + δ`` with ``α₀ = (2n − 1)π/2`` turns the equation into
+    ``sin δ = (−1)^{n+1} / cosh(α₀ + δ)``; Newton on that form never evaluates ``cos`` of a
+    large argument, so ``δ`` (which is ``≈ 2(−1)^{n+1} e^{−α₀}``) keeps full relative precision
+    and ``α`` is correct to the rounding of ``α₀`` itself.
+    """
+    n = np.arange(1, n_modes + 1, dtype=np.float64)
+    alpha0 = (2.0 * n - 1.0) * np.pi / 2.0
+    sign = np.where(n % 2 == 1, 1.0, -1.0)
+    delta = np.zeros_like(alpha0)
+    for _ in range(60):
+        alpha = alpha0 + delta
+        # sech and sech·tanh written with e^{-α} so that nothing overflows for large n.
+        e = np.exp(-alpha)
+        sech = 2.0 * e / (1.0 + e * e)
+        tanh = (1.0 - e * e) / (1.0 + e * e)
+        g = np.sin(delta) - sign * sech
+        dg = np.cos(delta) + sign * sech * tanh
+        step = g / dg
+        delta = delta - step
+        if np.all(np.abs(step) <= 1e-17 * np.maximum(np.abs(delta), 1e-300)):
+            break
+    return alpha0 + delta
+
+
+def _check_count(name: str, value: int, maximum: int = 100_000) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    if not 1 <= int(value) <= maximum:
+        raise ValueError(f"{name} must be in [1, {maximum}], got {value}")
+    return int(value)
+
+
+def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
+    """Eigenvalues ``α_n`` of the clamped-free Euler–Bernoulli beam.
+
+    The ``α_n`` are the positive roots of ``cosh α cos α + 1 = 0`` in increasing order; the
+    nondimensional natural frequencies are ``ω_n = α_n²`` (in units of ``Ω``).
+
+    Args:
+        n_modes: number of eigenvalues, ``1 ≤ n_modes ≤ 100000``.
+        dtype: floating dtype of the result (default: JAX's default float).
+
+    Returns:
+        Array of shape ``(n_modes,)``.
+
+    Example:
+        >>> import efn_jax
+        >>> efn_jax.cantilever_eigenvalues(2)  # doctest: +SKIP
+        Array([1.87510407, 4.69409113], dtype=float64)
+    """
+    n_modes = _check_count("n_modes", n_modes)
+    return jnp.asarray(_eigenvalues_float64(n_modes), dtype=dtype or jnp.result_type(float))
+
+
+def _shape_from_alpha(X: jax.Array, alpha: jax.Array, derivative: int) -> jax.Array:
+    """``Ψ^{(k)}(X)`` for eigenvalue(s) ``alpha``, broadcasting ``X[..., None]`` against alpha."""
+    e1 = jnp.exp(-alpha)
+    denominator = 1.0 + 2.0 * e1 * jnp.sin(alpha) - e1 * e1
+    C = (1.0 + 2.0 * e1 * jnp.cos(alpha) + e1 * e1) / denominator
+    R1 = (jnp.sin(alpha) - jnp.cos(alpha) - e1) / denominator
+    R2 = 0.5 * (1.0 + C)
+    phase = alpha * X
+    shift = derivative * (jnp.pi / 2.0)
+    sign = 1.0 if derivative % 2 == 0 else -1.0
+    value = (
+        R1 * jnp.exp(-(alpha - phase))
+        + sign * R2 * jnp.exp(-phase)
+        - jnp.cos(phase + shift)
+        + C * jnp.sin(phase + shift)
+    )
+    return value * alpha**derivative
+
+
+def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
+    """Clamped-free mode shapes ``Ψ_n(X)`` or their X-derivatives, for ``n = 1 … n_modes``.
+
+    ``Ψ_n`` solves ``Ψ'''' = α_n⁴ Ψ`` with ``Ψ(0) = Ψ'(0) = Ψ''(1) = Ψ'''(1) = 0``, normalised
+    so that ``∫₀¹ Ψ_n² dX = 1`` (then ``|Ψ_n(1)| = 2``), in the sign convention of the paper's
+    eq. (15). Evaluated in an overflow-free form (module docstring) that keeps full precision for
+    every ``n``.
+
+    Args:
+        X: beam coordinate ``x/L`` (dimensionless), any shape, values in ``[0, 1]``.
+        n_modes: number of modes ``N`` (static).
+        derivative: ``k ∈ {0, 1, 2, 3, 4}``, the order of the X-derivative.
+
+    Returns:
+        Array of shape ``X.shape + (N,)``; entry ``[..., n-1]`` is ``Ψ_n^{(k)}(X)``.
+
+    Example:
+        >>> import jax.numpy as jnp, efn_jax
+        >>> efn_jax.mode_shape(jnp.array([1.0]), 3).shape
+        (1, 3)
+    """
+    n_modes = _check_count("n_modes", n_modes)
+    if derivative not in (0, 1, 2, 3, 4):
+        raise ValueError(f"derivative must be one of 0, 1, 2, 3, 4, got {derivative!r}")
+    X = jnp.asarray(X)
+    if not jnp.issubdtype(X.dtype, jnp.floating):
+        X = X.astype(jnp.result_type(float))
+    alpha = cantilever_eigenvalues(n_modes, dtype=X.dtype)
+    return _shape_from_alpha(X[..., None], alpha, derivative)
+
+
+def pressure_wavenumbers(n_modes: int, dtype=None) -> jax.Array:
+    """Pressure-mode wavenumbers ``β_m = (2m − 1)π/2``, ``m = 1 … n_modes`` (eq. (20)).
+
+    Args:
+        n_modes: number of pressure modes ``M``.
+        dtype: floating dtype (default: JAX's default float).
+
+    Returns:
+        Array of shape ``(M,)``.
+    """
+    n_modes = _check_count("n_modes", n_modes, maximum=10_000_000)
+    m = np.arange(1, n_modes + 1, dtype=np.float64)
+    return jnp.asarray((2.0 * m - 1.0) * np.pi / 2.0, dtype=dtype or jnp.result_type(float))
+
+
+def pressure_mode(X_f, n_modes: int) -> jax.Array:
+    """Pressure modes ``sin(β_m X_f)`` of the sealed channel (eq. (20)).
+
+    Args:
+        X_f: channel coordinate (dimensionless arc-length fraction), any shape, in ``[0, 1]``.
+        n_modes: number of modes ``M``.
+
+    Returns:
+        Array of shape ``X_f.shape + (M,)``.
+    """
+    X_f = jnp.asarray(X_f)
+    if not jnp.issubdtype(X_f.dtype, jnp.floating):
+        X_f = X_f.astype(jnp.result_type(float))
+    beta = pressure_wavenumbers(n_modes, dtype=X_f.dtype)
+    return jnp.sin(X_f[..., None] * beta)
+
+
+class EulerBernoulliBasis(eqx.Module):
+    """The beam's modal basis: eigenvalues, frequencies and mode shapes.
+
+    Solvers reach the beam only through this interface (``frequencies``, ``shape``), so a
+    different basis (e.g. Timoshenko, for thick beams) can replace it without touching them.
+    The basis must be orthonormal in ``L²(0, 1)`` and satisfy the clamped-free conditions.
+
+    Attributes:
+        n_modes: number of beam modes ``N`` (static).
+    """
+
+    n_modes: int = eqx.field(static=True)
+
+    def __check_init__(self):
+        _check_count("n_modes", self.n_modes)
+
+    def eigenvalues(self, dtype=None) -> jax.Array:
+        """``α_n``, shape ``(N,)``."""
+        return cantilever_eigenvalues(self.n_modes, dtype=dtype)
+
+    def frequencies(self, dtype=None) -> jax.Array:
+        """Natural frequencies ``ω_n = α_n²`` in units of ``Ω``, shape ``(N,)``."""
+        return self.eigenvalues(dtype) ** 2
+
+    def shape(self, X, derivative: int = 0) -> jax.Array:
+        """``Ψ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
+        return mode_shape(X, self.n_modes, derivative)
