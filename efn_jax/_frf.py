@@ -107,10 +107,10 @@ def _frf(model, nu, X, pressure):
     omega2 = system.omega**2
     iv = 1j * nu[:, None]
     if pressure == "modal":
-        b = system.lam * system.c / (system.lam + iv)  # (F, M)
-        q = K * (system.h + b @ system.j.T)  # (F, N)
+        b = (system.lam * system.c)[None, :] / (system.lam[None, :] + iv)  # (F, M)
+        q = K * (system.h[None, :] + b @ system.j.T)  # (F, N)
         quasi_static = -K * ((i2phi - d @ system.c)[None, :] + b @ d.T)
-        field = 1.0 + (b - system.c) @ sines.T
+        field = 1.0 + (b - system.c[None, :]) @ sines.T
     else:
         from ._pressure import _harmonic_pressure
 
@@ -118,14 +118,14 @@ def _frf(model, nu, X, pressure):
         phi = model.layout(rule.nodes)
         X_f_nodes = model._nodes_channel_coordinate(rule)
         H = _harmonic_pressure(X_f_nodes[None], nu[:, None, None], model.tau)  # (F, K, Q)
-        curvature = model.basis.shape(rule.nodes, derivative=2) / system.omega**2
+        curvature = model.basis.shape(rule.nodes, derivative=2) / system.omega[None, None, :] ** 2
         weighted = (rule.weights * phi)[..., None] * curvature
         q = K * jnp.einsum("kqn,fkq->fn", weighted, H)
         values = jnp.moveaxis(phi[None] * H, 0, -1)  # (K, Q, F)
         quasi_static = -K * double_integral_from_nodes(rule, values, X).T
         field = _harmonic_pressure(model.channel_coordinate(X, rule)[None], nu[:, None], model.tau)
     resonance = (2j * model.zeta * nu[:, None] - nu[:, None] ** 2) / (
-        omega2 - nu[:, None] ** 2 + 2j * model.zeta * nu[:, None]
+        omega2[None, :] - nu[:, None] ** 2 + 2j * model.zeta * nu[:, None]
     )
     modal = q * resonance
     elastic = modal @ psi.T
@@ -175,5 +175,5 @@ def modal_excitation(model: Model, nu=0.0) -> jax.Array:
 @eqx.filter_jit
 def _modal_excitation(model, nu):
     system = DiagonalSystem.from_model(model)
-    b = system.lam * system.c / (system.lam + 1j * nu[:, None])
-    return model.gain * (system.h + b @ system.j.T)
+    b = (system.lam * system.c)[None, :] / (system.lam[None, :] + 1j * nu[:, None])
+    return model.gain * (system.h[None, :] + b @ system.j.T)

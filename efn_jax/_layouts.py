@@ -55,21 +55,17 @@ class Layout(eqx.Module):
         """The quadrature rule adapted to this layout's breakpoints and sign changes."""
         return panel_rule(self, self.breakpoints(), n_panels=n_panels, order=order)
 
-    def arc_length(self, X, *, rule: PanelRule | None = None) -> jax.Array:
-        """``∫₀^X |Φ(ξ)| dξ`` (dimensionless channel length per beam length), shape of X."""
-        rule = rule or self.rule()
-        return rule.cumulative(jnp.abs(self(rule.nodes)), jnp.asarray(X))
+    def arc_length(self, X) -> jax.Array:
+        """``∫₀^X |Φ(ξ)| dξ`` (channel length per beam length, dimensionless), shape of X."""
+        return _arc_length(self, _float_array(X))
 
-    def channel_coordinate(
-        self, X, length_ratio=0.0, *, normalise: bool = True, rule: PanelRule | None = None
-    ) -> jax.Array:
+    def channel_coordinate(self, X, length_ratio=0.0, *, normalise: bool = True) -> jax.Array:
         """Channel coordinate ``X_f(X)`` by arc length (module docstring).
 
         Args:
             X: beam coordinate, any shape, in ``[0, 1]``.
             length_ratio: ``L/l``, the beam length over the total channel length (≥ 0).
             normalise: divide by ``S(1)`` so that the channel ends at ``X_f = 1``.
-            rule: a precomputed quadrature rule (default: ``self.rule()``).
 
         Returns:
             ``X_f`` with the shape of X.
@@ -79,35 +75,54 @@ class Layout(eqx.Module):
             >>> float(efn_jax.Uniform().channel_coordinate(0.5))
             0.5
         """
-        rule = rule or self.rule()
-        X = jnp.asarray(X)
-        density = jnp.abs(self(rule.nodes))
-        S = rule.cumulative(density, X) + length_ratio * X
-        if not normalise:
-            return S
-        return S / (rule.integrate(density) + length_ratio)
+        return _channel_coordinate(self, _float_array(X), _float_array(length_ratio), normalise)
 
-    def double_integral(self, X, f=None, *, rule: PanelRule | None = None) -> jax.Array:
+    def double_integral(self, X, f=None) -> jax.Array:
         """``I₂[Φ f](X) = ∫₀^X ∫₀^η Φ(ξ) f(ξ) dξ dη`` at the points X.
 
         Args:
             X: beam coordinate(s), any shape.
             f: optional callable ``f(X)`` (vectorised); ``None`` means ``f ≡ 1``.
-            rule: a precomputed quadrature rule.
 
         Returns:
             Array with the shape of X.
         """
-        rule = rule or self.rule()
-        values = self(rule.nodes)
-        if f is not None:
-            values = values * f(rule.nodes)
-        return double_integral_from_nodes(rule, values, jnp.asarray(X))
+        return _double_integral(self, _float_array(X), f)
 
-    def mean(self, *, rule: PanelRule | None = None) -> jax.Array:
+    def mean(self) -> jax.Array:
         """``∫₀¹ Φ dX`` (for a uniform layout, the paper's Φ̄)."""
-        rule = rule or self.rule()
-        return rule.integrate(self(rule.nodes))
+        return _mean(self)
+
+
+@eqx.filter_jit
+def _arc_length(layout, X):
+    rule = layout.rule()
+    return rule.cumulative(jnp.abs(layout(rule.nodes)), X)
+
+
+@eqx.filter_jit
+def _channel_coordinate(layout, X, length_ratio, normalise):
+    rule = layout.rule()
+    density = jnp.abs(layout(rule.nodes))
+    S = rule.cumulative(density, X) + length_ratio * X
+    if not normalise:
+        return S
+    return S / (rule.integrate(density) + length_ratio)
+
+
+@eqx.filter_jit
+def _double_integral(layout, X, f):
+    rule = layout.rule()
+    values = layout(rule.nodes)
+    if f is not None:
+        values = values * f(rule.nodes)
+    return double_integral_from_nodes(rule, values, X)
+
+
+@eqx.filter_jit
+def _mean(layout):
+    rule = layout.rule()
+    return rule.integrate(layout(rule.nodes))
 
 
 def double_integral_from_nodes(rule: PanelRule, values: jax.Array, X: jax.Array) -> jax.Array:
@@ -257,33 +272,37 @@ class Sampled(Layout):
     """Arbitrary samples of Φ, linearly interpolated (held constant outside).
 
     Attributes:
-        X: sample positions, shape ``(S,)``, strictly increasing in ``[0, 1]``.
-        values: ``Φ`` at the samples, shape ``(S,)``.
+        X: sample positions (static), strictly increasing in ``[0, 1]``, at least two.
+        values: ``Φ`` at the samples, shape ``(S,)`` (differentiable).
     """
 
-    X: jax.Array = eqx.field(converter=_float_array)
+    X: tuple = eqx.field(static=True)
     values: jax.Array = eqx.field(converter=_float_array)
 
-    def __check_init__(self):
-        if not is_concrete(self.X, self.values):
-            return
-        x = np.asarray(self.X)
+    def __init__(self, X, values):
+        x = np.asarray(X, dtype=np.float64)
         if x.ndim != 1 or x.size < 2:
             raise ValueError(f"Sampled.X must be 1-D with >= 2 entries, got shape {x.shape}")
-        if np.asarray(self.values).shape != x.shape:
-            raise ValueError(
-                f"Sampled.values must have shape {x.shape}, got {np.asarray(self.values).shape}"
-            )
         check_range("Sampled.X", x, 0.0, 1.0, shape=None)
-        check_real("Sampled.values", self.values, shape=None)
         if np.any(np.diff(x) <= 0):
             raise ValueError("Sampled.X must be strictly increasing")
+        self.X = tuple(float(v) for v in x)
+        self.values = _float_array(values)
+
+    def __check_init__(self):
+        if is_concrete(self.values) and np.asarray(self.values).shape != (len(self.X),):
+            raise ValueError(
+                f"Sampled.values must have shape ({len(self.X)},), got "
+                f"{np.asarray(self.values).shape}"
+            )
+        check_real("Sampled.values", self.values, shape=None)
 
     def breakpoints(self):
         return np.asarray(self.X)
 
     def __call__(self, X):
-        return jnp.interp(_float_array(X), self.X, self.values)
+        X = _float_array(X)
+        return jnp.interp(X, jnp.asarray(self.X, dtype=X.dtype), self.values)
 
 
 def check_layout(layout) -> None:

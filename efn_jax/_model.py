@@ -181,11 +181,11 @@ class Model(eqx.Module):
         alpha = self.basis.eigenvalues(dtype)
         beta = self.pressure_wavenumbers().astype(dtype)
         phi = self.layout(rule.nodes)  # (K, Q)
-        curvature = self.basis.shape(rule.nodes, derivative=2) / alpha**4  # (K, Q, N)
+        curvature = self.basis.shape(rule.nodes, derivative=2) / alpha[None, None, :] ** 4
         weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
         X_f = self._nodes_channel_coordinate(rule)
-        sines = jnp.sin(X_f[..., None] * beta)  # (K, Q, M)
+        sines = jnp.sin(X_f[..., None] * beta[None, None, :])  # (K, Q, M)
         j = jnp.einsum("kqn,kqm->nm", weighted, sines)
         c = 2.0 / beta
         return Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
@@ -202,17 +202,19 @@ class Model(eqx.Module):
         beta = self.pressure_wavenumbers().astype(X.dtype)
         phi = self.layout(rule.nodes)
         X_f_nodes = self._nodes_channel_coordinate(rule)
-        values = jnp.concatenate([phi[..., None], phi[..., None] * jnp.sin(X_f_nodes[..., None] * beta)], -1)
+        modes = jnp.sin(X_f_nodes[..., None] * beta[None, None, :])
+        values = jnp.concatenate([phi[..., None], phi[..., None] * modes], -1)
         integrals = double_integral_from_nodes(rule, values, X)  # (P, 1 + M)
         X_f = self.channel_coordinate(X, rule)
         return (
             self.basis.shape(X),
             integrals[..., 0],
             integrals[..., 1:],
-            jnp.sin(X_f[..., None] * beta),
+            jnp.sin(X_f[:, None] * beta[None, :]),
         )
 
     def static_deflection(self, X, pressure=1.0) -> jax.Array:
         """Steady deflection under a uniform pressure: ``D = −K I₂[Φ](X) P̄``."""
         X = _as_float(X)
-        return -self.gain * self.layout.double_integral(X, rule=self.rule()) * pressure
+        rule = self.rule()
+        return -self.gain * double_integral_from_nodes(rule, self.layout(rule.nodes), X) * pressure

@@ -139,7 +139,7 @@ def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
     X = jnp.asarray(X)
     if not jnp.issubdtype(X.dtype, jnp.floating):
         X = X.astype(jnp.result_type(float))
-    alpha = cantilever_eigenvalues(n_modes, dtype=X.dtype)
+    alpha = cantilever_eigenvalues(n_modes, dtype=X.dtype).reshape((1,) * X.ndim + (n_modes,))
     return _shape_from_alpha(X[..., None], alpha, derivative)
 
 
@@ -171,7 +171,7 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
     X_f = jnp.asarray(X_f)
     if not jnp.issubdtype(X_f.dtype, jnp.floating):
         X_f = X_f.astype(jnp.result_type(float))
-    beta = pressure_wavenumbers(n_modes, dtype=X_f.dtype)
+    beta = pressure_wavenumbers(n_modes, dtype=X_f.dtype).reshape((1,) * X_f.ndim + (n_modes,))
     return jnp.sin(X_f[..., None] * beta)
 
 

@@ -56,6 +56,8 @@ N_MODES = 64
 T_SWITCH = 0.02
 #: Image pairs for the step / smoothed step (two suffice for ``t ≤ 0.05``; four for margin).
 N_IMAGES = 4
+#: Image pairs for the smoothed step, whose image branch reaches t = 1 (erfc(6.5) < 1e−19).
+N_IMAGES_SMOOTH = 8
 #: Image pairs for the sine inlet (the oscillatory image factor ``e^{−c√(iω)}`` needs more).
 N_IMAGES_SINE = 24
 #: Terms of the Weideman expansion of the Faddeeva function.
@@ -118,6 +120,20 @@ def _modes(X, n_modes):
     return beta, jnp.sin(X[..., None] * beta)
 
 
+def _image_sum(kernel, X, n_images):
+    """``K(X) + Σ_n (−1)^n [K(2n + 2 − X) − K(2n + 2 + X)]`` with the images on a trailing axis.
+
+    Each pair is differenced before summing, so at ``X = 0`` every pair is exactly 0 and the
+    inlet value ``K(0)`` is reproduced exactly. ``kernel`` maps distances ``c`` (shape
+    ``X.shape + (k,)``) to values of the same shape.
+    """
+    n = jnp.arange(n_images, dtype=X.dtype).reshape((1,) * X.ndim + (n_images,))
+    sign = jnp.where(n % 2 == 0, 1.0, -1.0).astype(X.dtype)
+    Xe = X[..., None]
+    pairs = kernel(2.0 * n + 2.0 - Xe) - kernel(2.0 * n + 2.0 + Xe)
+    return kernel(Xe)[..., 0] + jnp.sum(sign * pairs, axis=-1)
+
+
 def _phi(z):
     """``(1 − e^{−z})/z`` for ``z ≥ 0``, 1 at 0, without 0/0 and with finite gradients."""
     small = z < 1e-6
@@ -161,11 +177,8 @@ def _step_images(X, t, n_images: int = N_IMAGES):
 
     ``erfc(X/2√t) + Σ_n (−1)^n [erfc((2n+2−X)/2√t) − erfc((2n+2+X)/2√t)]``.
     """
-    r = 0.5 / jnp.sqrt(t)
-    total = erfc(X * r)
-    for n in range(n_images):
-        total = total + (-1.0) ** n * (erfc((2 * n + 2 - X) * r) - erfc((2 * n + 2 + X) * r))
-    return total
+    r = (0.5 / jnp.sqrt(t))[..., None]
+    return _image_sum(lambda c: erfc(c * r), X, n_images)
 
 
 @jax.jit
@@ -284,7 +297,18 @@ def _smoothed_modal(X, t, a, n_modes: int = N_MODES):
     return P - jnp.exp(-a_s * t) * tail
 
 
-def _smoothed_images(X, t, a, n_images: int = N_IMAGES):
+def _smoothed_switch(a):
+    """Fluid-time switch for ``1 − e^{−at}``: ``t* = clip(40/a, 0.02, 1)``.
+
+    In the modal branch either ``e^{−at} < e^{−40}`` (fast inlet) or ``a ≤ 40``, where the
+    three-term tail correction is good to ~1e−13; for ``a ≫ 40`` near ``t ~ 1/a`` the 64-mode
+    tail cannot be corrected without cancellation, so the image series (valid to ``t = 1``
+    with 8 pairs) is kept there instead.
+    """
+    return jnp.clip(40.0 / a, T_SWITCH, 1.0)
+
+
+def _smoothed_images(X, t, a, n_images: int = N_IMAGES_SMOOTH):
     """Image series for ``P_in = 1 − e^{−at}``.
 
     Duhamel's integral of one half-line image ``erfc(c/2√t)`` against ``a e^{−at}`` is
@@ -292,17 +316,14 @@ def _smoothed_images(X, t, a, n_images: int = N_IMAGES):
     ``erfc(z) = e^{−z²} w(iz)`` becomes ``I(c) = erfc(x) − e^{−x²} Re w(√(at) + ix)``:
     bounded, argument in the upper half-plane, and ``I(0) = 1 − e^{−at}`` (= P_in).
     """
-    r = 0.5 / jnp.sqrt(t)
-    y = jnp.sqrt(a * t)
+    r = (0.5 / jnp.sqrt(t))[..., None]
+    y = jnp.sqrt(a * t)[..., None]
 
     def I(c):  # noqa: E743 - the paper's notation
         x = c * r
         return erfc(x) - jnp.exp(-x * x) * jnp.real(_faddeeva_uhp(y + 1j * x))
 
-    total = I(X)
-    for n in range(n_images):
-        total = total + (-1.0) ** n * (I(2 * n + 2 - X) - I(2 * n + 2 + X))
-    return total
+    return _image_sum(I, X, n_images)
 
 
 @jax.jit
@@ -311,9 +332,10 @@ def _smoothed_step_pressure(X_f, T, tau, delta):
     X, T, tau, delta = _prepare(X_f, T, tau, delta)
     t = T / tau
     a = tau / delta
-    use_images = t < T_SWITCH
-    t_img = jnp.where(use_images & (t > 0), t, T_SWITCH)
-    t_mod = jnp.where(use_images, T_SWITCH, t)
+    t_star = _smoothed_switch(a)
+    use_images = t < t_star
+    t_img = jnp.where(use_images & (t > 0), t, t_star)
+    t_mod = jnp.where(use_images, t_star, t)
     P = jnp.where(use_images, _smoothed_images(X, t_img, a), _smoothed_modal(X, t_mod, a))
     return jnp.where(t > 0, P, jnp.zeros_like(P))
 
@@ -324,11 +346,11 @@ def smoothed_step_pressure(X_f, T, tau, delta):
     Solves (13) with ``P(0, T) = P_in(T)``, ``∂P/∂X_f(1, T) = 0``, ``P(X_f, 0) = 0``. With
     ``t = T/τ`` and ``a = τ/δ``:
 
-    * ``t ≥ 0.02``: modal series (22) in closed form,
+    * ``t ≥ t* = clip(40δ/τ, 0.02, 1)``: modal series (22) in closed form,
       ``B_m = −(2/β_m) a (e^{−at} − e^{−β_m² t})/(β_m² − a)``, evaluated as
       ``−(2/β_m) a t e^{−min(a, β_m²) t} (1 − e^{−|β_m² − a| t})/(|β_m² − a| t)`` (no 0/0 at
       ``a = β_m²``), 64 modes plus the closed-form tail of modes ``m > 64``;
-    * ``0 < t < 0.02``: image series of the Duhamel integral,
+    * ``0 < t < t*``: image series of the Duhamel integral (8 pairs),
       ``I(c) = erfc(x) − e^{−x²} Re w(√(at) + ix)``, ``x = c/(2√t)``, ``w`` the Faddeeva function;
     * ``t ≤ 0``: exactly 0.
 
@@ -484,11 +506,11 @@ def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
     ``e^{iωt} e^{−cs} erfc(x − q) = e^{−x²} w(i(x − q))``; otherwise ``erfc(z) = 2 − erfc(−z)``
     gives ``2 e^{iωt − cs} − e^{−x²} w(i(q − x))``. All ``w`` arguments lie in ``Im ≥ 0``.
     """
-    r = 0.5 / jnp.sqrt(t)
-    rt = jnp.sqrt(omega / 2.0)
+    r = (0.5 / jnp.sqrt(t))[..., None]
+    rt = jnp.sqrt(omega / 2.0)[..., None]
     s = rt + 1j * rt
-    q = s * jnp.sqrt(t)
-    phase = 1j * omega * t
+    q = s * jnp.sqrt(t)[..., None]
+    phase = 1j * (omega * t)[..., None]
 
     def G(c):
         x = c * r
@@ -501,10 +523,7 @@ def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
         minus = jnp.where(right, wv, 2.0 * jnp.exp(phase - c * s) - wv)
         return 0.5 * (plus + minus)
 
-    total = G(X)
-    for n in range(n_images):
-        total = total + (-1.0) ** n * (G(2 * n + 2 - X) - G(2 * n + 2 + X))
-    return jnp.imag(total)
+    return jnp.imag(_image_sum(G, X, n_images))
 
 
 @jax.jit

@@ -138,7 +138,7 @@ def panel_rule(phi, breakpoints, n_panels: int = 64, order: int = 12, dtype=None
     t = jnp.asarray(t, dtype)
     w = jnp.asarray(w, dtype)
 
-    probe = a[:, None] + (b - a)[:, None] * (t + 1.0) / 2.0  # (P, Q)
+    probe = a[:, None] + (b - a)[:, None] * (t[None, :] + 1.0) / 2.0  # (P, Q)
     values = phi(probe)
     sign = jnp.sign(values)
     change = sign[:, :-1] * sign[:, 1:] < 0
@@ -170,7 +170,7 @@ def panel_rule(phi, breakpoints, n_panels: int = 64, order: int = 12, dtype=None
     sub_a = jnp.stack([a, split], axis=1).reshape(-1)
     sub_b = jnp.stack([split, b], axis=1).reshape(-1)
     width = sub_b - sub_a
-    nodes = sub_a[:, None] + width[:, None] * (t + 1.0) / 2.0
-    weights = 0.5 * width[:, None] * w
+    nodes = sub_a[:, None] + width[:, None] * (t[None, :] + 1.0) / 2.0
+    weights = 0.5 * width[:, None] * w[None, :]
     all_edges = jnp.concatenate([sub_a, sub_b[-1:]])
     return PanelRule(edges=all_edges, nodes=nodes, weights=weights, order=order)

@@ -108,9 +108,9 @@ class DiagonalSystem(eqx.Module):
         damped = jnp.sqrt(omega**2 - zeta**2)
         pole = -zeta + 1j * damped
         # λ(λ − 2ζ) + ω² > 0 always (ζ < 1 < ω); written so that λ² never overflows float32.
-        v = -(omega**2)[:, None] * K * coupling.j / (lam * (lam - 2.0 * zeta) + (omega**2)[:, None])
-        r_in = -(v * (lam * coupling.c)).sum(-1)
-        s_in = -(omega**2) * K * coupling.h + (v * (lam * lam * coupling.c)).sum(-1)
+        v = -(omega**2)[:, None] * K * coupling.j / ((lam * (lam - 2.0 * zeta))[None, :] + (omega**2)[:, None])
+        r_in = -v @ (lam * coupling.c)
+        s_in = -(omega**2) * K * coupling.h + v @ (lam * lam * coupling.c)
         input_xi = (s_in - jnp.conj(pole) * r_in) / (2j * damped)
         return cls(
             gain=K,
@@ -131,7 +131,7 @@ class DiagonalSystem(eqx.Module):
         b = self.c * level
         a = -self.gain * self.g * level
         r = a - self.v @ b
-        s = (self.v * self.lam) @ b  # a' = 0
+        s = self.v @ (self.lam * b)  # a' = 0
         xi = (s - jnp.conj(self.pole) * r) / (2j * jnp.imag(self.pole))
         return b, xi
 
@@ -151,12 +151,12 @@ class DiagonalSystem(eqx.Module):
         mu_y = (-self.lam + 0j)[None, :, None]
         E_y = exp_divided_difference(rates[None, None, :], mu_y, Tc)  # (n_T, M, K)
         y = jnp.real(
-            jnp.exp(mu_y[..., 0] * T[:, None]) * y0
-            + (self.lam * self.c) * jnp.einsum("tmk,k->tm", E_y, coefficients)
+            jnp.exp(mu_y[..., 0] * T[:, None]) * y0[None, :]
+            + (self.lam * self.c)[None, :] * jnp.einsum("tmk,k->tm", E_y, coefficients)
         )
         mu_xi = self.pole[None, :, None]
         E_xi = exp_divided_difference(rates[None, None, :], mu_xi, Tc)  # (n_T, N, K)
-        xi = jnp.exp(self.pole * T[:, None]) * xi0 + self.input_xi * jnp.einsum(
+        xi = jnp.exp(self.pole[None, :] * T[:, None]) * xi0[None, :] + self.input_xi[None, :] * jnp.einsum(
             "tnk,k->tn", E_xi, coefficients
         )
         return self.physical(y, xi)
@@ -201,8 +201,8 @@ def assemble_outputs(system: DiagonalSystem, operators, a, b, u):
     """
     psi, i2phi, d, sines = operators
     K = system.gain
-    q = K * (u[:, None] * system.h + b @ system.j.T)
+    q = K * (u[:, None] * system.h[None, :] + b @ system.j.T)
     quasi_static = -K * (u[:, None] * (i2phi - d @ system.c)[None, :] + b @ d.T)
     elastic = (a + q) @ psi.T
-    pressure = u[:, None] + (b - u[:, None] * system.c) @ sines.T
+    pressure = u[:, None] + (b - u[:, None] * system.c[None, :]) @ sines.T
     return elastic + quasi_static, elastic, quasi_static, pressure

@@ -90,8 +90,9 @@ def test_step_series_overlap():
 
 @pytest.mark.parametrize("a", [1e-3, 1.0, 1e3, 9.0 * np.pi**2 / 4.0])  # last: resonant a=β₂²
 def test_smoothed_series_overlap(a):
+    """Overlap = where the modal branch may be used, t ≥ max(0.02, 40/a), up to t = 1."""
     X = jnp.linspace(0.0, 1.0, 41)[:, None]
-    t = jnp.logspace(-3, 0, 31)[None, :]
+    t = jnp.logspace(np.log10(max(0.02, 40.0 / a)), 0, 31)[None, :]
     X, t = jnp.broadcast_arrays(X, t)
     a = jnp.full_like(t, a)
     modal = pr._smoothed_modal(X, t, a)
