@@ -67,6 +67,8 @@ __all__ = ["fd_response"]
 BOUNDARIES = ("corrected", "homogeneous")
 PRESSURE_SCHEMES = ("euler", "crank-nicolson")
 DEFAULT_MAX_STEPS = 10_000_000
+DENSE_PRESSURE_MAX = 96
+UNROLL = 8
 
 
 def _check_int(name, value, minimum):
@@ -240,11 +242,21 @@ def _run(model, inlet, counts, frac, dt, config):
 
     dl, d, du = theta * r * lower, 1.0 + theta * r * diag, theta * r * upper
 
+    # Small grids: a precomputed dense inverse (one fused mat-vec per step) is faster on CPU
+    # than a tridiagonal solve call; large grids use lax.linalg.tridiagonal_solve.
+    inverse = None
+    if n_p <= DENSE_PRESSURE_MAX:
+        matrix = jnp.diag(d) + jnp.diag(dl[1:], -1) + jnp.diag(du[:-1], 1)
+        inverse = jnp.linalg.inv(matrix)
+
     def pressure_step(P, p_new):
         u, p_old = P[1:], P[0]
         rhs = u - (1.0 - theta) * r * apply_L(u, p_old)
         rhs = rhs.at[0].add(theta * r * p_new)
-        u_new = jax.lax.linalg.tridiagonal_solve(dl, d, du, rhs[:, None])[:, 0]
+        if inverse is None:
+            u_new = jax.lax.linalg.tridiagonal_solve(dl, d, du, rhs[:, None])[:, 0]
+        else:
+            u_new = inverse @ rhs
         return jnp.concatenate([p_new[None], u_new])
 
     def on_beam(P):
@@ -270,6 +282,11 @@ def _run(model, inlet, counts, frac, dt, config):
         P_new = pressure_step(P, p_new)
         return D, D_new, P, P_new, k + 1
 
+    def block(_, state):
+        for _ in range(UNROLL):
+            state = step(0, state)
+        return state
+
     p0 = jnp.asarray(inlet.initial_level, dtype)
     P0 = jnp.full(n_p + 1, p0, dtype)
     D0 = _double_sum(-kphi * on_beam(P0), h)  # discrete rest state (M = 0): D^{−1} = D^0
@@ -277,7 +294,9 @@ def _run(model, inlet, counts, frac, dt, config):
 
     def output(state, item):
         count, s = item
-        state = jax.lax.fori_loop(0, count, step, state)
+        # blocks of UNROLL steps (less loop overhead), then the remainder
+        state = jax.lax.fori_loop(0, count // UNROLL, block, state)
+        state = jax.lax.fori_loop(0, count % UNROLL, step, state)
         D_old, D, P_old, P, _ = state
         Dk = (1.0 - s) * D_old + s * D
         Pk = (1.0 - s) * P_old + s * P

@@ -9,7 +9,7 @@ stiff (``λ_m = β_m²/τ`` reaches ~4e13 for τ = 1e-8, M = 200) while the beam
 undamped-ish oscillator ringing at ``ω_N`` for the whole horizon (its decay rate is ζ for every
 mode), so the two want opposite solvers. Two formulations are offered (``solver=``):
 
-* explicit names (``"tsit5"``, ``"dopri5"``, ``"dopri8"``) — *split* (default ``"tsit5"``): the
+* explicit names (``"dopri8"``, ``"tsit5"``, ``"dopri5"``) — *split* (default ``"dopri8"``): the
   pressure coordinates are eliminated from the beam by ``r_n = a_n − Σ_m v_nm b_m`` (the
   change of variables of :class:`efn_jax._system.DiagonalSystem`), which leaves the non-stiff
   oscillator ``r' = s + r_in u``, ``s' = −ω² r − 2ζ s + s_in u`` driven by the inlet only; it is
@@ -20,12 +20,23 @@ mode), so the two want opposite solvers. Two formulations are offered (``solver=
   ``(a, a', b)`` by one implicit solve. Correct at any stiffness, but every step of the beam's
   ringing pays a dense (2N+M)² factorisation.
 
-Measured (2 shared CPU cores, float64, τ = 1e-2, ζ = 0.11, N = 10, M = 200, unit step,
-T ∈ [0, 20], 201 outputs, rtol = 1e-8, atol = 1e-10; steady-state-relative max error vs
-``closed``; run time after compilation): see ``_TIMINGS`` below, reproduced in the final
-report of the test-suite author. The split explicit formulation is faster by more than an
-order of magnitude at equal accuracy and, unlike an explicit solver on the coupled system
-(whose step would be bounded by ~3/λ_M), it is insensitive to τ: hence the default ``"tsit5"``.
+Measured (2 CPU cores shared with other jobs, so wall times are noisy; float64, ζ = 0.11,
+N = 10, M = 200, unit step, 201 outputs, rtol = 1e-8, atol = 1e-10; error = max |ΔD| vs
+``closed`` over the steady tip 1/2; times of a second, compiled call):
+
+| τ | split tsit5: steps, err, time | split dopri8: steps, err, time |
+| --- | --- | --- |
+| 1e-4 (T ≤ 20) | 129 641 + 223, 6.5e-9, 10 s | 28 474 + 223, 3.3e-9, 1.8 s |
+| 1e-2 (T ≤ 20) | 94 448 + 217, 8.4e-9, 21 s | 24 452 + 217, 3.3e-9, 1.9 s |
+| 1 (T ≤ 20) | 107 068 + 210, 2.7e-7, 43 s | 26 095 + 210, 2.7e-7, 7.8 s |
+| 100 (T ≤ 20) | 86 560 + 163, 1.1e-7, 11 s | 23 521 + 163, 1.1e-7, 3.8 s |
+
+(steps = beam solve + pressure solve). The coupled ``kvaerno5`` solve of the same problem did
+not finish T ∈ [0, 2] (a tenth of the horizon) in 13 minutes: each of its many steps (the beam
+rings at ω_N ≈ 890 for the whole horizon) factorises a dense 220×220 Jacobian. Hence the
+split formulation with ``"dopri8"`` as the default: ~4× fewer steps than Tsit5 for the same
+accuracy, and insensitive to τ (an explicit solver on the coupled system would need steps
+~3/λ_M, i.e. ~1e8 steps for τ = 1e-2).
 
 Inlet jumps (a step at ``T = 0`` is the start of the integration; a late first sample and the
 kinks of ``Samples``) are passed to ``diffrax.ClipStepSizeController(jump_ts=...)``.
@@ -143,7 +154,7 @@ def ode_response(
     T,
     X,
     *,
-    solver: str = "tsit5",
+    solver: str = "dopri8",
     rtol: float = 1e-8,
     atol: float = 1e-10,
     max_steps: int = 200_000,
@@ -153,12 +164,12 @@ def ode_response(
 
     Args:
         model, inlet, T, X: as for :func:`efn_jax.response` (T, X already checked).
-        solver: ``"tsit5"`` (default), ``"dopri5"``, ``"dopri8"`` — split formulation, explicit
+        solver: ``"dopri8"`` (default), ``"tsit5"``, ``"dopri5"`` — split formulation: explicit
             beam solve on the eliminated non-stiff oscillator plus an L-stable Kvaerno5 solve of
             the pressure modes; ``"kvaerno3"``, ``"kvaerno4"``, ``"kvaerno5"`` — the coupled
-            system by one implicit solve (≈10–40× slower; kept as an independent check).
-            Default ``tsit5``: measured 0.3 s vs 1.0 s (dopri8) vs 9 s (kvaerno5, coupled) for
-            the same 1e-7 accuracy on the benchmark of the module docstring.
+            system by one implicit solve (orders of magnitude slower; an independent check for
+            short horizons / few modes). Default ``dopri8``: ~4× fewer steps than ``tsit5`` at
+            equal accuracy (table in the module docstring).
         rtol, atol: tolerances of the PID step-size controller (states are O(|K| P̄)).
         max_steps: step limit of each diffrax solve. A horizon that needs more steps raises
             ``ValueError`` (checked up front from ``T·ω_N`` for the explicit solvers, and after

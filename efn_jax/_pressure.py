@@ -92,9 +92,10 @@ def _faddeeva_uhp(z: jax.Array) -> jax.Array:
     rdtype = jnp.finfo(z.dtype).dtype
     den = L - 1j * z
     Z = (L + 1j * z) / den
-    p = jnp.zeros_like(z)
-    for coefficient in a:  # Horner; static unrolled loop of 40 multiply-adds
-        p = p * Z + jnp.asarray(coefficient, rdtype)
+    # Horner as a scan: unrolling 40 complex multiply-adds makes second derivatives slow to
+    # compile (≈9 s on CPU); the scan keeps the graph small.
+    coefficients = jnp.asarray(a, rdtype)
+    p, _ = jax.lax.scan(lambda p, c: (p * Z + c, None), jnp.zeros_like(Z), coefficients)
     return 2.0 * p / (den * den) + (1.0 / np.sqrt(np.pi)) / den
 
 
@@ -130,8 +131,19 @@ def _image_sum(kernel, X, n_images):
     n = jnp.arange(n_images, dtype=X.dtype).reshape((1,) * X.ndim + (n_images,))
     sign = jnp.where(n % 2 == 0, 1.0, -1.0).astype(X.dtype)
     Xe = X[..., None]
-    pairs = kernel(2.0 * n + 2.0 - Xe) - kernel(2.0 * n + 2.0 + Xe)
-    return kernel(Xe)[..., 0] + jnp.sum(sign * pairs, axis=-1)
+    shape = (*X.shape, n_images)
+    # One kernel call on all distances (a third of the graph, hence of the compile time).
+    c = jnp.concatenate(
+        [
+            Xe,
+            jnp.broadcast_to(2.0 * n + 2.0, shape) - Xe,
+            jnp.broadcast_to(2.0 * n + 2.0, shape) + Xe,
+        ],
+        axis=-1,
+    )
+    K = kernel(c)
+    pairs = K[..., 1 : n_images + 1] - K[..., n_images + 1 :]
+    return K[..., 0] + jnp.sum(sign * pairs, axis=-1)
 
 
 def _phi(z):
@@ -515,11 +527,12 @@ def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
     def G(c):
         x = c * r
         g = jnp.exp(-x * x)
-        plus = g * _faddeeva_uhp(1j * (x + q))
         d = x - q
         right = jnp.real(d) >= 0
         v = jnp.where(right, d, -d)  # keeps the Faddeeva argument in the upper half-plane
-        wv = g * _faddeeva_uhp(1j * v)
+        k = c.shape[-1]
+        w_both = _faddeeva_uhp(1j * jnp.concatenate([x + q, v], axis=-1))  # one call
+        plus, wv = g * w_both[..., :k], g * w_both[..., k:]
         minus = jnp.where(right, wv, 2.0 * jnp.exp(phase - c * s) - wv)
         return 0.5 * (plus + minus)
 
