@@ -40,6 +40,19 @@ from ._frf import (
     modal_excitation as modal_excitation,
     pressure_frf as pressure_frf,
 )
-from ._response import METHODS as METHODS, Response as Response, response as response
+from ._pressure import (
+    harmonic_pressure as harmonic_pressure,
+    harmonic_pressure_series as harmonic_pressure_series,
+    release_pressure as release_pressure,
+    sine_pressure as sine_pressure,
+    smoothed_step_pressure as smoothed_step_pressure,
+    step_pressure as step_pressure,
+)
+from ._response import (
+    METHODS as METHODS,
+    Response as Response,
+    pressure as pressure,
+    response as response,
+)
 
 __version__ = "0.1.0"

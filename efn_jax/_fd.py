@@ -275,9 +275,7 @@ def _run(model, inlet, counts, frac, dt, config):
     def step(_, state):
         D_old, D, P_old, P, k = state
         a = accel(D, on_beam(P))
-        D_new = D.at[1:].set(
-            (2.0 * D[1:] - (1.0 - zdt) * D_old[1:] - dt**2 * a) / (1.0 + zdt)
-        )
+        D_new = D.at[1:].set((2.0 * D[1:] - (1.0 - zdt) * D_old[1:] - dt**2 * a) / (1.0 + zdt))
         p_new = inlet_values(inlet, (k + 1) * dt).astype(dtype)
         P_new = pressure_step(P, p_new)
         return D, D_new, P, P_new, k + 1

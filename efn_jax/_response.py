@@ -23,12 +23,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._inlets import Inlet, Samples
+from ._inlets import Inlet, Release, Samples, Sine, SmoothedStep, Step
 from ._model import Model
 from ._system import DiagonalSystem, assemble_outputs
 from ._validate import check_range, check_time_grid
 
-__all__ = ["METHODS", "Response", "inlet_values", "prepare_points", "response"]
+__all__ = ["METHODS", "Response", "inlet_values", "prepare_points", "pressure", "response"]
 
 METHODS = ("closed", "lti", "ode", "pde", "fd")
 
@@ -190,3 +190,52 @@ def _lti(model, inlet, grid, keep, T, X):
     u = inlet_values(inlet, T)
     outputs = assemble_outputs(system, model.output_operators(X), a, b, u)
     return Response(T, X, *outputs, method="lti")
+
+
+def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
+    """Pressure ``P(X, T) = p/E`` along the beam, from the exact field where one is known.
+
+    For ``Step``, ``Release``, ``SmoothedStep`` and ``Sine`` (zero phase) the field is the
+    method-of-images / modal series of :mod:`efn_jax._pressure`, switched by time so that it is
+    accurate to ~1e-8 absolute for ``T/τ`` from 1e-8 to 1e3; other inlets use the M-mode
+    series propagated exactly (``method="lti"``).
+
+    Args:
+        model: the :class:`Model` (τ and the channel coordinate ``X_f(X)``).
+        inlet: the inlet.
+        T: times ``(n_T,)``, ``≥ 0``, non-decreasing.
+        X: beam points, scalar or ``(P,)``.
+
+    Returns:
+        Array ``(n_T, P)``.
+
+    Example:
+        >>> import jax.numpy as jnp, efn_jax
+        >>> model = efn_jax.Model(tau=1.0, zeta=0.1)
+        >>> efn_jax.pressure(model, efn_jax.Step(1.0), jnp.array([0.0, 1e3]), X=0.5).shape
+        (2, 1)
+    """
+    _check_model_inlet(model, inlet)
+    T = jnp.asarray(check_time_grid("T", T), dtype=jnp.result_type(float))
+    X = prepare_points(X)
+    exact = isinstance(inlet, Step | Release | SmoothedStep) or (
+        isinstance(inlet, Sine) and float(inlet.phase) == 0.0
+    )
+    if not exact:
+        return response(model, inlet, T, X, method="lti").pressure
+    return _exact_pressure(model, inlet, T, X)
+
+
+@eqx.filter_jit
+def _exact_pressure(model, inlet, T, X):
+    from . import _pressure as fields
+
+    X_f = model.channel_coordinate(X)[None, :]
+    Tc = T[:, None]
+    if isinstance(inlet, Step):
+        return inlet.amplitude * fields._step_pressure(X_f, Tc, model.tau)
+    if isinstance(inlet, Release):
+        return inlet.amplitude * fields._release_pressure(X_f, Tc, model.tau)
+    if isinstance(inlet, SmoothedStep):
+        return inlet.amplitude * fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
+    return inlet.amplitude * fields._sine_pressure(X_f, Tc, model.tau, inlet.frequency)

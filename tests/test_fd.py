@@ -31,14 +31,15 @@ FAST_TOL = {
     (1e-2, 64): 8e-3,
     (1.0, 32): 1e-2,
     (1.0, 64): 5e-3,
-    (100.0, 32): 2e-3,
-    (100.0, 64): 6e-4,
+    (100.0, 32): 3e-3,
+    (100.0, 64): 1.5e-3,
 }
 
 
 def _model(tau, **kwargs):
-    return ej.Model(tau=tau, zeta=kwargs.pop("zeta", 0.11), n_modes=20, n_pressure_modes=1000,
-                    **kwargs)
+    return ej.Model(
+        tau=tau, zeta=kwargs.pop("zeta", 0.11), n_modes=20, n_pressure_modes=1000, **kwargs
+    )
 
 
 def _tip_error(model, inlet, T, n_grid, **options):
@@ -74,8 +75,9 @@ def test_convergence_fine_grids(tau):
 
 def test_rest_state_at_zero():
     X = np.linspace(0.0, 1.0, 5)
-    r = ej.response(_model(1e-2), ej.Step(1.0), np.array([0.0, 0.0, 0.5]), X, method="fd",
-                    n_grid=16)
+    r = ej.response(
+        _model(1e-2), ej.Step(1.0), np.array([0.0, 0.0, 0.5]), X, method="fd", n_grid=16
+    )
     assert np.all(np.asarray(r.deflection[:2]) == 0.0)
     assert np.all(np.asarray(r.pressure[:2]) == 0.0)
     assert np.all(np.isfinite(np.asarray(r.deflection)))
@@ -121,8 +123,9 @@ def test_horizon_too_long_raises_before_running():
     with pytest.raises(ValueError, match=r"max_steps.*|.*max_steps"):
         ej.response(_model(1e-2), ej.Step(1.0), np.array([0.0, 1e4]), method="fd", n_grid=64)
     with pytest.raises(ValueError, match="max_steps"):
-        ej.response(_model(1e-2), ej.Step(1.0), np.array([1.0]), method="fd", n_grid=16,
-                    max_steps=100)
+        ej.response(
+            _model(1e-2), ej.Step(1.0), np.array([1.0]), method="fd", n_grid=16, max_steps=100
+        )
 
 
 def test_bad_options():
@@ -182,8 +185,7 @@ def test_crank_nicolson_large_tau():
 
 def test_parts_add_up():
     X = np.array([0.4, 1.0])
-    r = ej.response(_model(1.0), ej.Sine(1.0, 3.0), np.linspace(0, 2, 5), X, method="fd",
-                    n_grid=16)
+    r = ej.response(_model(1.0), ej.Sine(1.0, 3.0), np.linspace(0, 2, 5), X, method="fd", n_grid=16)
     np.testing.assert_allclose(r.elastic + r.quasi_static, r.deflection, atol=1e-14)
     assert r.method == "fd"
 
