@@ -273,7 +273,7 @@ def _run(model, inlet, counts, frac, dt, config):
         return (m[2:] - 2.0 * m[1:-1] + m[:-2]) / h**2
 
     def step(_, state):
-        D_old, D, P_old, P, k = state
+        D_old, D, _, P, k = state
         a = accel(D, on_beam(P))
         D_new = D.at[1:].set((2.0 * D[1:] - (1.0 - zdt) * D_old[1:] - dt**2 * a) / (1.0 + zdt))
         p_new = inlet_values(inlet, (k + 1) * dt).astype(dtype)

@@ -316,4 +316,3 @@ def check_layout(layout) -> None:
 
 
 __all__ += ["check_layout", "double_integral_from_nodes"]
-

@@ -84,7 +84,9 @@ class PanelRule(eqx.Module):
         totals = self.integrate_panels(values)  # (K, ...)
         offsets = jnp.concatenate([jnp.zeros((1,) + trailing, totals.dtype), jnp.cumsum(totals, 0)])
         k, t, h = self._local(X)
-        coefficients = jnp.einsum("ji,ki...->kj...", jnp.asarray(to_coefficients, values.dtype), values)
+        coefficients = jnp.einsum(
+            "ji,ki...->kj...", jnp.asarray(to_coefficients, values.dtype), values
+        )
         basis = _antiderivative_basis(t, self.order)  # X.shape + (Q,)
         basis = basis.reshape(basis.shape + (1,) * len(trailing))
         local = jnp.sum(basis * coefficients[k], axis=X.ndim)

@@ -108,7 +108,12 @@ class DiagonalSystem(eqx.Module):
         damped = jnp.sqrt(omega**2 - zeta**2)
         pole = -zeta + 1j * damped
         # λ(λ − 2ζ) + ω² > 0 always (ζ < 1 < ω); written so that λ² never overflows float32.
-        v = -(omega**2)[:, None] * K * coupling.j / ((lam * (lam - 2.0 * zeta))[None, :] + (omega**2)[:, None])
+        v = (
+            -(omega**2)[:, None]
+            * K
+            * coupling.j
+            / ((lam * (lam - 2.0 * zeta))[None, :] + (omega**2)[:, None])
+        )
         r_in = -v @ (lam * coupling.c)
         s_in = -(omega**2) * K * coupling.h + v @ (lam * lam * coupling.c)
         input_xi = (s_in - jnp.conj(pole) * r_in) / (2j * damped)
@@ -156,9 +161,9 @@ class DiagonalSystem(eqx.Module):
         )
         mu_xi = self.pole[None, :, None]
         E_xi = exp_divided_difference(rates[None, None, :], mu_xi, Tc)  # (n_T, N, K)
-        xi = jnp.exp(self.pole[None, :] * T[:, None]) * xi0[None, :] + self.input_xi[None, :] * jnp.einsum(
-            "tnk,k->tn", E_xi, coefficients
-        )
+        xi = jnp.exp(self.pole[None, :] * T[:, None]) * xi0[None, :] + self.input_xi[
+            None, :
+        ] * jnp.einsum("tnk,k->tn", E_xi, coefficients)
         return self.physical(y, xi)
 
     def hold(self, grid, u):
@@ -174,9 +179,7 @@ class DiagonalSystem(eqx.Module):
             zy = -self.lam * dt
             y = jnp.exp(zy) * y + (self.lam * self.c) * dt * (u0 * phi1(zy) + (u1 - u0) * phi2(zy))
             zx = self.pole * dt
-            xi = jnp.exp(zx) * xi + self.input_xi * dt * (
-                u0 * phi1(zx) + (u1 - u0) * phi2(zx)
-            )
+            xi = jnp.exp(zx) * xi + self.input_xi * dt * (u0 * phi1(zx) + (u1 - u0) * phi2(zx))
             return (y, xi), (y, xi)
 
         intervals = (grid[1:] - grid[:-1], u[:-1], u[1:])

@@ -141,45 +141,42 @@ def test_bad_options():
 
 
 def test_segments_layout():
-    """Discontinuous Φ: F_XX has delta functions; δ²(Φ̄P) of hat-averaged node values."""
+    """Discontinuous Φ: F_XX has delta functions; δ²(Φ̄P) of hat-averaged node values.
+
+    Dynamic error against closed (order ≈ 2 measured from 16 to 32) and the steady state
+    (exact at the nodes: the hat-averaged Φ makes the discrete double sum exact for a
+    piecewise-constant Φ; between nodes cubic interpolation of a C¹ piecewise quadratic).
+    """
     layout = ej.Segments([1.0, -0.5, 2.0])  # edges at 1/3, 2/3: not grid nodes
-    model = ej.Model(tau=1.0, zeta=0.11, layout=layout, n_modes=20, n_pressure_modes=1000)
-    X = np.array([0.5, 1.0])
-    T = np.linspace(0.0, 10.0, 11)
+    model = ej.Model(tau=1.0, zeta=0.5, layout=layout, n_modes=20, n_pressure_modes=1000)
+    X = np.array([0.2, 0.5, 1.0])
+    T = np.concatenate([np.linspace(0.0, 10.0, 11), [40.0]])
     ref = ej.response(model, ej.Step(1.0), T, X, method="closed")
     errors = []
     for n in (16, 32):
         fd = ej.response(model, ej.Step(1.0), T, X, method="fd", n_grid=n)
         errors.append(float(np.max(np.abs(np.asarray(fd.deflection - ref.deflection)))))
     print("Segments errors (16, 32):", errors, "order", np.log2(errors[0] / errors[1]))
+    static = np.asarray(model.static_deflection(X))
     assert errors[1] < errors[0]
-    assert errors[1] < 0.1 * float(np.max(np.abs(np.asarray(model.static_deflection(X)))))
-
-
-def test_segments_steady_state():
-    layout = ej.Segments([1.0, -0.5, 2.0])
-    model = ej.Model(tau=1e-2, zeta=0.5, layout=layout, n_modes=10, n_pressure_modes=50)
-    X = np.array([0.2, 0.5, 0.9, 1.0])
-    r = ej.response(model, ej.Step(1.0), np.array([40.0]), X, method="fd", n_grid=16)
-    # hat-averaged Φ makes the discrete double sum exact at the nodes for piecewise-constant Φ;
-    # between nodes the cubic interpolation of a C¹ piecewise quadratic leaves O(ΔX²).
-    np.testing.assert_allclose(r.deflection[0], model.static_deflection(X), atol=2e-3)
-    np.testing.assert_allclose(r.deflection[0, -1], model.static_deflection(1.0), rtol=1e-6)
+    assert errors[1] < 0.05 * float(np.max(np.abs(static)))
+    np.testing.assert_allclose(fd.deflection[-1], static, atol=2e-3)
+    np.testing.assert_allclose(fd.deflection[-1, -1], static[-1], rtol=1e-6)
 
 
 def test_tiny_tau_pressure_quasi_uniform():
     """τ = 1e-8: backward Euler damps every pressure mode within a step (L-stable)."""
     model = _model(1e-8)
-    T = np.linspace(0.0, 5.0, 6)
-    err, fd, ref = _tip_error(model, ej.Step(1.0), T, 32)
+    err, fd, _ = _tip_error(model, ej.Step(1.0), T_CONV, 32)
     assert float(np.max(np.abs(np.asarray(fd.pressure[1:]) - 1.0))) < 1e-10
     assert err < 2e-2
 
 
+@pytest.mark.slow
 def test_crank_nicolson_large_tau():
     model = _model(100.0)
     T = np.linspace(0.0, 20.0, 5)
-    err_cn, fd, ref = _tip_error(model, ej.Step(1.0), T, 32, pressure_scheme="crank-nicolson")
+    err_cn, _, _ = _tip_error(model, ej.Step(1.0), T, 32, pressure_scheme="crank-nicolson")
     assert err_cn < 2e-3
 
 
@@ -200,11 +197,12 @@ def test_float32_finite(float32):
         assert abs(float(r.tip[-1])) < 2.0
 
 
+@pytest.mark.slow
 def test_forward_mode_derivative():
     def tip(tau):
         model = ej.Model(tau=tau, zeta=0.11, n_modes=5, n_pressure_modes=20)
         return ej.response(model, ej.Step(1.0), jnp.array([0.5]), method="fd", n_grid=8).tip[0]
 
-    value, slope = jax.jvp(tip, (jnp.asarray(1.0),), (jnp.asarray(1.0),))
+    _, slope = jax.jvp(tip, (jnp.asarray(1.0),), (jnp.asarray(1.0),))
     fd_slope = (tip(1.0 + 1e-4) - tip(1.0 - 1e-4)) / 2e-4
     np.testing.assert_allclose(slope, fd_slope, rtol=1e-4)

@@ -76,11 +76,21 @@ def test_mode_isolating_against_adaptive_quadrature():
 
     grid = np.linspace(0, 1, 401)
     values = np.array([f(x) for x in grid])
-    roots = [brentq(f, a, b, xtol=1e-15) for a, b, fa, fb in
-             zip(grid[:-1], grid[1:], values[:-1], values[1:]) if fa * fb < 0]
+    roots = [
+        brentq(f, a, b, xtol=1e-15)
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:])
+        if fa * fb < 0
+    ]
     for x in [0.3, 0.77, 1.0]:
-        ref = quad(lambda y: abs(f(y)), 0, x, points=[r for r in roots if r < x], epsabs=1e-15,
-                   epsrel=1e-14, limit=200)[0]
+        ref = quad(
+            lambda y: abs(f(y)),
+            0,
+            x,
+            points=[r for r in roots if r < x],
+            epsabs=1e-15,
+            epsrel=1e-14,
+            limit=200,
+        )[0]
         assert abs(float(layout.arc_length(x)) - ref) < 1e-12
     # max |Φ| = 2 with the default scale 1/α_k² (|Ψ_k''(0)| = 2 α_k²).
     np.testing.assert_allclose(abs(float(layout(0.0))), 2.0, rtol=1e-12)
@@ -96,7 +106,7 @@ def test_sampled_piecewise_linear_with_sign_change():
 
 def test_double_integral_with_a_weight_matches_quadrature():
     layout = ej.Chebyshev(jnp.array([0.5, -1.0, 0.25]))
-    f = lambda x: jnp.sin(7.0 * x)  # noqa: E731
+    f = lambda x: jnp.sin(7.0 * x)
     for x in [0.4, 1.0]:
         ref = quad(lambda y: (x - y) * float(layout(y)) * np.sin(7 * y), 0, x, epsabs=1e-15)[0]
         assert abs(float(layout.double_integral(x, f)) - ref) < 1e-13

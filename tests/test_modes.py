@@ -11,7 +11,7 @@ import pytest
 import efn_jax as ej
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _mp_alpha(n: int):
     # Same root bracketing as the library but in 400-digit arithmetic: sin δ = ±sech(α₀ + δ).
     with mp.workdps(400):
@@ -39,8 +39,9 @@ def _mp_shape(n: int, x: float, k: int) -> float:
 def test_first_eigenvalues_match_textbook():
     alpha = np.asarray(ej.cantilever_eigenvalues(4))
     # Textbook values are quoted to 10-11 significant digits.
-    np.testing.assert_allclose(alpha, [1.8751040687, 4.6940911330, 7.8547574382, 10.995540735],
-                               rtol=0, atol=6e-10)
+    np.testing.assert_allclose(
+        alpha, [1.8751040687, 4.6940911330, 7.8547574382, 10.995540735], rtol=0, atol=6e-10
+    )
 
 
 def test_eigenvalues_to_a_few_ulp_up_to_2000():
@@ -127,8 +128,9 @@ def test_fourth_derivative_is_alpha4_times_shape():
 
 def test_derivative_matches_autodiff():
     dpsi = jax.vmap(jax.jacfwd(lambda x: ej.mode_shape(x, 30)))(jnp.linspace(0, 1, 9))
-    np.testing.assert_allclose(dpsi, ej.mode_shape(jnp.linspace(0, 1, 9), 30, derivative=1),
-                               rtol=0, atol=1e-11)
+    np.testing.assert_allclose(
+        dpsi, ej.mode_shape(jnp.linspace(0, 1, 9), 30, derivative=1), rtol=0, atol=1e-11
+    )
 
 
 def test_float32_mode_shapes(float32):

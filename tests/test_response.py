@@ -37,22 +37,31 @@ def _paper_step_response(tau, zeta, N, M, X, T):
     weights = (np.diff(edges)[:, None] * w / 2).ravel()
     psi = np.asarray(ej.mode_shape(nodes, N))
     G = 0.5 * (weights * nodes**2) @ psi
-    J = (2 / beta**2) * ((weights[:, None] * psi).T @ (np.sin(np.outer(nodes, beta)) / beta
-                                                       - nodes[:, None]))
+    J = (2 / beta**2) * (
+        (weights[:, None] * psi).T @ (np.sin(np.outer(nodes, beta)) / beta - nodes[:, None])
+    )
     wd = np.sqrt(alpha**4 - zeta**2)
     Tt = T[:, None, None]
     damp = np.exp(-zeta * Tt)
     cos, sin = np.cos(wd[None, :, None] * Tt), np.sin(wd[None, :, None] * Tt)
     a4 = alpha[None, :, None] ** 4
     tm = tau_m[None, None, :]
-    series = J[None] / (tm**2 * a4 - 2 * tm * zeta + 1) * (
-        tm * a4 * damp * (tm * cos + (tm * zeta - 1) / wd[None, :, None] * sin)
-        + (1 - 2 * tm * zeta) * np.exp(-Tt / tm)
+    series = (
+        J[None]
+        / (tm**2 * a4 - 2 * tm * zeta + 1)
+        * (
+            tm * a4 * damp * (tm * cos + (tm * zeta - 1) / wd[None, :, None] * sin)
+            + (1 - 2 * tm * zeta) * np.exp(-Tt / tm)
+        )
     )
     A = G[None] * (damp[..., 0] * (cos[..., 0] + zeta / wd * sin[..., 0])) + series.sum(-1)
     A[T == 0] = 0.0  # rest at T = 0 (the printed formula is the T → 0⁺ limit)
-    Dp = -(X**2 / 2 + np.sum(2 / beta**2 * (np.sin(beta * X) / beta - X)
-                             * np.exp(-T[:, None] / tau_m[None, :]), 1))
+    Dp = -(
+        X**2 / 2
+        + np.sum(
+            2 / beta**2 * (np.sin(beta * X) / beta - X) * np.exp(-T[:, None] / tau_m[None, :]), 1
+        )
+    )
     Dp[T == 0] = 0.0
     return A @ np.array([_psi_numpy(n, X) for n in range(1, N + 1)]) + Dp
 
@@ -79,14 +88,26 @@ def test_coupling_matches_paper_projections():
     """g_n = G_n (24a) and −(2/β_m) j_nm = J_nm (24b) for the uniform layout."""
     N, M = 6, 40
     coupling = ej.Model(tau=1.0, zeta=0.1, n_modes=N, n_pressure_modes=M).coupling()
-    G = [0.5 * quad(lambda x: _psi_numpy(n, x) * x**2, 0, 1, epsabs=1e-14)[0] for n in range(1, N + 1)]
+    G = [
+        0.5 * quad(lambda x: _psi_numpy(n, x) * x**2, 0, 1, epsabs=1e-14)[0]
+        for n in range(1, N + 1)
+    ]
     np.testing.assert_allclose(coupling.g, G, atol=1e-12)
     beta = (2 * np.arange(1, M + 1) - 1) * np.pi / 2
     for n in [1, 3, 6]:
         for m in [1, 7, 40]:
             b = beta[m - 1]
-            J = 2 / b**2 * quad(lambda x: _psi_numpy(n, x) * (np.sin(b * x) / b - x), 0, 1,
-                                epsabs=1e-14, limit=200)[0]
+            J = (
+                2
+                / b**2
+                * quad(
+                    lambda x: _psi_numpy(n, x) * (np.sin(b * x) / b - x),
+                    0,
+                    1,
+                    epsabs=1e-14,
+                    limit=200,
+                )[0]
+            )
             assert abs(-2 / b * float(coupling.j[n - 1, m - 1]) - J) < 1e-12
 
 
@@ -131,11 +152,11 @@ def _numpy_system(model):
     lam, cc, h, j = (np.asarray(v) for v in (c.lam, c.c, c.h, c.j))
     N, M = om2.size, lam.size
     A = np.zeros((2 * N + M, 2 * N + M))
-    A[:N, N:2 * N] = np.eye(N)
-    A[N:2 * N, :N] = -np.diag(om2)
-    A[N:2 * N, N:2 * N] = -2 * zeta * np.eye(N)
-    A[N:2 * N, 2 * N:] = -om2[:, None] * K * j
-    A[2 * N:, 2 * N:] = -np.diag(lam)
+    A[:N, N : 2 * N] = np.eye(N)
+    A[N : 2 * N, :N] = -np.diag(om2)
+    A[N : 2 * N, N : 2 * N] = -2 * zeta * np.eye(N)
+    A[N : 2 * N, 2 * N :] = -om2[:, None] * K * j
+    A[2 * N :, 2 * N :] = -np.diag(lam)
     B = np.concatenate([np.zeros(N), -om2 * K * h, lam * cc])
 
     return A, B, N, M
@@ -168,7 +189,7 @@ def _expm_reference(model, segments, T):
         for i in np.flatnonzero((T >= t0) & (T <= t1)):
             out[i] = (expm(Aa * (T[i] - t0)) @ x0)[:n]
         x = (expm(Aa * (t1 - t0)) @ x0)[:n]
-    return out[:, :N], out[:, 2 * N:]
+    return out[:, :N], out[:, 2 * N :]
 
 
 def test_closed_against_scipy_expm_for_a_chebyshev_layout():
@@ -194,15 +215,18 @@ def test_lti_is_exact_for_piecewise_linear_samples():
     times = np.array([0.0, 0.5, 1.2, 2.0, 4.0, 6.0])
     values = np.array([0.0, 1.0, 0.4, 0.9, 0.9, 0.9])
     T = np.linspace(0, 6, 25)
-    segments = [(a, b, ua, (ub - ua) / (b - a), None)
-                for a, b, ua, ub in zip(times[:-1], times[1:], values[:-1], values[1:])]
+    segments = [
+        (a, b, ua, (ub - ua) / (b - a), None)
+        for a, b, ua, ub in zip(times[:-1], times[1:], values[:-1], values[1:])
+    ]
     a_ref, b_ref = _expm_reference(model, segments, T)
     from efn_jax._system import DiagonalSystem, assemble_outputs
 
     system = DiagonalSystem.from_model(model)
     u = jnp.asarray(np.interp(T, times, values))
-    D_ref = assemble_outputs(system, model.output_operators(jnp.array([1.0])), jnp.asarray(a_ref),
-                             jnp.asarray(b_ref), u)[0]
+    D_ref = assemble_outputs(
+        system, model.output_operators(jnp.array([1.0])), jnp.asarray(a_ref), jnp.asarray(b_ref), u
+    )[0]
     ours = ej.response(model, ej.Samples(times, values), T, method="lti")
     err = float(jnp.max(jnp.abs(ours.deflection - D_ref)))
     print(f"lti vs scipy expm for a sampled inlet: {err:.1e}")
@@ -295,7 +319,7 @@ def test_gradients_of_tip_deflection_match_finite_differences():
         return ej.response(m, ej.SmoothedStep(1.0, 0.2), T).tip
 
     for name, x0 in [("tau", 0.2), ("zeta", 0.11), ("gain", 1.0), ("c0", 0.2)]:
-        f = lambda x, name=name: tip(**{name: x})  # noqa: E731
+        f = lambda x, name=name: tip(**{name: x})
         jac = np.asarray(jax.jacrev(f)(x0))
         h = 1e-5 * max(abs(x0), 1.0)
         fd = (np.asarray(f(x0 + h)) - np.asarray(f(x0 - h))) / (2 * h)
@@ -312,7 +336,7 @@ def test_gradients_of_frf_match_finite_differences():
         return jnp.concatenate([jnp.real(H), jnp.imag(H)])
 
     for name, x0 in [("tau", 0.2), ("zeta", 0.11), ("c1", 1.0)]:
-        f = lambda x, name=name: frf(**{name: x})  # noqa: E731
+        f = lambda x, name=name: frf(**{name: x})
         jac = np.asarray(jax.jacrev(f)(x0))
         h = 1e-5
         fd = (np.asarray(f(x0 + h)) - np.asarray(f(x0 - h))) / (2 * h)
@@ -332,8 +356,11 @@ def test_second_call_does_not_recompile(caplog):
             ej.response(m2, ej.Step(2.0), T * 3).tip.block_until_ready()
     finally:
         jax.config.update("jax_log_compiles", False)
-    compiled = [r.getMessage() for r in caplog.records if "_frf" in r.getMessage()
-                or "_closed" in r.getMessage()]
+    compiled = [
+        r.getMessage()
+        for r in caplog.records
+        if "_frf" in r.getMessage() or "_closed" in r.getMessage()
+    ]
     assert compiled == []
 
 
@@ -353,8 +380,9 @@ def test_extreme_tau_is_finite_and_correct(tau):
         # D_p(1) = −∫(1 − X)P dX = −(2√(t/π) − t) + O(e^{−1/t}). The truncated pressure series
         # is accurate once T ≫ τ/β_M² = 2.5 (for M = 200).
         t = 20.0 / tau
-        np.testing.assert_allclose(closed.quasi_static[-1, 0], -(2 * np.sqrt(t / np.pi) - t),
-                                   rtol=1e-5)
+        np.testing.assert_allclose(
+            closed.quasi_static[-1, 0], -(2 * np.sqrt(t / np.pi) - t), rtol=1e-5
+        )
 
 
 def test_zero_damping_and_long_horizon():
@@ -376,8 +404,9 @@ def test_float32_response(float32):
     H = ej.frf(model, jnp.linspace(0, 50, 64, dtype=jnp.float32)).tip
     assert bool(jnp.all(jnp.isfinite(H)))
     with jax.enable_x64(True):
-        ref = ej.response(ej.Model(tau=1e-2, zeta=0.11, n_modes=10), ej.Step(1.0),
-                          jnp.linspace(0, 20, 101)).tip
+        ref = ej.response(
+            ej.Model(tau=1e-2, zeta=0.11, n_modes=10), ej.Step(1.0), jnp.linspace(0, 20, 101)
+        ).tip
     assert float(jnp.max(jnp.abs(r.tip - ref))) < 1e-4
 
 
@@ -421,8 +450,9 @@ def test_model_from_table_one_actuator():
     assert float(paper.tau) == pytest.approx(1e-2)
     assert float(table.tau) == pytest.approx(1.3457, rel=1e-3)
     # C_Φ = Φ̄ + L/l = 1: the channel coordinate is X itself, and the static tip is K Φ̄ P̄ / 2.
-    np.testing.assert_allclose(paper.channel_coordinate(jnp.array([0.3, 1.0])), [0.3, 1.0],
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        paper.channel_coordinate(jnp.array([0.3, 1.0])), [0.3, 1.0], atol=1e-14
+    )
     P = act.nondimensional_pressure(1e5)
     tip_m = -float(paper.static_deflection(1.0, P)) * act.h
     assert tip_m == pytest.approx(float(act.static_tip_deflection(1e5)), rel=1e-12)
