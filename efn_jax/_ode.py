@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import diffrax
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -62,7 +61,11 @@ from ._validate import check_range
 __all__ = ["ode_response", "pde_response"]
 
 _EXPLICIT = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
-_IMPLICIT = {"kvaerno3": diffrax.Kvaerno3, "kvaerno4": diffrax.Kvaerno4, "kvaerno5": diffrax.Kvaerno5}
+_IMPLICIT = {
+    "kvaerno3": diffrax.Kvaerno3,
+    "kvaerno4": diffrax.Kvaerno4,
+    "kvaerno5": diffrax.Kvaerno5,
+}
 SOLVERS = tuple(_EXPLICIT) + tuple(_IMPLICIT)
 
 # Rough steps per unit time an explicit Runge–Kutta solver needs for a rate/frequency w:
@@ -188,7 +191,9 @@ def ode_response(
                 f"than max_steps={max_steps}; increase the `max_steps` option, shorten T, "
                 "use fewer beam modes or method='closed'/'lti'"
             )
-    out = _call(_ode, "ode", model, inlet, T, X, solver, jnp.asarray(rtol), jnp.asarray(atol), max_steps)
+    out = _call(
+        _ode, "ode", model, inlet, T, X, solver, jnp.asarray(rtol), jnp.asarray(atol), max_steps
+    )
     response, steps = out
     if return_stats:
         return response, {"num_steps": steps}
@@ -218,7 +223,9 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
             a, w, b = y[:N], y[N : 2 * N], y[2 * N :]
             u = inlet(t)
             q = K * (h * u + j @ b)
-            return jnp.concatenate([w, -2.0 * zeta * w - omega2 * (a + q), pressure_field(t, b, args)])
+            return jnp.concatenate(
+                [w, -2.0 * zeta * w - omega2 * (a + q), pressure_field(t, b, args)]
+            )
 
         y0 = jnp.concatenate([a0, jnp.zeros_like(a0), b0])
         ys, result, steps = _solve(
@@ -242,7 +249,9 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
         b, result_p, steps_p = _solve(
             pressure_field, diffrax.Kvaerno5(), b0, T, rtol, atol, jumps, max_steps, implicit=True
         )
-        result = diffrax.RESULTS.where(result_beam == diffrax.RESULTS.successful, result_p, result_beam)
+        result = diffrax.RESULTS.where(
+            result_beam == diffrax.RESULTS.successful, result_p, result_beam
+        )
         steps = (steps_beam, steps_p)
         a = rs[:, :N] + b @ v.T
     u = inlet_values(inlet, T)
@@ -285,10 +294,24 @@ def pde_response(
     implicit diffrax solver (``"kvaerno3/4/5"``).
     """
     _check_options(solver, rtol, atol, max_steps, valid=tuple(_IMPLICIT))
-    if not isinstance(n_grid, (int, np.integer)) or isinstance(n_grid, bool) or not 2 <= n_grid <= 20_000:
+    if (
+        not isinstance(n_grid, (int, np.integer))
+        or isinstance(n_grid, bool)
+        or not 2 <= n_grid <= 20_000
+    ):
         raise ValueError(f"n_grid must be an integer in [2, 20000], got {n_grid!r}")
     return _call(
-        _pde, "pde", model, inlet, T, X, int(n_grid), solver, jnp.asarray(rtol), jnp.asarray(atol), max_steps
+        _pde,
+        "pde",
+        model,
+        inlet,
+        T,
+        X,
+        int(n_grid),
+        solver,
+        jnp.asarray(rtol),
+        jnp.asarray(atol),
+        max_steps,
     )
 
 
@@ -337,7 +360,9 @@ def _pde(model, inlet, T, X, n, solver, rtol, atol, max_steps):
     p0 = jnp.full((n,), level, dtype)
     a0 = -Qmat @ jnp.full((n + 1,), level, dtype)
     y0 = jnp.concatenate([a0, jnp.zeros_like(a0), p0])
-    ys, result, _ = _solve(field, _IMPLICIT[solver](), y0, T, rtol, atol, jumps, max_steps, implicit=True)
+    ys, result, _ = _solve(
+        field, _IMPLICIT[solver](), y0, T, rtol, atol, jumps, max_steps, implicit=True
+    )
     u = inlet_values(inlet, T)
     a = ys[:, :N]
     full = jnp.concatenate([u[:, None], ys[:, 2 * N :]], axis=1)  # (n_T, n+1)

@@ -5,13 +5,20 @@ truncation is far below the FD errors). Tolerances are ~2x the errors measured w
 were written (tip deflection, max over T in [0, 20], uniform layout, ζ = 0.11, K = 1; the steady
 tip is −0.5):
 
-| τ | n_grid 32 | 64 | 128 | 256 |
-| --- | --- | --- | --- | --- |
-| see ``FAST_TOL`` / the slow test's printout for the numbers |
+| τ | n_grid 32 | 64 | 128 | 256 | observed orders |
+| --- | --- | --- | --- | --- | --- |
+| 1e-4 | 1.12e-2 | 3.73e-3 | 1.82e-3 | 8.67e-4 | 1.58, 1.04, 1.07 |
+| 1e-2 | 1.19e-2 | 3.49e-3 | 1.28e-3 | 6.72e-4 | 1.77, 1.45, 0.93 |
+| 1 | 4.64e-3 | 2.63e-3 | 8.82e-4 | 3.95e-4 | 0.82, 1.58, 1.16 |
+| 100 | 1.53e-3 | 6.94e-4 | 2.04e-4 | 7.27e-5 | 1.14, 1.76, 1.49 |
 
-A near-step pressure (τ ≤ 1e-2) excites every beam mode; the O((α_n ΔX)²) frequency errors of
-the high modes accumulate in phase over T = 20, so the observed order there is below 2. A
-smooth rise (τ ≥ 1) gives order ≈ 2.
+A smoothed step (δ = 0.5) converges at order 2 (9.4e-3, 2.1e-3, 4.4e-4 at 16/32/64), and so do
+the discrete natural frequencies (3.5044, 3.5131, 3.5153 → α₁² = 3.5160).
+
+A step excites every beam mode with amplitude ~α_n⁻³; the grid's relative frequency error
+O((α_n ΔX)²) accumulates in phase over T, and summing the modes whose phase error has reached
+O(1) gives an error ~ΔX·√T: the observed order of a step response is between 1 and 2 however
+good the stencil. A smooth inlet is not affected and shows order 2.
 """
 
 import jax
@@ -140,6 +147,7 @@ def test_bad_options():
         ej.response(model, inlet, T, method="fd", n_gird=32)
 
 
+@pytest.mark.slow
 def test_segments_layout():
     """Discontinuous Φ: F_XX has delta functions; δ²(Φ̄P) of hat-averaged node values.
 
@@ -162,6 +170,16 @@ def test_segments_layout():
     assert errors[1] < 0.05 * float(np.max(np.abs(static)))
     np.testing.assert_allclose(fd.deflection[-1], static, atol=2e-3)
     np.testing.assert_allclose(fd.deflection[-1, -1], static[-1], rtol=1e-6)
+
+
+def test_segments_steady_state():
+    layout = ej.Segments([1.0, -0.5, 2.0])
+    model = ej.Model(tau=1e-2, zeta=0.5, layout=layout, n_modes=5, n_pressure_modes=20)
+    X = np.array([0.2, 0.5, 1.0])
+    r = ej.response(model, ej.Step(1.0), np.array([40.0]), X, method="fd", n_grid=16)
+    static = np.asarray(model.static_deflection(X))
+    np.testing.assert_allclose(r.deflection[0], static, atol=2e-3)
+    np.testing.assert_allclose(r.deflection[0, -1], static[-1], rtol=1e-6)
 
 
 def test_tiny_tau_pressure_quasi_uniform():

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax import _ode
 
 SCALE = 0.5  # |steady tip| for K = 1, uniform layout
 X3 = jnp.array([0.0, 0.5, 1.0])
@@ -65,7 +64,9 @@ def test_ode_steady_state():
     # Heavily damped (ζ = 0.9: transient ~ e^{-0.9·30} ≈ 2e-12) so that T = 30 is steady:
     # D → −K X²/2 (the analytic steady state, independent of any modal truncation).
     X = jnp.array([0.25, 0.5, 1.0])
-    r = ej.response(model(1e-2, zeta=0.9, gain=2.0), ej.Step(1.0), jnp.array([0.0, 30.0]), X, method="ode")
+    r = ej.response(
+        model(1e-2, zeta=0.9, gain=2.0), ej.Step(1.0), jnp.array([0.0, 30.0]), X, method="ode"
+    )
     np.testing.assert_allclose(r.deflection[0], 0.0, atol=1e-14)
     np.testing.assert_allclose(r.deflection[-1], -2.0 * X**2 / 2, rtol=1e-7, atol=1e-9)
 
@@ -120,7 +121,7 @@ def test_ode_release():
     m = model(1e-2)
     inlet = ej.Release(1.0)
     r = ej.response(m, inlet, T, X3, method="ode")
-    np.testing.assert_allclose(r.deflection[0], -X3**2 / 2, atol=1e-12)
+    np.testing.assert_allclose(r.deflection[0], -(X3**2) / 2, atol=1e-12)
     assert max_error(r, ej.response(m, inlet, T, X3, method="closed")) < 1e-6
 
 
@@ -154,7 +155,9 @@ def test_ode_no_recompilation():
     ej.response(model(1e-2, n_modes=3), _CountingStep(1.0), T, method="ode")
     first = len(_TRACES)
     assert first > 0
-    r = ej.response(model(0.5, zeta=0.2, gain=1.5, n_modes=3), _CountingStep(0.7), T + 0.5, method="ode")
+    r = ej.response(
+        model(0.5, zeta=0.2, gain=1.5, n_modes=3), _CountingStep(0.7), T + 0.5, method="ode"
+    )
     assert len(_TRACES) == first  # new values, same shapes: no retrace
     assert bool(jnp.all(jnp.isfinite(r.deflection)))
 
@@ -172,11 +175,19 @@ def test_ode_gradients_vs_finite_differences():
 
     def build(p):
         return ej.Model(
-            tau=p[0], zeta=p[1], gain=p[2], layout=ej.Chebyshev(p[3:]), n_modes=4, n_pressure_modes=60
+            tau=p[0],
+            zeta=p[1],
+            gain=p[2],
+            layout=ej.Chebyshev(p[3:]),
+            n_modes=4,
+            n_pressure_modes=60,
         )
 
     def tip(p, method, **options):
-        return jnp.sum(jnp.array([1.0, 1.0, -0.5, 2.0]) * ej.response(build(p), ej.Step(1.0), T, method=method, **options).tip)
+        return jnp.sum(
+            jnp.array([1.0, 1.0, -0.5, 2.0])
+            * ej.response(build(p), ej.Step(1.0), T, method=method, **options).tip
+        )
 
     p0 = jnp.array([0.3, 0.11, 1.2, 1.0, 0.2])
     grad = jax.grad(tip)(p0, "ode", solver="dopri8", rtol=1e-11, atol=1e-13)
@@ -215,7 +226,9 @@ def test_pde_converges_to_closed(tau):
     # same beam truncation N = 4 on both sides. Second-order FD + linear interpolation:
     # observed order ≈ 2 expected; the finest grid must reach 1e-4 of the steady tip.
     T = jnp.linspace(0.0, 4.0, 41)
-    ref = ej.response(model(tau, n_modes=4, n_pressure_modes=2000), ej.Step(1.0), T, X3, method="closed")
+    ref = ej.response(
+        model(tau, n_modes=4, n_pressure_modes=2000), ej.Step(1.0), T, X3, method="closed"
+    )
     m = model(tau, n_modes=4)
     errors = []
     for n in (20, 40, 80):

@@ -1,0 +1,392 @@
+"""The ``efn-jax`` command: run scenes, reproduce the paper's figures, inspect a scene.
+
+    efn-jax run [SCENE] [--set KEY=VALUE ...] [--out DIR] [--force]
+    efn-jax reproduce [--out DIR] [--force]
+    efn-jax info [SCENE] [--set KEY=VALUE ...] [--json]
+
+Exit codes: 0 success; 2 bad input (one line per problem on stderr, no traceback); 1 internal
+error (a short message; the traceback with ``--debug``). See ``docs/scenes.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import fnmatch
+import io
+import json
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+
+__all__ = ["main"]
+
+#: Files the command owns in an output folder (``--force`` deletes these, nothing else).
+OWNED_PATTERNS = ("*.csv", "*.png", "summary.json", "fig*.json")
+
+
+class InputError(Exception):
+    """Bad input that is not a scene problem (e.g. an occupied output folder): exit 2."""
+
+
+# --------------------------------------------------------------------------------------------
+# output folder and files
+
+
+def _prepare_out(out: Path, force: bool) -> Path:
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    if out.is_dir():
+        entries = [p for p in out.iterdir()]
+        if entries and not force:
+            raise InputError(
+                f"--out {out}: folder exists and is not empty; use --force to replace the "
+                "efn-jax files in it, or choose another --out"
+            )
+        for p in entries:
+            if p.is_file() and any(fnmatch.fnmatch(p.name, pat) for pat in OWNED_PATTERNS):
+                p.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _csv_text(header, columns) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in zip(*columns):
+        writer.writerow([f"{float(v):.12g}" for v in row])
+    return buffer.getvalue()
+
+
+def _write_csv(path, header, columns, written):
+    from ._scene import write_atomic
+
+    write_atomic(path, _csv_text(header, columns))
+    written.append(path.name)
+
+
+def _write_json(path, data, written):
+    from ._scene import write_atomic
+
+    write_atomic(path, json.dumps(_jsonable(data), indent=2, ensure_ascii=False) + "\n")
+    written.append(path.name)
+
+
+def _jsonable(value):
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if hasattr(value, "shape") and getattr(value, "shape", None) == ():
+        return float(value)
+    return value
+
+
+def _label(x: float) -> str:
+    return f"{float(x):g}"
+
+
+# --------------------------------------------------------------------------------------------
+# run
+
+
+def _cmd_run(args) -> int:
+    import numpy as np
+
+    from . import _plot
+    from ._scene import execute, load_scene
+
+    t_start = time.perf_counter()
+    plan = load_scene(args.scene, args.set)
+    out = _prepare_out(Path(args.out) if args.out else Path("efn_out") / plan.name, args.force)
+    t_built = time.perf_counter()
+    results = execute(plan)
+    written: list[str] = []
+    X = plan.X
+    tables = plan.tables
+    dpi = tables["output"]["dpi"]
+    plots = tables["output"]["plots"]
+    act = plan.actuator
+    cols_x = [_label(x) for x in X]
+
+    if "response" in results:
+        D = results["response"]
+        _write_csv(out / "response.csv", ["T"] + [f"D(X={c})" for c in cols_x],
+                   [plan.T] + [D[:, k] for k in range(len(X))], written)
+        if act is not None:
+            t_s = np.asarray(act.to_time(plan.T))
+            d_mm = np.asarray(act.to_deflection(D)) * 1e3
+            _write_csv(out / "response_si.csv", ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
+                       [t_s] + [d_mm[:, k] for k in range(len(X))], written)
+        if plots:
+            if act is not None:
+                fig = _plot.plot_time_response(
+                    t_s, {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
+                    xlabel="$t$ [s]", ylabel="$d$ [mm]", title=f"{plan.name}: deflection")
+            else:
+                fig = _plot.plot_time_response(
+                    plan.T, {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
+                    title=f"{plan.name}: deflection")
+            _plot.save(fig, out / "response.png", dpi)
+            written.append("response.png")
+    if "pressure" in results:
+        P = results["pressure"]
+        _write_csv(out / "pressure.csv", ["T"] + [f"P(X={c})" for c in cols_x],
+                   [plan.T] + [P[:, k] for k in range(len(X))], written)
+        if plots:
+            _plot.save(_plot.plot_pressure(plan.T, X, P), out / "pressure.png", dpi)
+            written.append("pressure.png")
+    if "frf" in results:
+        F = results["frf"]
+        header, columns = ["nu"], [plan.nu]
+        for k, c in enumerate(cols_x):
+            header += [f"|D|(X={c})", f"arg D(X={c})"]
+            columns += [np.abs(F[:, k]), np.angle(F[:, k])]
+        _write_csv(out / "frf.csv", header, columns, written)
+        if act is not None:
+            f_hz = plan.nu * float(act.omega) / (2 * np.pi)
+            mm_per_bar = float(act.h) * 1e3 * 1e5 / float(act.E)
+            header, columns = ["f_hz"], [f_hz]
+            for k, c in enumerate(cols_x):
+                header += [f"|d|/p_mm_per_bar(X={c})", f"arg d(X={c})"]
+                columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
+            _write_csv(out / "frf_si.csv", header, columns, written)
+        if plots:
+            fig = _plot.plot_frf(plan.nu, {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
+                                 title=f"{plan.name}: frequency response", phase=True)
+            _plot.save(fig, out / "frf.png", dpi)
+            written.append("frf.png")
+    if "snapshots" in results:
+        S = results["snapshots"]
+        Xs = results["snapshot_X"]
+        _write_csv(out / "snapshots.csv", ["X"] + [f"D(T={_label(t)})" for t in
+                                                   plan.snapshot_times],
+                   [Xs] + [S[k] for k in range(S.shape[0])], written)
+        if plots:
+            fig = _plot.plot_snapshots(Xs, plan.snapshot_times, S,
+                                       title=f"{plan.name}: snapshots D(X, T)")
+            _plot.save(fig, out / "snapshots.png", dpi)
+            written.append("snapshots.png")
+    if plots:
+        _plot.save(_plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout"),
+                   out / "layout.png", dpi)
+        written.append("layout.png")
+
+    from . import __version__
+
+    wall = dict(results["wall_s"])
+    wall["load"] = t_built - t_start
+    wall["total"] = time.perf_counter() - t_start
+    summary = {
+        "efn_jax_version": __version__,
+        "scene": plan.name,
+        "source": plan.source,
+        "inputs": plan.tables,
+        "derived": plan.derived(),
+        "model": {
+            "method": plan.method,
+            "n_modes": plan.n_modes,
+            "n_pressure_modes": plan.n_pressure_modes,
+            "frf_pressure": tables["solver"]["frf_pressure"],
+            "options": plan.options,
+            "choices": plan.choices,
+        },
+        "grids": {
+            "X": X,
+            "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
+            "nu": None if plan.nu is None else [float(plan.nu[0]), float(plan.nu[-1]),
+                                                len(plan.nu)],
+        },
+        "error_estimate": results["errors"],
+        "wall_s": wall,
+        "files": sorted(written + ["summary.json"]),
+    }
+    _write_json(out / "summary.json", summary, written)
+    print(f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
+          f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
+          f"{wall['total']:.1f} s]")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# info
+
+
+def _cmd_info(args) -> int:
+    from ._scene import load_scene
+
+    plan = load_scene(args.scene, args.set)
+    derived = plan.derived()
+    info = {
+        "scene": plan.name,
+        "source": plan.source,
+        "derived": derived,
+        "model": {
+            "method": plan.method,
+            "n_modes": plan.n_modes,
+            "n_pressure_modes": plan.n_pressure_modes,
+            "layout": type(plan.model.layout).__name__,
+            "inlet": type(plan.inlet).__name__,
+            "choices": plan.choices,
+        },
+    }
+    if args.json:
+        print(json.dumps(_jsonable(info), indent=2, ensure_ascii=False))
+        return 0
+    lines = [f"scene: {plan.name} ({plan.source})"]
+    if plan.actuator is not None:
+        lines += [
+            f"  Ω = {derived['omega_rad_per_s']:.6g} rad/s "
+            f"(f₁ = {derived['f1_hz']:.4g} Hz, f₂ = {derived['f2_hz']:.4g} Hz)",
+            f"  fluid μ = {derived['viscosity_pa_s']:.3g} Pa·s; τ = {derived['tau']:.4g} "
+            f"(tau_source = {derived['tau_source']}; Table I τ = {derived['tau_table']:.4g}"
+            + (f", paper τ = {derived['tau_paper']:.3g}" if derived["tau_paper"] else "")
+            + ")",
+            f"  K = {derived['gain']:.5g}, Φ̄ = {derived['phi_bar']:.4g}, ζ = {derived['zeta']:g}"
+            f", L/l = {derived['length_ratio']:.4g}",
+        ]
+    else:
+        lines += [f"  τ = {derived['tau']:.4g}, ζ = {derived['zeta']:g}, K = {derived['gain']:g},"
+                  f" L/l = {derived['length_ratio']:g}"]
+    lines += [
+        f"  regime: {derived['regime']} (τ·ν_max = {derived['tau_times_nu_max']:.3g}, "
+        f"τ·α₁² = {derived['tau_times_alpha1_sq']:.3g}; ν_max = {plan.nu_content:.4g})",
+        f"  model: method = {plan.method}, N = {plan.n_modes} beam modes, "
+        f"M = {plan.n_pressure_modes} pressure modes; layout {type(plan.model.layout).__name__},"
+        f" inlet {type(plan.inlet).__name__}",
+    ]
+    for key, why in plan.choices.items():
+        lines.append(f"    {key}: {why}")
+    print("\n".join(lines))
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# reproduce
+
+
+def _cmd_reproduce(args) -> int:
+    from . import _plot
+
+    out = _prepare_out(Path(args.out) if args.out else Path("efn_out") / "reproduce", args.force)
+    t0 = time.perf_counter()
+    written: list[str] = []
+    makers = [
+        ("fig2_step_response", _plot.paper_figure_2),
+        ("fig3_frf", _plot.paper_figure_3),
+        ("fig4a_snapshots", _plot.paper_figure_4a),
+        ("fig4b_frf", _plot.paper_figure_4b),
+        ("fig4_layout", _plot.paper_figure_4_layout),
+        ("fig6_stepped_sine", _plot.paper_figure_6),
+    ]
+    for name, maker in makers:
+        t = time.perf_counter()
+        fig, note = maker()
+        _plot.save(fig, out / f"{name}.png")
+        written.append(f"{name}.png")
+        note["wall_s"] = time.perf_counter() - t
+        _write_json(out / f"{name}.json", note, written)
+        print(f"  {name}.png  ({note['wall_s']:.1f} s)")
+    print(f"efn-jax reproduce: {len(makers)} figures → {out} [{time.perf_counter() - t0:.1f} s]")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# entry point
+
+
+def _parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true",
+                        help="show the traceback of an internal error")
+    parser = argparse.ArgumentParser(
+        prog="efn-jax",
+        description="Soft beam actuator with an embedded fluidic network (Gamus et al. 2018): "
+        "run scenes, reproduce the paper's figures.",
+        epilog="Scene reference: docs/scenes.md. Exit codes: 0 ok, 2 bad input, 1 internal "
+        "error.",
+        parents=[common],
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    def scene_args(p):
+        p.add_argument("scene", nargs="?", default=None,
+                       help="scene file (TOML); default: the embedded default scene (Table I "
+                       "actuator, water, 1 bar step, tip response and FRF)")
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a scene value with a dotted key, e.g. --set "
+                       "fluid.name=air --set output.t_end=10 (values are TOML literals, "
+                       "else strings); repeatable")
+
+    run = sub.add_parser("run", parents=[common], help="run a scene",
+                         description="Run a scene and write CSV, PNG and summary.json.")
+    scene_args(run)
+    run.add_argument("--out", metavar="DIR",
+                     help="output folder (default: efn_out/<scene name>)")
+    run.add_argument("--force", action="store_true",
+                     help="reuse a non-empty output folder, deleting the efn-jax files in it "
+                     f"({', '.join(OWNED_PATTERNS)})")
+    run.set_defaults(func=_cmd_run)
+
+    rep = sub.add_parser("reproduce", parents=[common], help="regenerate the paper's figures",
+                         description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
+                         "PNG with a JSON note of its parameters.")
+    rep.add_argument("--out", metavar="DIR", help="output folder (default: efn_out/reproduce)")
+    rep.add_argument("--force", action="store_true",
+                     help="reuse a non-empty output folder, deleting the efn-jax files in it")
+    rep.set_defaults(func=_cmd_reproduce)
+
+    info = sub.add_parser("info", parents=[common], help="derived groups and model choice",
+                          description="Print the derived groups (Ω, f₁, τ, regime) and the "
+                          "model a scene would use (method, N, M).")
+    scene_args(info)
+    info.add_argument("--json", action="store_true", help="print JSON instead of text")
+    info.set_defaults(func=_cmd_info)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of ``efn-jax``; returns the exit code."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    # float64 throughout: the CLI reports numbers, not a training loop.
+    import logging
+
+    logging.getLogger("jax._src.xla_bridge").setLevel(logging.ERROR)
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    from ._scene import SceneError
+
+    try:
+        return args.func(args)
+    except (SceneError, InputError) as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("efn-jax: interrupted", file=sys.stderr)
+        return 130
+    except Exception as err:  # noqa: BLE001 - the command reports, it does not crash
+        if args.debug:
+            traceback.print_exc()
+        message = str(err).splitlines()[0] if str(err) else ""
+        print(f"efn-jax: internal error: {type(err).__name__}: {message}"
+              + ("" if args.debug else " (rerun with --debug for the traceback)"),
+              file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+os.environ.setdefault("PYTHONHASHSEED", "0") if False else None  # noqa: B018
