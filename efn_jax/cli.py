@@ -15,7 +15,6 @@ import csv
 import fnmatch
 import io
 import json
-import os
 import sys
 import time
 import traceback
@@ -388,5 +387,3 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
-
-os.environ.setdefault("PYTHONHASHSEED", "0") if False else None  # noqa: B018

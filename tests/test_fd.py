@@ -224,3 +224,14 @@ def test_forward_mode_derivative():
     _, slope = jax.jvp(tip, (jnp.asarray(1.0),), (jnp.asarray(1.0),))
     fd_slope = (tip(1.0 + 1e-4) - tip(1.0 - 1e-4)) / 2e-4
     np.testing.assert_allclose(slope, fd_slope, rtol=1e-4)
+
+
+def test_second_order_for_a_smooth_inlet():
+    """With a smoothed step (no mode left unresolved by the grid) the scheme shows order 2."""
+    model = _model(1.0)
+    inlet = ej.SmoothedStep(1.0, 0.5)
+    T = np.linspace(0.0, 10.0, 11)
+    errors = [_tip_error(model, inlet, T, n)[0] for n in (16, 32, 64)]
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    print(f"fd, smoothed step: errors {errors}, observed orders {orders}")
+    assert np.all(orders > 1.8)
