@@ -1,5 +1,20 @@
 """efn_jax: a differentiable JAX model of a soft beam actuator with an embedded fluidic network."""
 
+from ._design import ChannelCounts as ChannelCounts
+from ._design import Eliminate as Eliminate
+from ._design import Isolate as Isolate
+from ._design import SmoothChebyshev as SmoothChebyshev
+from ._design import design as design
+from ._design import leakage as leakage
+from ._design import optimise as optimise
+from ._design import verify_leakage as verify_leakage
+from ._fit import DataError as DataError
+from ._fit import FitResult as FitResult
+from ._fit import FrequencyData as FrequencyData
+from ._fit import TimeSeries as TimeSeries
+from ._fit import fit as fit
+from ._fit import read_data as read_data
+from ._fit import write_data as write_data
 from ._frf import FrequencyResponse as FrequencyResponse
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
@@ -9,6 +24,7 @@ from ._inlets import Inlet as Inlet
 from ._inlets import Release as Release
 from ._inlets import Samples as Samples
 from ._inlets import Sine as Sine
+from ._inlets import SmoothedRelease as SmoothedRelease
 from ._inlets import SmoothedStep as SmoothedStep
 from ._inlets import Step as Step
 from ._layouts import Chebyshev as Chebyshev

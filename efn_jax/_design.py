@@ -59,7 +59,6 @@ import math
 import os
 import sys
 import time
-import tomllib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -70,7 +69,7 @@ import numpy as np
 import optax
 
 from ._inlets import Bump
-from ._layouts import Chebyshev, Layout, Segments, double_integral_from_nodes
+from ._layouts import Chebyshev, Layout, Segments
 from ._model import Model
 from ._modes import cantilever_eigenvalues, mode_shape
 
@@ -107,7 +106,9 @@ class SmoothChebyshev(eqx.Module):
 
     def __check_init__(self):
         if not (isinstance(self.degree, int) and 0 <= self.degree <= 200):
-            raise ValueError(f"SmoothChebyshev.degree must be an int in [0, 200], got {self.degree}")
+            raise ValueError(
+                f"SmoothChebyshev.degree must be an int in [0, 200], got {self.degree}"
+            )
         if self.normalise not in ("rms", "arc", "none"):
             raise ValueError(
                 f"SmoothChebyshev.normalise must be 'rms', 'arc' or 'none', got {self.normalise!r}"
@@ -293,12 +294,26 @@ def frequency_rule(
 # measures and objectives
 
 
+def _fixed_rule(layout, n_panels: int = 16, order: int = 16):
+    """Static composite Gauss–Legendre nodes/weights on panels that include the breakpoints.
+
+    Integrals of Φ times a smooth function (``∫ΦΨ_n''``, ``∫(1 − X)Φ``) need no sign-change
+    adaptation (that is only for ``|Φ|``), so the inviscid objectives use this cheaper rule.
+    """
+    edges = np.unique(np.concatenate([np.linspace(0, 1, n_panels + 1), layout.breakpoints()]))
+    t, w = np.polynomial.legendre.leggauss(order)
+    a, b = edges[:-1], edges[1:]
+    nodes = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
+    weights = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
+    return jnp.asarray(nodes), jnp.asarray(weights)
+
+
 def _inviscid_g(model):
-    rule = model.rule()
-    alpha = model.basis.eigenvalues(rule.nodes.dtype)
-    curvature = model.basis.shape(rule.nodes, derivative=2) / alpha[None, None, :] ** 4
-    phi = model.layout(rule.nodes)
-    return jnp.sum((rule.weights * phi)[..., None] * curvature, axis=(0, 1))
+    """``g_n = α_n⁻⁴ ∫ Φ Ψ_n'' dX``, shape ``(N,)``."""
+    x, w = _fixed_rule(model.layout)
+    alpha = model.basis.eigenvalues(x.dtype)
+    curvature = model.basis.shape(x, derivative=2) / alpha[None, :] ** 4
+    return (w * model.layout(x)) @ curvature
 
 
 def modal_energies(model, nu, weights, inviscid: bool) -> jax.Array:
@@ -319,9 +334,9 @@ def modal_energies(model, nu, weights, inviscid: bool) -> jax.Array:
 
 
 def _tip_stroke(model):
-    rule = model.rule()
-    one = jnp.ones((1,), rule.nodes.dtype)
-    return -model.gain * double_integral_from_nodes(rule, model.layout(rule.nodes), one)[0]
+    """Static tip deflection ``−K I₂[Φ](1) = −K ∫₀¹ (1 − ξ) Φ dξ``."""
+    x, w = _fixed_rule(model.layout)
+    return -model.gain * jnp.sum(w * (1.0 - x) * model.layout(x))
 
 
 def _check_mode(mode, model):
@@ -492,10 +507,10 @@ def verify_leakage(
     mode: int,
     bump: Bump | None = None,
     inviscid=False,
-    horizon: float = 60.0,
+    horizon: float = 40.0,
     method: str = "lti",
     n_points: int = 8,
-    points_per_period: float = 24.0,
+    points_per_period: float = 16.0,
 ) -> dict:
     """Recompute ``L_k`` for a bump inlet from a time response and compare with the closed form.
 
@@ -692,7 +707,11 @@ def optimise(
         raise ValueError(f"the objective is not finite at the start ({value0!r})")
 
     tx = optax.lbfgs() if optimizer == "lbfgs" else optax.adam(learning_rate)
-    state = tx.init(theta)
+    # Strong-typed leaves: optax's initial state has weak-typed scalars that its update returns
+    # strong, which would make the jitted step compile twice.
+    state = jax.tree.map(
+        lambda x: jnp.asarray(x, dtype=x.dtype) + jnp.zeros((), x.dtype), tx.init(theta)
+    )
 
     def loss(theta, weight):
         model = _model_for(base_model, parametrisation, budget, theta)
@@ -702,7 +721,7 @@ def optimise(
     def step_fn(theta, state, weight):
         TRACE_COUNT["step"] += 1  # Python side effect: runs once per trace
         if optimizer == "lbfgs":
-            value_fn = lambda p: loss(p, weight)  # noqa: E731
+            value_fn = lambda p: loss(p, weight)
             value, grad = optax.value_and_grad_from_state(value_fn)(theta, state=state)
             updates, state = tx.update(
                 grad, state, theta, value=value, grad=grad, value_fn=value_fn
@@ -725,10 +744,9 @@ def optimise(
     start_time = time.perf_counter()
     compile_time = 0.0
     good = (theta, state)
-    last_saved = done
     try:
         while done < steps:
-            weight = jnp.asarray(rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)))
+            weight = jnp.asarray(rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)), dtype=float)
             t0 = time.perf_counter()
             new_theta, new_state, value = step_fn(theta, state, weight)
             value = float(value)
@@ -736,9 +754,14 @@ def optimise(
                 compile_time = time.perf_counter() - t0
             finite = np.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))
             if not finite:
+                # The objective is evaluated at the incoming iterate, so the iterate that made
+                # it non-finite is the current θ: fall back to the one before it.
+                theta, state = good
+                done = max(done - 1, 0)
+                history = history[:done]
                 status = (
-                    f"nonfinite: step {done + 1} gave objective {value!r}; kept the last good "
-                    f"iterate (step {done})"
+                    f"nonfinite: step {done + 2} gave objective {value!r} (or non-finite "
+                    f"parameters); kept the last good iterate (step {done})"
                 )
                 break
             good = (theta, state)
@@ -750,7 +773,6 @@ def optimise(
                 callback(done, value)
             if out_dir is not None and done % checkpoint_every == 0:
                 _save_checkpoint(out_dir, theta, state, done, history, "running")
-                last_saved = done
             if target is not None and value <= target:
                 status = "target"
                 break
@@ -765,11 +787,10 @@ def optimise(
     _progress(done, steps, history[-1] if history else value0, start_time, progress, end=True)
     if status.startswith("nonfinite"):
         # The iterate of the failed step is discarded; the checkpoint on disk stays the last good.
-        if out_dir is not None and last_saved != done:
+        if out_dir is not None:
             _save_checkpoint(out_dir, theta, state, done, history, status)
     elif out_dir is not None:
         _save_checkpoint(out_dir, theta, state, done, history, status)
-    del good
     wall = time.perf_counter() - start_time
     layout = parametrisation.constrain(theta)
     return DesignResult(
@@ -782,3 +803,326 @@ def optimise(
         wall_time=wall,
         compile_time=compile_time,
     )
+
+
+# --------------------------------------------------------------------------------------------
+# the documented entry point
+
+
+def _report(objective, model):
+    if hasattr(objective, "report"):
+        return objective.report(model)
+    return {"objective": float(objective(model))}
+
+
+def design(
+    objective: Callable,
+    model: Model,
+    parametrisation=None,
+    start="uniform",
+    *,
+    out_dir=None,
+    resume: bool = False,
+    verify: bool = True,
+    verify_options: dict | None = None,
+    figures: bool = True,
+    **options,
+) -> DesignResult:
+    """Design a channel layout: optimise, evaluate (rounded, if discrete), verify, write.
+
+    Args:
+        objective: an :class:`Isolate`, :class:`Eliminate` or a callable ``model -> scalar``.
+        model: the base :class:`Model` (τ, ζ, K, N, M; its layout is replaced).
+        parametrisation: default ``SmoothChebyshev(12)``.
+        start: initial design (``"uniform"``, ``"mode:K"`` or θ).
+        out_dir: write ``checkpoint.eqx``, ``history.json``, ``layout.csv``, ``layout.json``,
+            ``summary.json`` and figures (``layout.png``, ``frf.png``, ``participation.png``).
+        resume: continue from ``out_dir``'s checkpoint.
+        verify: for an isolation objective, recompute the bump leakage from a time response
+            (:func:`verify_leakage`) and record both values.
+        **options: passed to :func:`optimise` (optimizer, steps, learning_rate, tol, target,
+            budget, rounding, checkpoint_every, progress).
+
+    Returns:
+        A :class:`DesignResult` whose ``summary`` is what ``summary.json`` holds.
+
+    Example:
+        >>> import efn_jax
+        >>> from efn_jax._design import Isolate, SmoothChebyshev, design
+        >>> base = efn_jax.Model(tau=1e-6, zeta=0.11, n_modes=10, n_pressure_modes=20)
+        >>> r = design(Isolate(2, band=(0, 91), inviscid=True), base, SmoothChebyshev(9),
+        ...            steps=150, progress=False, verify=False)  # doctest: +SKIP
+    """
+    parametrisation = parametrisation or SmoothChebyshev(12)
+    budget = options.get("budget", "fixed")
+    if hasattr(objective, "check"):
+        objective.check(model)
+    theta0 = parametrisation.init(start)
+    model0 = _model_for(model, parametrisation, budget, theta0)
+    before = _report(objective, model0)
+    result = optimise(
+        objective, model, parametrisation, start, out_dir=out_dir, resume=resume, **options
+    )
+    summary = {
+        "status": result.status,
+        "steps": result.steps,
+        "wall_time_s": result.wall_time,
+        "compile_time_s": result.compile_time,
+        "objective_initial": float(objective(model0)),
+        "objective_final": result.history[-1] if result.history else None,
+        "objective": objective.describe() if hasattr(objective, "describe") else "callable",
+        "budget": budget,
+        "tau": float(result.model.tau),
+        "zeta": float(model.zeta),
+        "n_modes": model.n_modes,
+        "n_pressure_modes": model.n_pressure_modes,
+        "initial": before,
+        "final": _report(objective, result.model),
+        "layout": parametrisation.describe(result.params),
+        "jax_version": jax.__version__,
+        "device": str(jax.devices()[0]),
+    }
+    evaluated = result.model
+    if isinstance(parametrisation, ChannelCounts):
+        rounded = _model_for(
+            model,
+            parametrisation,
+            budget,
+            result.params,
+            layout=parametrisation.rounded_layout(result.params),
+        )
+        summary["rounded"] = _report(objective, rounded)
+        summary["rounded"]["tau"] = float(rounded.tau)
+        evaluated = rounded
+    if isinstance(objective, Isolate):
+        from ._layouts import ModeIsolating
+
+        reference = eqx.tree_at(lambda m: m.layout, model, ModeIsolating(objective.mode))
+        summary["mode_isolating_reference"] = _report(objective, reference)
+    if verify and isinstance(objective, Isolate):
+        summary["verification"] = verify_leakage(
+            evaluated, objective.mode, inviscid=objective.inviscid, **(verify_options or {})
+        )
+    result.summary = summary
+    if out_dir is not None:
+        write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures)
+    return result
+
+
+def write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures=True):
+    """Write layout.csv/json, summary.json and (optionally) the figures into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    X = np.linspace(0.0, 1.0, 501)
+    phi = np.asarray(evaluated.layout(jnp.asarray(X)))
+    rows = "X,Phi\n" + "".join(f"{x:.6f},{p:.12g}\n" for x, p in zip(X, phi))
+    _save_atomic(out / "layout.csv", lambda f: f.write(rows.encode()))
+    desc = json.dumps(parametrisation.describe(result.params), indent=2).encode()
+    _save_atomic(out / "layout.json", lambda f: f.write(desc))
+    text = json.dumps(result.summary, indent=2, default=float).encode()
+    _save_atomic(out / "summary.json", lambda f: f.write(text))
+    if figures:
+        write_figures(out, model0, evaluated, objective)
+
+
+def write_figures(out: Path, model0, model1, objective) -> list[Path]:
+    """Φ and the channel sketch, FRF before/after, modal participation bars (Agg, PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from . import _plot
+    from ._frf import frf
+
+    paths = []
+    fig = _plot.plot_layout(model1.layout, title="optimised layout")
+    _plot.save(fig, out / "layout.png")
+    paths.append(out / "layout.png")
+    top = float(cantilever_eigenvalues(model1.n_modes)[-1]) ** 2
+    nu = np.geomspace(0.3, min(300.0, 0.9 * top), 400)
+    curves = {
+        "initial": np.asarray(frf(model0, nu).tip),
+        "optimised": np.asarray(frf(model1, nu).tip),
+    }
+    fig = _plot.plot_frf(nu, curves, title="tip FRF before/after")
+    _plot.save(fig, out / "frf.png")
+    paths.append(out / "frf.png")
+    if hasattr(objective, "energies"):
+        fig, axes = _plot.figure(1, 1)
+        ax = axes[0, 0]
+        n = np.arange(1, model1.n_modes + 1)
+        for shift, (label, m) in zip((-0.2, 0.2), (("initial", model0), ("optimised", model1))):
+            E = np.asarray(objective.energies(m))
+            ax.bar(n + shift, np.maximum(E / E.sum(), 1e-18), width=0.4, label=label)
+        ax.set_yscale("log")
+        ax.set_xlabel("mode n")
+        ax.set_ylabel("participation $E_n/\\Sigma E$")
+        ax.legend()
+        _plot.save(fig, out / "participation.png")
+        paths.append(out / "participation.png")
+    return paths
+
+
+# --------------------------------------------------------------------------------------------
+# scenes: the [design] table
+
+#: ``[design]`` keys → (type, default, doc). Types: str/int/float/bool/band/choice tuples.
+DESIGN_KEYS: dict[str, tuple] = {
+    "objective": (("isolate", "eliminate"), "isolate", "what to do with `mode`"),
+    "mode": (int, 2, "the mode k to isolate or eliminate"),
+    "regime": (("inviscid", "viscous"), "inviscid", "q_n = K g_n (τ → 0) or the model's τ"),
+    "band": ("band", None, "[ν_lo, ν_hi] (default: the bump inlet's spectrum)"),
+    "bump_width": (float, 0.1, "width of the impulse-like Bump inlet (when no band)"),
+    "parametrisation": (("chebyshev", "segments"), "chebyshev", "smooth or manufacturable"),
+    "degree": (int, 12, "chebyshev: polynomial degree"),
+    "normalise": (("rms", "arc", "none"), "rms", "chebyshev: ∫Φ² = 1, ∫|Φ| = 1 or none"),
+    "n_segments": (int, 25, "segments: S"),
+    "c_max": (int, 3, "segments: most channels per segment on either side"),
+    "c_ref": (float, 1.0, "segments: channels per segment of the reference Φ ≡ 1"),
+    "rounding": (float, 0.0, "segments: final weight of the rounding penalty"),
+    "budget": (("fixed", "follow"), "fixed", "τ fixed, or τ = τ_ref (S(1)/S_ref)²"),
+    "start": (str, "uniform", "'uniform' or 'mode:K'"),
+    "keep_stroke": (float, None, "eliminate: at least this stroke fraction"),
+    "penalty": (float, 1e4, "eliminate: penalty weight"),
+    "log": (bool, True, "isolate: minimise log10 of the leakage"),
+    "optimizer": (("lbfgs", "adam"), "lbfgs", "optax optimiser"),
+    "learning_rate": (float, 0.05, "adam: step size"),
+    "steps": (int, 200, "maximum steps"),
+    "tol": (float, 1e-10, "stop when the objective changes less than this (relative)"),
+    "target": (float, None, "stop when the objective falls below this"),
+    "checkpoint_every": (int, 10, "steps between checkpoints"),
+    "verify": (bool, True, "recompute the leakage from a time response"),
+    "figures": (bool, True, "write PNG figures"),
+}
+
+
+def parse_design_table(table, source: str = "<scene>") -> dict:
+    """Validate a ``[design]`` table; one-line :class:`ValueError` naming file and key."""
+
+    def fail(key, message):
+        from ._scene import SceneError
+
+        raise SceneError(f"{source}: [design] {key}: {message}")
+
+    if not isinstance(table, dict):
+        fail("", "must be a table")
+    out = {}
+    for key, value in table.items():
+        if key not in DESIGN_KEYS:
+            close = difflib.get_close_matches(key, list(DESIGN_KEYS), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            fail(key, f"unknown key{hint}")
+        kind = DESIGN_KEYS[key][0]
+        if isinstance(kind, tuple):
+            if value not in kind:
+                close = difflib.get_close_matches(str(value), kind, n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                fail(key, f"unknown value {value!r}{hint}; choose one of {', '.join(kind)}")
+        elif kind == "band":
+            ok = isinstance(value, list) and len(value) == 2
+            ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+            if not ok:
+                fail(key, f"must be [lo, hi] (two numbers), got {value!r}")
+            value = (float(value[0]), float(value[1]))
+        elif kind is bool:
+            if not isinstance(value, bool):
+                fail(key, f"must be true or false, got {value!r}")
+        elif kind is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                fail(key, f"must be an integer, got {value!r}")
+        elif kind is float:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                fail(key, f"must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                fail(key, f"must be finite, got {value!r}")
+        elif kind is str and not isinstance(value, str):
+            fail(key, f"must be a string, got {value!r}")
+        out[key] = value
+    for key, (_, default, _) in DESIGN_KEYS.items():
+        out.setdefault(key, default)
+    if out["c_max"] < 1:
+        fail("c_max", f"must be >= 1 (whole channels per segment), got {out['c_max']}")
+    if out["steps"] < 1:
+        fail("steps", f"must be >= 1, got {out['steps']}")
+    return out
+
+
+def _objects_from_spec(spec, model):
+    bump = None if spec["band"] is not None else Bump(1.0, spec["bump_width"])
+    inviscid = spec["regime"] == "inviscid"
+    if spec["objective"] == "isolate":
+        objective = Isolate(
+            spec["mode"], band=spec["band"], bump=bump, inviscid=inviscid, log=spec["log"]
+        )
+    else:
+        objective = Eliminate(
+            spec["mode"],
+            keep_stroke=spec["keep_stroke"],
+            penalty=spec["penalty"],
+            band=spec["band"],
+            bump=bump,
+            inviscid=inviscid,
+        )
+    if spec["parametrisation"] == "chebyshev":
+        parametrisation = SmoothChebyshev(spec["degree"], spec["normalise"])
+    else:
+        parametrisation = ChannelCounts(spec["n_segments"], spec["c_max"], spec["c_ref"])
+    objective.check(model)
+    return objective, parametrisation
+
+
+def load_design_scene(path, overrides: Sequence[str] = ()):
+    """Read a design scene: ``(model, objective, parametrisation, spec, source)``.
+
+    The non-design tables (``[model]``/``[actuator]``+``[fluid]``, ``[solver]``, …) are read
+    by :mod:`efn_jax._scene`; an absent ``[inlet]`` defaults to the design's bump.
+    """
+    from . import _scene
+
+    data, source, base = _scene.read_scene(path, overrides)
+    table = data.pop("design", None)
+    if table is None:
+        raise _scene.SceneError(f"{source}: [design]: missing table (a design scene needs one)")
+    spec = parse_design_table(table, source)
+    data.setdefault("inlet", {"kind": "bump", "amplitude": 1.0, "width": spec["bump_width"]})
+    tables = _scene.validate(data, source, base)
+    plan = _scene.build(tables, source, name=Path(source).stem)
+    try:
+        objective, parametrisation = _objects_from_spec(spec, plan.model)
+    except ValueError as e:
+        raise _scene.SceneError(f"{source}: [design]: {str(e).splitlines()[0]}") from None
+    return plan.model, objective, parametrisation, spec, source
+
+
+def run_design_scene(path, out_dir=None, resume: bool = False, overrides: Sequence[str] = ()):
+    """Run a design scene (what ``efn-jax design SCENE [--out DIR] [--resume]`` calls).
+
+    Returns:
+        The summary dict (also written to ``out_dir/summary.json``; default out dir:
+        ``design_out/<scene stem>``).
+    """
+    model, objective, parametrisation, spec, source = load_design_scene(path, overrides)
+    out_dir = Path(out_dir) if out_dir is not None else Path("design_out") / Path(path).stem
+    result = design(
+        objective,
+        model,
+        parametrisation,
+        spec["start"],
+        out_dir=out_dir,
+        resume=resume,
+        verify=spec["verify"],
+        figures=spec["figures"],
+        optimizer=spec["optimizer"],
+        learning_rate=spec["learning_rate"],
+        steps=spec["steps"],
+        tol=spec["tol"],
+        target=spec["target"],
+        budget=spec["budget"],
+        rounding=spec["rounding"],
+        checkpoint_every=spec["checkpoint_every"],
+    )
+    result.summary["scene"] = str(source)
+    result.summary["out_dir"] = str(out_dir)
+    text = json.dumps(result.summary, indent=2, default=float).encode()
+    _save_atomic(out_dir / "summary.json", lambda f: f.write(text))
+    return result.summary

@@ -50,7 +50,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._frf import _frf
-from ._inlets import Inlet, Samples, SmoothedStep
+from ._inlets import Inlet, Release, Samples, SmoothedRelease, SmoothedStep
 from ._model import Model
 from ._response import _closed, _hold_grid, _lti
 from ._validate import check_positive, check_real
@@ -60,11 +60,12 @@ __all__ = [
     "DataError",
     "FitResult",
     "FrequencyData",
-    "SmoothedRelease",
     "TimeSeries",
     "fit",
+    "parse_fit_table",
     "read_data",
     "run_fit_scene",
+    "write_data",
 ]
 
 #: Fittable parameters and their unconstrained coordinates.
@@ -81,38 +82,6 @@ class DataError(ValueError):
 
 # ---------------------------------------------------------------------------------------------
 # a smoothed release inlet
-
-
-class SmoothedRelease(Inlet):
-    """Smoothed reverse step (paper §V): ``P̄`` held to steady state, then ``P̄ e^{−T/δ}``.
-
-    The time reverse of the paper's smoothed inlet ``1 − e^{−T/δ}``: a rapid manual release takes
-    a finite time δ. By linearity its response is the steady state of ``P̄`` minus the response
-    to ``SmoothedStep(P̄, δ)``. A sum of exponentials, so ``method="closed"`` applies.
-
-    Attributes:
-        amplitude: ``P̄`` held before the release (dimensionless).
-        delta: decay time ``δ > 0`` in units of ``1/Ω``.
-    """
-
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    delta: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
-
-    def __check_init__(self):
-        check_real("SmoothedRelease.amplitude", self.amplitude)
-        check_positive("SmoothedRelease.delta", self.delta, "a decay time in units of 1/Omega")
-
-    def __call__(self, T):
-        T = jnp.asarray(T)
-        Tp = jnp.maximum(T, 0.0)
-        return self.amplitude * jnp.where(T < 0, 1.0, jnp.exp(-Tp / self.delta))
-
-    @property
-    def initial_level(self):
-        return self.amplitude
-
-    def exponential_terms(self):
-        return jnp.stack([self.amplitude + 0j]), jnp.stack([-1.0 / self.delta + 0j])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -209,19 +178,19 @@ def _check_columns(source, names, cols, time_like, lines=None):
         bad = np.flatnonzero(~np.isfinite(col))
         if bad.size:
             raise DataError(
-                f"{source}: {where(bad[0])}: column {name!r} is not finite ({col[bad[0]]!r})"
+                f"{source}: {where(bad[0])}: column {name!r} is not finite ({float(col[bad[0]])!r})"
             )
     x = cols[0]
     if time_like:
         if np.any(x < 0):
             i = int(np.flatnonzero(x < 0)[0])
-            raise DataError(f"{source}: {where(i)}: {names[0]} = {x[i]!r} is negative")
+            raise DataError(f"{source}: {where(i)}: {names[0]} = {float(x[i])!r} is negative")
         steps = np.diff(x)
         if np.any(steps <= 0):
             i = int(np.flatnonzero(steps <= 0)[0]) + 1
             raise DataError(
-                f"{source}: {where(i)}: {names[0]} = {x[i]!r} does not exceed the previous "
-                f"row's {x[i - 1]!r} ({names[0]} must be strictly increasing)"
+                f"{source}: {where(i)}: {names[0]} = {float(x[i])!r} does not exceed the previous "
+                f"row's {float(x[i - 1])!r} ({names[0]} must be strictly increasing)"
             )
 
 
@@ -293,7 +262,9 @@ def read_data(path, actuator=None, X: float = 1.0):
         )
     units = units.lower()
     if units not in UNITS:
-        raise DataError(f"{source}: units {units!r} unknown; use one of {UNITS}{_suggest(units, UNITS)}")
+        raise DataError(
+            f"{source}: units {units!r} unknown; use one of {UNITS}{_suggest(units, UNITS)}"
+        )
     if header is None:
         raise DataError(f"{source}: no header row (column names) after the comment lines")
     time_cols, frf_cols = TIME_COLUMNS[units], FRF_COLUMNS[units]
@@ -302,8 +273,9 @@ def read_data(path, actuator=None, X: float = 1.0):
         if name not in allowed:
             other = "nondimensional" if units == "si" else "si"
             hint = _suggest(name, allowed)
-            if name in TIME_COLUMNS[other] + FRF_COLUMNS[other] and not hint:
-                hint = f" ({name!r} is a column of '# units: {other}' files)"
+            if name in TIME_COLUMNS[other] + FRF_COLUMNS[other]:
+                near = hint.replace(" (did you mean ", "; did you mean ")[:-1]
+                hint = f" ({name!r} is a column of '# units: {other}' files{near})"
             raise DataError(
                 f"{source}: line {header_line}: unknown column {name!r}{hint}; columns for "
                 f"'# units: {units}' are {list(time_cols)} (time series) or {list(frf_cols)} "
@@ -399,6 +371,9 @@ def _atomic_write(path: Path, text: str | bytes):
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(text.encode() if isinstance(text, str) else text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -486,9 +461,7 @@ def _solve(problem, u0, rtol, atol, max_steps):
     import optimistix as optx
 
     solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
-    sol = optx.least_squares(
-        problem.residuals, solver, u0, max_steps=max_steps, throw=False
-    )
+    sol = optx.least_squares(problem.residuals, solver, u0, max_steps=max_steps, throw=False)
     r = problem.residuals(sol.value)
     J = jax.jacfwd(problem.residuals)(sol.value)
     return sol.value, r, J, sol.stats["num_steps"], sol.result == optx.RESULTS.successful
@@ -544,8 +517,12 @@ class FitResult:
         """A JSON-ready dictionary of the fit."""
         kind = "frequency_response" if isinstance(self.data, FrequencyData) else "time_series"
         return {
-            "data": {"source": self.data.source, "kind": kind, "units": self.data.units,
-                     "points": int(self.data.n)},
+            "data": {
+                "source": self.data.source,
+                "kind": kind,
+                "units": self.data.units,
+                "points": int(self.data.n),
+            },
             "parameters": list(self.names),
             "space": {n: PARAMETERS[n] for n in self.names},
             "initial": self.initial,
@@ -560,12 +537,19 @@ class FitResult:
             "residuals": self.n,
             "dof": self.dof,
             "converged": self.converged,
-            "solver": {"name": "optimistix.LevenbergMarquardt", "steps": self.steps,
-                       "seconds": self.seconds},
+            "solver": {
+                "name": "optimistix.LevenbergMarquardt",
+                "steps": self.steps,
+                "seconds": self.seconds,
+            },
             "physical": self.physical,
-            "model": {"tau": float(self.model.tau), "zeta": float(self.model.zeta),
-                      "gain": float(self.model.gain), "n_modes": self.model.n_modes,
-                      "n_pressure_modes": self.model.n_pressure_modes},
+            "model": {
+                "tau": float(self.model.tau),
+                "zeta": float(self.model.zeta),
+                "gain": float(self.model.gain),
+                "n_modes": self.model.n_modes,
+                "n_pressure_modes": self.model.n_pressure_modes,
+            },
         }
 
     def write(self, out_dir) -> dict[str, str]:
@@ -578,8 +562,11 @@ class FitResult:
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {"summary": out / "summary.json", "fit": out / "fit.png",
-                 "residuals": out / "residuals.png"}
+        paths = {
+            "summary": out / "summary.json",
+            "fit": out / "fit.png",
+            "residuals": out / "residuals.png",
+        }
         fig_fit, fig_res = self.figures()
         for key, fig in (("fit", fig_fit), ("residuals", fig_res)):
             buffer = io.BytesIO()
@@ -595,7 +582,10 @@ class FitResult:
         """``(fit_figure, residual_figure)`` (matplotlib, Agg-safe)."""
         import matplotlib
 
-        if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        if matplotlib.get_backend().lower() not in (
+            "agg",
+            "module://matplotlib_inline.backend_inline",
+        ):
             matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
 
@@ -662,22 +652,40 @@ def implied_physical(estimates, stderr, actuator, fluid=None) -> dict[str, dict[
 
     def put(name, factor, source, unit, note):
         if source in estimates:
-            out[name] = {"value": factor * estimates[source],
-                         "stderr": abs(factor) * stderr[source], "unit": unit, "note": note}
+            out[name] = {
+                "value": factor * estimates[source],
+                "stderr": abs(factor) * stderr[source],
+                "unit": unit,
+                "note": note,
+            }
 
-    put("lam", float(actuator.h / (actuator.phi_star * actuator.L**2)), "gain", "1",
-        "λ = K h/(φ* L²)")
-    put("damping_c", float(2 * omega * actuator.mass_per_length), "zeta", "N·s/m²",
-        "c = 2ΩρA ζ")
+    put(
+        "lam",
+        float(actuator.h / (actuator.phi_star * actuator.L**2)),
+        "gain",
+        "1",
+        "λ = K h/(φ* L²)",
+    )
+    put("damping_c", float(2 * omega * actuator.mass_per_length), "zeta", "N·s/m²", "c = 2ΩρA ζ")
     put("t0_s", 1.0 / omega, "t0", "s", "t₀ = T₀/Ω")
     put("delta_s", 1.0 / omega, "delta", "s", "δ_s = δ/Ω")
     if fluid is not None and "tau" in estimates:
         f = as_fluid(fluid)
         tau_ref = float(actuator.tau(f))
-        put("A_P", float(actuator.A_P) / tau_ref, "tau", "1",
-            f"A_P = τ Q₁ E ε²/(Ω μ), μ = {float(f.viscosity):.4g} Pa·s ({f.name})")
-        put("mu", float(f.viscosity) / tau_ref, "tau", "Pa·s",
-            f"μ = τ Q₁ E ε²/(Ω A_P), A_P = {float(actuator.A_P):.4g}")
+        put(
+            "A_P",
+            float(actuator.A_P) / tau_ref,
+            "tau",
+            "1",
+            f"A_P = τ Q₁ E ε²/(Ω μ), μ = {float(f.viscosity):.4g} Pa·s ({f.name})",
+        )
+        put(
+            "mu",
+            float(f.viscosity) / tau_ref,
+            "tau",
+            "Pa·s",
+            f"μ = τ Q₁ E ε²/(Ω A_P), A_P = {float(actuator.A_P):.4g}",
+        )
         put("flow_time_s", 1.0 / omega, "tau", "s", "t_f* = τ/Ω")
     return out
 
@@ -798,8 +806,11 @@ def fit(
             f"(need at least {p + 2})"
         )
     start = {
-        "tau": float(model.tau), "zeta": float(model.zeta), "gain": float(model.gain),
-        "t0": 0.0, "delta": float(getattr(inlet, "delta", 0.1)),
+        "tau": float(model.tau),
+        "zeta": float(model.zeta),
+        "gain": float(model.gain),
+        "t0": 0.0,
+        "delta": float(getattr(inlet, "delta", 0.1)),
     }
     start.update({k: float(v) for k, v in initial.items()})
     u0 = jnp.asarray([_inverse(PARAMETERS[n], n, start[n]) for n in names], dtype)
@@ -845,3 +856,192 @@ def fit(
     )
 
 
+# ---------------------------------------------------------------------------------------------
+# scenes: the [fit] table and `efn-jax fit SCENE --data FILE.csv`
+
+#: The ``[fit]`` table of a scene: key → (type, default, description).
+FIT_TABLE: dict[str, tuple[str, Any, str]] = {
+    "params": ("strings", ["zeta", "gain", "tau"], "parameters to fit (zeta gain tau delta t0)"),
+    "initial": ("table", {}, "starting values {name = value} (default: the scene's model)"),
+    "data": ("path", None, "measured CSV (relative to the scene; --data overrides)"),
+    "release": ("choice", "sharp", "release inlet: 'sharp' (paper) or 'smoothed' (P̄e^{−T/δ})"),
+    "delta": ("positive", None, "initial δ of a smoothed_step or smoothed release"),
+    "X": ("unit", 1.0, "the measured point X = x/L"),
+    "n_modes": ("integer", 10, "beam modes N of the fitted model"),
+    "n_pressure_modes": ("integer", 64, "pressure modes M of the fitted model"),
+    "max_steps": ("integer", 200, "Levenberg–Marquardt step limit"),
+    "rtol": ("positive", 1e-8, "Levenberg–Marquardt relative tolerance"),
+    "atol": ("positive", 1e-12, "Levenberg–Marquardt absolute tolerance"),
+    "max_step": ("positive", None, "lti (sampled inlet): largest hold interval in T"),
+}
+
+
+def parse_fit_table(table, source: str, base: Path | None = None) -> dict[str, Any]:
+    """Check a scene's ``[fit]`` table; return it with defaults filled in.
+
+    Raises:
+        SceneError: one line per problem, naming the file and the key, with the nearest valid
+            key or value.
+    """
+    from ._scene import SceneError
+
+    problems: list[str] = []
+
+    def err(key, message):
+        problems.append(f"{source}: [fit] {key}: {message}")
+
+    if not isinstance(table, dict):
+        raise SceneError(f"{source}: [fit]: expected a table, got {table!r}")
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key not in FIT_TABLE:
+            err(key, f"unknown key{_suggest(key, FIT_TABLE)}; valid keys: {', '.join(FIT_TABLE)}")
+            continue
+        kind = FIT_TABLE[key][0]
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if kind == "strings":
+            if isinstance(value, str):
+                value = [value]
+            if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
+                err(key, f"expected a list of names, got {value!r}")
+                continue
+            for v in value:
+                if v not in PARAMETERS:
+                    err(
+                        key,
+                        f"unknown parameter {v!r}{_suggest(v, PARAMETERS)}; valid: "
+                        f"{', '.join(PARAMETERS)}",
+                    )
+            if len(set(value)) != len(value):
+                err(key, f"lists a parameter twice: {value}")
+        elif kind == "table":
+            if not isinstance(value, dict):
+                err(key, f"expected a table {{name = value}}, got {value!r}")
+                continue
+            for k, v in value.items():
+                if k not in PARAMETERS:
+                    err(f"initial.{k}", f"unknown parameter{_suggest(k, PARAMETERS)}")
+                elif isinstance(v, bool) or not isinstance(v, int | float):
+                    err(f"initial.{k}", f"expected a number, got {v!r}")
+        elif kind == "path":
+            if not isinstance(value, str):
+                err(key, f"expected a file name, got {value!r}")
+                continue
+            path = Path(value)
+            if not path.is_absolute() and base is not None:
+                path = base / path
+            value = str(path)
+        elif kind == "choice":
+            if value not in ("sharp", "smoothed"):
+                err(
+                    key,
+                    f"unknown value {value!r}{_suggest(str(value), ('sharp', 'smoothed'))};"
+                    " valid: 'sharp', 'smoothed'",
+                )
+        elif kind == "integer":
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                err(key, f"expected an integer >= 1, got {value!r}")
+        elif kind == "positive":
+            if not number or not (math.isfinite(value) and value > 0):
+                err(key, f"expected a finite number > 0, got {value!r}")
+        elif kind == "unit" and (not number or not 0 <= value <= 1):
+            err(key, f"expected a number in [0, 1], got {value!r}")
+        out[key] = value
+    if not problems and "initial" in out:
+        params = out.get("params", FIT_TABLE["params"][1])
+        for k in out["initial"]:
+            if k not in params:
+                err(f"initial.{k}", f"{k!r} is not fitted (params = {params})")
+    if problems:
+        raise SceneError(problems)
+    for key, (_, default, _) in FIT_TABLE.items():
+        if key not in out and default is not None:
+            out[key] = default
+    return out
+
+
+def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str, Any]:
+    """``efn-jax fit SCENE --data FILE.csv [--out DIR]``: fit a scene's model to data.
+
+    The scene's ``[actuator]``/``[fluid]`` or ``[model]``, ``[layout]`` and ``[inlet]`` tables
+    (read by :mod:`efn_jax._scene`) give the starting model, the geometry for SI data and the
+    implied physical parameters, and the inlet of a time series; ``[fit]`` (:data:`FIT_TABLE`)
+    says what to fit. ``[output]`` and ``[solver]`` are accepted and ignored (the fitted
+    model's N and M are ``[fit] n_modes`` and ``n_pressure_modes``).
+
+    Args:
+        path: the scene file.
+        data_path: the measured CSV (default ``[fit] data``).
+        out_dir: where ``summary.json``, ``fit.png``, ``residuals.png`` go (default
+            ``efn_out/<scene name>_fit``).
+        overrides: ``--set KEY=VALUE`` strings (``fit.params=["zeta","gain"]`` works too).
+
+    Returns:
+        ``{"summary": dict, "files": {name: path}, "result": FitResult, "out": path}``.
+
+    Raises:
+        SceneError: bad scene or ``[fit]`` table, bad or missing data file (one line each,
+            naming the file and the key, row or column).
+    """
+    import dataclasses as dc
+
+    from ._scene import SceneError, build, read_scene, validate
+
+    data, source, base = read_scene(path, overrides)
+    spec = parse_fit_table(data.pop("fit", {}), source, base)
+    tables = validate(data, source, base)
+    plan = build(tables, source, name=tables.get("scene", {}).get("name") or Path(source).stem)
+    model = dc.replace(
+        plan.model, n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"]
+    )
+    inlet = plan.inlet
+    params = tuple(spec["params"])
+    if spec["release"] == "smoothed":
+        if not isinstance(inlet, Release):
+            raise SceneError(
+                f"{source}: [fit] release: 'smoothed' needs [inlet] kind = "
+                f"'release', not {type(inlet).__name__}"
+            )
+        inlet = SmoothedRelease(inlet.amplitude, spec.get("delta", 0.1))
+    elif "delta" in spec:
+        if not isinstance(inlet, SmoothedStep):
+            raise SceneError(
+                f"{source}: [fit] delta: needs [inlet] kind = 'smoothed_step' or "
+                "[fit] release = 'smoothed'"
+            )
+        inlet = SmoothedStep(inlet.amplitude, spec["delta"])
+    if data_path is None:
+        data_path = spec.get("data")
+    if data_path is None:
+        raise SceneError(
+            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
+        )
+    if not Path(data_path).is_file():
+        raise SceneError(f"{source}: data file not found: {data_path}")
+    try:
+        measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
+        if isinstance(measured, TimeSeries) and measured.P_in is not None:
+            inlet = None  # the file's own inlet samples
+        result = fit(
+            measured,
+            model,
+            inlet,
+            params,
+            initial=spec["initial"],
+            actuator=plan.actuator,
+            fluid=plan.fluid,
+            max_step=spec.get("max_step"),
+            rtol=spec["rtol"],
+            atol=spec["atol"],
+            max_steps=spec["max_steps"],
+        )
+    except DataError as error:
+        raise SceneError(str(error).splitlines()[0]) from None
+    except ValueError as error:
+        raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
+    out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{plan.name}_fit"
+    files = result.write(out)
+    summary = result.summary()
+    summary["scene"] = {"source": source, "name": plan.name}
+    _atomic_write(Path(files["summary"]), json.dumps(summary, indent=2) + "\n")
+    return {"summary": summary, "files": files, "result": result, "out": str(out)}

@@ -25,6 +25,7 @@ __all__ = [
     "Release",
     "Samples",
     "Sine",
+    "SmoothedRelease",
     "SmoothedStep",
     "Step",
 ]
@@ -128,6 +129,38 @@ class Release(Inlet):
 
     def exponential_terms(self):
         return jnp.zeros(1, dtype=complex) * self.amplitude, jnp.zeros(1, dtype=complex)
+
+
+class SmoothedRelease(Inlet):
+    """Smoothed reverse step (paper §V): ``P̄`` held to steady state, then ``P̄ e^{−T/δ}``.
+
+    The time reverse of the paper's smoothed inlet ``1 − e^{−T/δ}``: a rapid manual release takes
+    a finite time δ. By linearity its response is the steady state of ``P̄`` minus the response
+    to ``SmoothedStep(P̄, δ)``. A sum of exponentials, so ``method="closed"`` applies.
+
+    Attributes:
+        amplitude: ``P̄`` held before the release (dimensionless).
+        delta: decay time ``δ > 0`` in units of ``1/Ω``.
+    """
+
+    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    delta: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+
+    def __check_init__(self):
+        check_real("SmoothedRelease.amplitude", self.amplitude)
+        check_positive("SmoothedRelease.delta", self.delta, "a decay time in units of 1/Omega")
+
+    def __call__(self, T):
+        T = jnp.asarray(T)
+        Tp = jnp.maximum(T, 0.0)
+        return self.amplitude * jnp.where(T < 0, 1.0, jnp.exp(-Tp / self.delta))
+
+    @property
+    def initial_level(self):
+        return self.amplitude
+
+    def exponential_terms(self):
+        return jnp.stack([self.amplitude + 0j]), jnp.stack([-1.0 / self.delta + 0j])
 
 
 class Sine(Inlet):

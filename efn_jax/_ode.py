@@ -336,7 +336,7 @@ def _pde(model, inlet, T, X, n, solver, rtol, atol, max_steps):
     phi = model.layout(rule.nodes)  # (Kp, Q)
     xf_nodes = model._nodes_channel_coordinate(rule)  # (Kp, Q)
     W = _interpolation_matrix(xf_nodes, n)  # (Kp, Q, n+1)
-    curvature = basis.shape(rule.nodes, derivative=2) / alpha**4  # (Kp, Q, N)
+    curvature = basis.shape(rule.nodes, derivative=2) / (alpha**4)[None, None, :]  # (Kp, Q, N)
     weighted = (rule.weights * phi)[..., None] * curvature
     Qmat = K * jnp.einsum("kqn,kqg->ng", weighted, W)  # (N, n+1): q = Qmat @ [u, P]
     Dp = -K * double_integral_from_nodes(rule, phi[..., None] * W, X)  # (P, n+1)

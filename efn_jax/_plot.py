@@ -115,7 +115,7 @@ def plot_step_responses(panels, *, xlabel="$t$ [s]", ylabel="$-d(L, t)$ [mm]"):
     Args:
         panels: list of ``(title, t, {label: (y, style_dict)})``.
     """
-    fig, axes = figure(1, len(panels), figsize=(7.2, 2.8), sharey=True)
+    fig, axes = figure(1, len(panels), figsize=(7.2, 3.0), sharey=True)
     for ax, (title, t, curves) in zip(axes[0], panels):
         for label, (y, style) in curves.items():
             ax.plot(t, y, label=label, **style)
@@ -123,7 +123,8 @@ def plot_step_responses(panels, *, xlabel="$t$ [s]", ylabel="$-d(L, t)$ [mm]"):
         ax.set_xlabel(xlabel)
         ax.set_xlim(float(t[0]), float(t[-1]))
     axes[0, 0].set_ylabel(ylabel)
-    axes[0, 0].legend(loc="lower right")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels))
     return fig
 
 
@@ -310,14 +311,13 @@ def paper_figure_2(t_end_s=6.0, n_times=1200, delta=0.2, n_modes=20, n_pressure_
             return -np.asarray(act.to_deflection(ej.response(m, inlet, T, 1.0).tip)) * 1e3
 
         curves = {
-            f"step, τ = {float(model.tau):g} (paper)": (tip(model, ej.Step(P)),
-                                                         {"color": "0.45"}),
-            f"smoothed step, δ = {delta:g}": (tip(model, ej.SmoothedStep(P, delta)),
-                                              {"color": "C0", "linestyle": "--"}),
-            f"step, τ = {float(table.tau):.3g} (Table I)": (
-                tip(table, ej.Step(P)), {"color": "C1", "linestyle": ":"}),
+            "step, paper τ": (tip(model, ej.Step(P)), {"color": "0.45"}),
+            f"smoothed step 1 − exp(−T/δ), δ = {delta:g}, paper τ": (
+                tip(model, ej.SmoothedStep(P, delta)), {"color": "C0", "linestyle": "--"}),
+            "step, Table I τ": (tip(table, ej.Step(P)), {"color": "C1", "linestyle": ":"}),
         }
-        panels.append((f"{name}", t, curves))
+        title = f"{name}: τ = {float(model.tau):g} (paper), {float(table.tau):.3g} (Table I)"
+        panels.append((title, t, curves))
         note["fluids"][name] = {"tau_paper": float(model.tau), "tau_table": float(table.tau),
                                 "steady_tip_mm": float(curves[next(iter(curves))][0][-1])}
     note["omega_rad_per_s"] = float(act.omega)
@@ -375,7 +375,7 @@ def paper_figure_4a(width=0.1, n_snapshots=8, n_points=61, n_modes=20, n_pressur
             "method": "lti", "max_step": width / 40, "n_modes": n_modes,
             "n_pressure_modes": n_pressure_modes, "snapshots": {}}
     for ax, model, omega_n, title in (
-        (axes[0, 0], uniform, w[0], "uniform Φ = Φ̄"),
+        (axes[0, 0], uniform, w[0], r"uniform $\Phi = \bar\Phi$"),
         (axes[0, 1], isolating, w[1], "Φ = Ψ₂''/α₂² (mode 2 isolated)"),
     ):
         period = 2 * np.pi / omega_n
@@ -394,7 +394,7 @@ def paper_figure_4b(nu_min=0.3, nu_max=300.0, n_nu=800, n_modes=20):
     _, uniform, isolating = _fig4_models(n_modes)
     nu = np.geomspace(nu_min, nu_max, n_nu)
     curves = {
-        "uniform Φ = Φ̄": (np.asarray(ej.frf(uniform, nu, 1.0, "exact").tip), {"color": "k"}),
+        r"uniform $\Phi = \bar\Phi$": (np.asarray(ej.frf(uniform, nu, 1.0, "exact").tip), {"color": "k"}),
         "Φ = Ψ₂''/α₂²": (np.asarray(ej.frf(isolating, nu, 1.0, "exact").tip),
                           {"color": "C0", "linestyle": "--"}),
     }

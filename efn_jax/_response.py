@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._inlets import Inlet, Release, Samples, Sine, SmoothedStep, Step
+from ._inlets import Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
 from ._model import Model
 from ._system import DiagonalSystem, assemble_outputs
 from ._validate import check_range, check_time_grid
@@ -195,7 +195,7 @@ def _lti(model, inlet, grid, keep, T, X):
 def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
     """Pressure ``P(X, T) = p/E`` along the beam, from the exact field where one is known.
 
-    For ``Step``, ``Release``, ``SmoothedStep`` and ``Sine`` (zero phase) the field is the
+    For ``Step``, ``Release``, ``SmoothedStep``, ``SmoothedRelease`` and ``Sine`` (zero phase) the field is the
     method-of-images / modal series of :mod:`efn_jax._pressure`, switched by time so that it is
     accurate to ~1e-8 absolute for ``T/τ`` from 1e-8 to 1e3; other inlets use the M-mode
     series propagated exactly (``method="lti"``).
@@ -218,7 +218,7 @@ def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
     _check_model_inlet(model, inlet)
     T = jnp.asarray(check_time_grid("T", T), dtype=jnp.result_type(float))
     X = prepare_points(X)
-    exact = isinstance(inlet, Step | Release | SmoothedStep) or (
+    exact = isinstance(inlet, Step | Release | SmoothedStep | SmoothedRelease) or (
         isinstance(inlet, Sine) and float(inlet.phase) == 0.0
     )
     if not exact:
@@ -238,4 +238,8 @@ def _exact_pressure(model, inlet, T, X):
         return inlet.amplitude * fields._release_pressure(X_f, Tc, model.tau)
     if isinstance(inlet, SmoothedStep):
         return inlet.amplitude * fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
+    if isinstance(inlet, SmoothedRelease):
+        # Linearity: held steady level minus the smoothed step that starts at T = 0.
+        smoothed = fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
+        return inlet.amplitude * jnp.where(Tc > 0, 1.0 - smoothed, 1.0)
     return inlet.amplitude * fields._sine_pressure(X_f, Tc, model.tau, inlet.frequency)

@@ -453,7 +453,7 @@ def validate(data: dict, source: str, base: Path) -> dict:
         if key not in layout:
             err(f"[layout] {key}", f"missing (needed by kind {lkind!r})")
 
-    inlet = out.get("inlet", {})
+    inlet = out.setdefault("inlet", {})
     ikind = inlet.get("kind", "step")
     if ikind == "sine" and not ({"frequency", "frequency_hz"} & set(inlet)):
         err("[inlet] frequency", "missing (needed by kind 'sine')")

@@ -16,7 +16,7 @@ SCALE = 0.5  # |steady tip| for K = 1, uniform layout
 X3 = jnp.array([0.0, 0.5, 1.0])
 
 
-def model(tau, zeta=0.11, gain=1.0, n_modes=10, n_pressure_modes=200, **kw):
+def model(tau, zeta=0.11, gain=1.0, n_modes=5, n_pressure_modes=200, **kw):
     return ej.Model(
         tau=tau, zeta=zeta, gain=gain, n_modes=n_modes, n_pressure_modes=n_pressure_modes, **kw
     )
@@ -31,9 +31,10 @@ def max_error(a, b):
 
 @pytest.mark.parametrize("tau", [1e-4, 1e-2, 1.0, 100.0])
 def test_ode_matches_closed_step(tau):
-    # Same truncation (N = 10, M = 200) on both sides, so the only difference is the time
-    # integration: the brief asks for 1e-6 of the steady tip; measured 3e-9 (τ ≤ 1e-2) to
+    # Same truncation (N = 5, M = 200) on both sides, so the only difference is the time
+    # integration: the target is 1e-6 of the steady tip; measured (N = 10) 3e-9 (τ ≤ 1e-2) to
     # 2.7e-7 (τ = 1, where the slow pressure modes dominate the Kvaerno5 error at rtol 1e-8).
+    # N = 5 keeps the explicit beam solve at ~6k steps (its cost grows like ω_N = α_N²).
     T = jnp.linspace(0.0, 20.0, 201)
     m = model(tau)
     ref = ej.response(m, ej.Step(1.0), T, X3, method="closed")

@@ -1,0 +1,112 @@
+"""Batched design and parameter sweeps, sharded across JAX devices.
+
+``sweep(fn, batch)`` evaluates ``fn`` on every element of a batch (a pytree whose array leaves
+share a leading batch axis: stacked τ, ζ, K, layout coefficients, ...) with ``jax.vmap``, and
+shards that axis over a one-dimensional device mesh with ``jax.sharding``: the batch is placed
+with ``NamedSharding(mesh, PartitionSpec("batch"))`` and the vmapped function is jit-compiled,
+so XLA runs each device's slice where it lives and the result stays sharded the same way. On one
+device the same code is a plain ``jit(vmap(fn))``. Across GPUs and hosts nothing changes but the
+mesh (docs/scaling.md): after ``jax.distributed.initialize()`` the default mesh spans
+``jax.devices()``, every process's devices.
+
+Example:
+    >>> import jax.numpy as jnp, efn_jax as ej
+    >>> from efn_jax._sharding import sweep
+    >>> nu = jnp.linspace(0.0, 30.0, 64)
+    >>> def tip(p):
+    ...     m = ej.Model(tau=p["tau"], zeta=p["zeta"], n_modes=8, n_pressure_modes=32)
+    ...     return ej._frf._frf(m, nu, jnp.ones(1), "modal").tip
+    >>> out = sweep(tip, {"tau": jnp.logspace(-3, 1, 8), "zeta": jnp.full(8, 0.1)})
+    >>> out.shape  # doctest: +SKIP
+    (8, 64)
+
+Inside ``fn`` use the internal, jit-safe entry points (``efn_jax._frf._frf``,
+``efn_jax._response._closed``); the public functions check their inputs on concrete values.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+__all__ = ["batch_sharding", "device_mesh", "sweep"]
+
+AXIS = "batch"
+
+
+def device_mesh(devices=None, axis: str = AXIS) -> Mesh:
+    """A one-dimensional mesh over ``devices`` (default: all devices of all processes)."""
+    devices = jax.devices() if devices is None else list(devices)
+    return Mesh(np.asarray(devices), (axis,))
+
+
+def batch_sharding(mesh: Mesh, axis: str | None = None) -> NamedSharding:
+    """Sharding that splits the leading (batch) axis over the mesh axis, replicating the rest."""
+    axis = axis or mesh.axis_names[0]
+    return NamedSharding(mesh, PartitionSpec(axis))
+
+
+def _batch_size(batch) -> int:
+    sizes = {int(jnp.shape(leaf)[0]) for leaf in jax.tree_util.tree_leaves(batch) if jnp.ndim(leaf)}
+    if len(sizes) != 1:
+        raise ValueError(
+            f"sweep: every array leaf of the batch needs the same leading axis, got sizes "
+            f"{sorted(sizes)}"
+        )
+    return sizes.pop()
+
+
+def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
+    """Evaluate ``fn`` on each element of ``batch``, vmapped and sharded over ``mesh``.
+
+    Args:
+        fn: function of one batch element (a pytree like ``batch`` without its leading axis),
+            returning a pytree of arrays. It is traced once (``eqx.filter_vmap`` +
+            ``eqx.filter_jit``): non-array leaves of its closure are static.
+        batch: pytree whose array leaves all have the same leading size B.
+        mesh: a :class:`jax.sharding.Mesh`; default :func:`device_mesh` over ``jax.devices()``.
+            With one device this is an ordinary ``jit(vmap(fn))``.
+        pad: when B is not a multiple of the number of devices, pad the batch by repeating its
+            last element and drop the padding from the result (otherwise raise).
+
+    Returns:
+        ``fn`` vmapped over the batch: every leaf has leading size B, and (when B is a multiple
+        of the device count, or after padding) is sharded over the mesh's first axis.
+    """
+    mesh = device_mesh() if mesh is None else mesh
+    size = _batch_size(batch)
+    n_dev = int(np.prod(list(mesh.shape.values())))
+    padded = -size % n_dev
+    if padded and not pad:
+        raise ValueError(f"sweep: batch size {size} is not a multiple of {n_dev} devices")
+    if padded:
+        batch = jax.tree_util.tree_map(
+            lambda x: (
+                jnp.concatenate([x, jnp.repeat(x[-1:], padded, axis=0)])
+                if eqx.is_array(x) and x.ndim
+                else x
+            ),
+            batch,
+        )
+    sharding = batch_sharding(mesh)
+    arrays, static = eqx.partition(batch, eqx.is_array)
+    arrays = jax.device_put(arrays, sharding)
+    out = _sharded(fn, static, sharding)(arrays)
+    if padded:
+        out = jax.tree_util.tree_map(lambda x: x[:size], out)
+    return out
+
+
+def _sharded(fn, static, sharding):
+    def one(arrays):
+        return fn(eqx.combine(arrays, static))
+
+    @eqx.filter_jit
+    def run(arrays):
+        out = eqx.filter_vmap(one)(arrays)
+        return jax.lax.with_sharding_constraint(out, sharding)
+
+    return run

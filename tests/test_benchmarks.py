@@ -1,0 +1,104 @@
+"""Smoke tests of the benchmark scripts (benchmarks/run.py): they run and write well-formed output.
+
+No timing is asserted here — speed is measured by the benchmarks, not by timed tests. What is
+asserted: the baselines' state-space model is the library's model (so the recorded ratios
+compare like with like), and ``run.py --tiny`` produces the JSON, CSV and markdown it promises.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import efn_jax as ej
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+
+
+@pytest.fixture(scope="module")
+def common():
+    sys.path.insert(0, str(BENCH))
+    try:
+        import _common
+
+        yield _common
+    finally:
+        sys.path.remove(str(BENCH))
+
+
+def test_state_space_matches_closed_form(common):
+    """x' = Ax + Bu with the library's outputs reproduces the closed form (eig superposition)."""
+    sys.path.insert(0, str(BENCH))
+    try:
+        from bench_baselines import _eig_frf, _numpy_closed_step
+    finally:
+        sys.path.remove(str(BENCH))
+    m = common.model(1.0, 4, 30, layout=ej.Chebyshev(jnp.asarray([1.0, -0.5, 0.2])))
+    A, B, C, D = common.state_space(m)
+    assert A.shape == (38, 38) and B.shape == (38, 1) and C.shape == (1, 38) and D.shape == (1, 1)
+    T = np.linspace(0.0, 3.0, 31)
+    closed = np.asarray(ej.response(m, ej.Step(1.0), T).tip)
+    np.testing.assert_allclose(_numpy_closed_step(A, B, C, D, T), closed, atol=1e-11)
+    nu = np.linspace(0.0, 50.0, 7)
+    frf = np.asarray(ej.frf(m, nu).tip)
+    np.testing.assert_allclose(_eig_frf(A, B, C, D, nu), frf, atol=1e-10)
+
+
+def test_fit_exponent_and_format(common):
+    assert common.fit_exponent([1, 2, 4, 8], [3.0, 6.0, 12.0, 24.0]) == pytest.approx(1.0)
+    assert common.fmt(None) == "–"
+    assert common.fmt(1.5e-5) == "1.50e-05"
+    stats, out = common.bench(lambda: jnp.ones(3) * 2.0, repeats=2)
+    assert set(stats) >= {"time_s", "compile_s", "repeats"} and stats["time_s"] > 0
+    assert float(out[0]) == 2.0
+
+
+def test_run_tiny_writes_well_formed_output(tmp_path):
+    results_md = tmp_path / "RESULTS.md"
+    summary = tmp_path / "results.json"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(BENCH / "run.py"),
+            "--tiny",
+            "--only",
+            "accuracy",
+            "baselines",
+            "throughput",
+            "--out",
+            str(tmp_path / "out"),
+            "--results",
+            str(results_md),
+            "--json",
+            str(summary),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    full = json.loads((tmp_path / "out" / "results.json").read_text())
+    small = json.loads(summary.read_text())
+    for data in (full, small):
+        assert data["environment"]["mode"] == "tiny"
+        assert {"device", "jax", "cpu_count", "date", "dtype"} <= set(data["environment"])
+        assert set(data["targets"]) >= {"step", "frf_state_space", "frf_bound", "gradient"}
+    rows = small["accuracy"]["rows"]
+    assert {r["method"] for r in rows} == {"closed", "lti", "ode", "pde", "fd"}
+    for r in rows:
+        assert "skipped" in r or (r["time_s"] > 0 and np.isfinite(r["error"]))
+    assert any(r["dtype"] == "float32" for r in rows)
+    step = small["baselines"]["step"][0]["rows"]
+    assert step["solve_ivp Radau"]["error"] < 1e-6  # equal accuracy: the same system
+    assert small["throughput"]["gradient"]["finite"]
+    text = results_md.read_text()
+    for heading in ("# Benchmark results", "## Targets", "## Baselines", "## Throughput", "jax "):
+        assert heading in text
+    assert (tmp_path / "out" / "accuracy.csv").read_text().startswith("tau,method,label")
+    assert (tmp_path / "out" / "error_vs_time.png").stat().st_size > 0

@@ -1,0 +1,179 @@
+"""The ``efn-jax`` command end to end, in temporary folders.
+
+Subprocess runs share a persistent JAX compilation cache (one per test session), so a scene
+compiled once is not compiled again by the next run.
+"""
+
+import csv
+import json
+import os
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import efn_jax as ej
+from efn_jax import cli
+from efn_jax._scene import load_scene
+
+ROOT = Path(__file__).parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+SMALL = ["--set", "output.n_times=41", "--set", "output.n_nu=30"]
+
+
+@pytest.fixture(scope="session")
+def env(tmp_path_factory):
+    cache = tmp_path_factory.mktemp("jax_cache")
+    return dict(
+        os.environ,
+        JAX_COMPILATION_CACHE_DIR=str(cache),
+        JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
+        JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0",
+    )
+
+
+def efn(env, *args, cwd=None, timeout=300):
+    return subprocess.run(
+        [sys.executable, "-m", "efn_jax.cli", *map(str, args)],
+        capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout,
+    )
+
+
+def png_size(path):
+    with open(path, "rb") as handle:
+        head = handle.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", head[16:24])
+
+
+@pytest.fixture(scope="module")
+def default_run(env, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "default"
+    result = efn(env, "run", "--out", out, *SMALL, "--set", "output.X=[0.5, 1.0]")
+    assert result.returncode == 0, result.stderr
+    return out
+
+
+def test_help_on_every_subcommand(capsys):
+    for args in ([], ["run"], ["reproduce"], ["info"]):
+        with pytest.raises(SystemExit) as info:
+            cli.main([*args, "--help"])
+        assert info.value.code == 0 and "usage: efn-jax" in capsys.readouterr().out
+
+
+def test_run_default_writes_files(default_run):
+    names = {p.name for p in default_run.iterdir()}
+    assert {"response.csv", "response_si.csv", "frf.csv", "frf_si.csv", "summary.json",
+            "response.png", "frf.png", "layout.png"} <= names
+    assert not [n for n in names if n.endswith(".tmp")]
+    assert png_size(default_run / "response.png") == (960, 600)
+    assert png_size(default_run / "frf.png") == (960, 750)
+    assert png_size(default_run / "layout.png") == (960, 630)
+    summary = json.loads((default_run / "summary.json").read_text())
+    assert summary["model"]["method"] == "closed"
+    assert summary["derived"]["tau"] == pytest.approx(1e-2)
+    assert summary["derived"]["f1_hz"] == pytest.approx(2.0664, rel=1e-4)
+    assert "time_response_vs_half_modes" in summary["error_estimate"]
+    assert summary["wall_s"]["total"] > 0
+
+
+def test_csv_matches_python_api(default_run):
+    with open(default_run / "response.csv") as handle:
+        header = next(csv.reader(handle))
+    assert header == ["T", "D(X=0.5)", "D(X=1)"]
+    data = np.loadtxt(default_run / "response.csv", delimiter=",", skiprows=1)
+    plan = load_scene(overrides=["output.n_times=41", "output.n_nu=30", "output.X=[0.5, 1.0]"])
+    r = ej.response(plan.model, plan.inlet, plan.T, plan.X, method=plan.method)
+    np.testing.assert_allclose(data[:, 0], plan.T, rtol=1e-11)
+    np.testing.assert_allclose(data[:, 1:], np.asarray(r.deflection), rtol=1e-10, atol=1e-12)
+
+    with open(default_run / "frf.csv") as handle:
+        header = next(csv.reader(handle))
+    assert header == ["nu", "|D|(X=0.5)", "arg D(X=0.5)", "|D|(X=1)", "arg D(X=1)"]
+    data = np.loadtxt(default_run / "frf.csv", delimiter=",", skiprows=1)
+    f = np.asarray(ej.frf(plan.model, plan.nu, plan.X).deflection)
+    np.testing.assert_allclose(data[:, 0], plan.nu, rtol=1e-11)
+    np.testing.assert_allclose(data[:, 3], np.abs(f[:, 1]), rtol=1e-10)
+    np.testing.assert_allclose(data[:, 4], np.angle(f[:, 1]), rtol=1e-9, atol=1e-10)
+
+
+def test_existing_output_folder(env, default_run):
+    result = efn(env, "run", "--out", default_run, *SMALL)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "--force" in result.stderr
+    (default_run / "mine.txt").write_text("keep")
+    result = efn(env, "run", "--out", default_run, "--force", *SMALL,
+                 "--set", "output.frf=false", "--set", "output.plots=false",
+                 "--set", "solver.error_estimate=false")
+    assert result.returncode == 0, result.stderr
+    names = {p.name for p in default_run.iterdir()}
+    assert "mine.txt" in names and "frf.csv" not in names and "response.csv" in names
+    assert "response.png" not in names
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("[output]\nt_ned = 3.0\n", "[output] t_ned: unknown key (did you mean 't_end'?)"),
+        ('[actuator]\nE = "soft"\n', "[actuator] E: expected a number"),
+        ("[actuator]\nL = -0.2\n", "[actuator] L: must be > 0, got -0.2"),
+        ('[inlet]\nkind = "samples"\nfile = "missing.csv"\n', "[inlet] file: file not found"),
+    ],
+    ids=["unknown-key", "wrong-type", "negative-length", "missing-file"],
+)
+def test_bad_scene_exits_2(env, tmp_path, text, expected):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(text)
+    result = efn(env, "run", scene, "--out", tmp_path / "out")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(f"{scene}: ") and expected in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_info(env):
+    result = efn(env, "info", "--set", "fluid.name=glycerol", "--set", "fluid.tau_source=table")
+    assert result.returncode == 0, result.stderr
+    assert "regime: quasi-static" in result.stdout and "method = closed" in result.stdout
+    assert "f₁ = 2.066 Hz" in result.stdout
+    result = efn(env, "info", "--json")
+    info = json.loads(result.stdout)
+    assert info["model"]["method"] == "closed" and info["derived"]["regime"] == "coupled"
+
+
+def test_internal_error_exits_1(monkeypatch, capsys, tmp_path):
+    def boom(plan):
+        raise RuntimeError("kaboom")
+
+    monkeypatch.setattr("efn_jax._scene.execute", boom)
+    assert cli.main(["run", "--out", str(tmp_path / "o"), *SMALL]) == 1
+    err = capsys.readouterr().err
+    assert "internal error: RuntimeError: kaboom" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("path", [None, *EXAMPLES], ids=lambda p: "default" if p is None
+                         else p.stem)
+def test_every_scene_runs(path, tmp_path):
+    # In-process (shares the jit cache); small grids, few modes, no figures or error estimate.
+    args = ["run", *([str(path)] if path else []), "--out", str(tmp_path / "o"), *SMALL,
+            "--set", "solver.n_modes=6", "--set", "solver.n_pressure_modes=40",
+            "--set", "solver.error_estimate=false", "--set", "output.plots=false"]
+    assert cli.main(args) == 0
+    assert (tmp_path / "o" / "summary.json").exists()
+
+
+@pytest.mark.slow
+def test_reproduce(env, tmp_path):
+    result = efn(env, "reproduce", "--out", tmp_path / "rep", timeout=600)
+    assert result.returncode == 0, result.stderr
+    for name in ("fig2_step_response", "fig3_frf", "fig4a_snapshots", "fig4b_frf",
+                 "fig4_layout", "fig6_stepped_sine"):
+        assert png_size(tmp_path / "rep" / f"{name}.png")[0] >= 900
+        note = json.loads((tmp_path / "rep" / f"{name}.json").read_text())
+        assert note["wall_s"] > 0
+    note = json.loads((tmp_path / "rep" / "fig6_stepped_sine.json").read_text())
+    assert note["max_relative_difference"] < 1e-2

@@ -1,0 +1,154 @@
+"""Scene files: parsing, validation messages, overrides, building (in-process, fast)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import efn_jax as ej
+from efn_jax._scene import (
+    SCHEMA,
+    SceneError,
+    load_scene,
+    parse_override,
+    read_scene,
+    validate,
+    write_atomic,
+)
+
+EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.toml"))
+
+
+def _problems(tmp_path, text, name="scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    return info.value.problems, str(path)
+
+
+def test_default_scene_builds():
+    plan = load_scene()
+    assert plan.name == "default"
+    assert plan.method == "closed"
+    assert isinstance(plan.inlet, ej.Step)
+    assert plan.actuator is not None and plan.tau == pytest.approx(1e-2)
+    assert plan.inlet.amplitude == pytest.approx(1e5 / 2e6)
+    assert plan.T[-1] == pytest.approx(6.0 * float(plan.actuator.omega))
+    assert plan.regime() in ("inviscid", "coupled", "quasi-static")
+
+
+def test_unknown_value_suggests(tmp_path):
+    problems, path = _problems(tmp_path, '[inlet]\nkind = "stpe"\n')
+    assert problems == [
+        f"{path}: [inlet] kind: unknown value 'stpe' (did you mean 'step'?); expected one of "
+        "'step', 'smoothed_step', 'release', 'sine', 'bump', 'samples'"
+    ]
+
+
+def test_unknown_key_and_table_suggest(tmp_path):
+    problems, path = _problems(tmp_path, "[output]\nt_ned = 3.0\n[solvr]\nmethod = 'lti'\n")
+    assert len(problems) == 2
+    assert f"{path}: [output] t_ned: unknown key (did you mean 't_end'?)" in problems
+    assert any(p.startswith(f"{path}: [solvr]: unknown table (did you mean [solver]?)")
+               for p in problems)
+
+
+def test_wrong_type_and_negative_length(tmp_path):
+    problems, path = _problems(tmp_path, '[actuator]\nL = "long"\nh = -0.01\n')
+    assert f"{path}: [actuator] L: expected a number, got the string 'long'" in problems
+    assert f"{path}: [actuator] h: must be > 0, got -0.01" in problems
+
+
+def test_missing_samples_file(tmp_path):
+    problems, path = _problems(tmp_path, '[inlet]\nkind = "samples"\nfile = "nope.csv"\n')
+    assert len(problems) == 1
+    assert problems[0].startswith(f"{path}: [inlet] file: file not found: 'nope.csv'")
+
+
+def test_library_errors_are_prefixed(tmp_path):
+    problems, path = _problems(tmp_path, "[actuator]\nh_f = 0.5\n")
+    assert len(problems) == 1 and problems[0].startswith(f"{path}: [actuator]: ")
+    assert "h_f" in problems[0]
+
+
+def test_model_and_actuator_exclusive(tmp_path):
+    problems, _ = _problems(tmp_path, "[model]\ntau = 1.0\n[fluid]\nname = 'air'\n")
+    assert any("[model]" in p and "not [fluid]" in p for p in problems)
+
+
+def test_kind_specific_keys(tmp_path):
+    problems, path = _problems(tmp_path, "[inlet]\nkind = 'step'\nwidth = 0.1\n")
+    assert problems == [f"{path}: [inlet] width: not used by kind 'step' (used by kind 'bump')"]
+
+
+def test_scene_error_is_value_error():
+    assert issubclass(SceneError, ValueError)
+    with pytest.raises(ValueError):
+        load_scene(text="[fluid]\nname = 'oil'\n", name="x.toml")
+
+
+def test_missing_scene_file(tmp_path):
+    with pytest.raises(SceneError, match="scene file not found"):
+        load_scene(tmp_path / "absent.toml")
+
+
+@pytest.mark.parametrize(
+    ("text", "keys", "value"),
+    [
+        ("fluid.name=air", ["fluid", "name"], "air"),
+        ("output.t_end=10", ["output", "t_end"], 10),
+        ("output.X=[0.5, 1.0]", ["output", "X"], [0.5, 1.0]),
+        ("output.plots=false", ["output", "plots"], False),
+        ('scene.name="a b"', ["scene", "name"], "a b"),
+    ],
+)
+def test_parse_override(text, keys, value):
+    assert parse_override(text) == (keys, value)
+
+
+def test_bad_override():
+    with pytest.raises(SceneError, match="expected KEY=VALUE"):
+        parse_override("fluid.name")
+
+
+def test_overrides_apply():
+    plan = load_scene(overrides=["fluid.name=glycerol", "output.n_times=11", "output.frf=false"])
+    assert plan.tau == pytest.approx(1.0)
+    assert plan.T.shape == (11,) and plan.nu is None
+
+
+def test_nondimensional_scene_and_si_keys_need_actuator():
+    plan = load_scene(text="[model]\ntau = 0.1\n[layout]\nkind='chebyshev'\ncoefficients=[1, 0.5]\n",
+                      name="m.toml")
+    assert isinstance(plan.model.layout, ej.Chebyshev) and plan.actuator is None
+    with pytest.raises(SceneError, match=r"\[inlet\] pressure_pa: needs a physical"):
+        load_scene(text="[model]\ntau = 0.1\n[inlet]\npressure_pa = 1e5\n", name="m.toml")
+
+
+def test_samples_inline_and_file(tmp_path):
+    (tmp_path / "in.csv").write_text("T,P\n0,0\n1,0.5\n2,0.5\n")
+    (tmp_path / "s.toml").write_text("[model]\ntau=0.1\n[inlet]\nkind='samples'\nfile='in.csv'\n")
+    plan = load_scene(tmp_path / "s.toml")
+    assert isinstance(plan.inlet, ej.Samples) and plan.method == "lti"
+    np.testing.assert_allclose(np.asarray(plan.inlet.values), [0, 0.5, 0.5])
+
+
+def test_validate_fills_defaults():
+    data, source, base = read_scene(text="[model]\ntau = 1.0\n", name="m.toml")
+    tables = validate(data, source, base)
+    assert tables["solver"]["method"] == "auto"
+    assert tables["output"]["X"] == [1.0]
+    assert set(tables) <= set(SCHEMA)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_examples_validate(path):
+    plan = load_scene(path)
+    assert plan.method in ej.METHODS
+
+
+def test_write_atomic(tmp_path):
+    target = write_atomic(tmp_path / "a.txt", "hello")
+    assert target.read_text() == "hello"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
