@@ -19,6 +19,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 import scipy.signal
+import scipy.sparse
 from _common import bench, float32, max_error, model, peak_flops, state_space
 
 import efn_jax as ej
@@ -53,6 +54,7 @@ SIZES = {
 # Explicit DOP853 is attempted only where its stability limit allows (steps ≈ T·rate/3).
 DOP853_MAX_STEPS = 3e5
 IVP_TOL = (1e-8, 1e-10)
+SCIPY_BUDGET_S = 30.0  # stop repeating a slow baseline once this is spent
 LAYOUT = (1.0, -0.6, 0.3, 0.15, -0.05)  # Chebyshev coefficients of the general layout
 
 
@@ -76,7 +78,8 @@ def _ivp_step(A, B, C, D, T, method):
         t_eval=T,
         rtol=IVP_TOL[0],
         atol=IVP_TOL[1],
-        jac=A if method in ("Radau", "BDF", "LSODA") else None,
+        # Sparse Jacobian (only the N×M coupling block is dense): the strongest Radau setup.
+        jac=scipy.sparse.csc_matrix(A) if method in ("Radau", "BDF") else None,
     )
     if not sol.success:
         raise RuntimeError(sol.message)
@@ -117,10 +120,12 @@ def step_target(size, log):
                 }
                 continue
             times = []
-            for _ in range(size["scipy_repeats"]):
+            log(f"    solve_ivp {method} (τ={tau:g}) ...")
+            while len(times) < size["scipy_repeats"] and sum(times) < SCIPY_BUDGET_S:
                 t0 = time.perf_counter()
                 ivp_tip, nfev = _ivp_step(A, B, C, D, T_np, method)
                 times.append(time.perf_counter() - t0)
+            log(f"    solve_ivp {method}: {np.median(times):.3g} s, nfev {nfev}")
             rows[f"solve_ivp {method}"] = {
                 "time_s": float(np.median(times)),
                 "repeats": len(times),
@@ -240,10 +245,10 @@ def frf_target(size, log):
     scale = float(np.max(np.abs(tip)))
 
     def add(name, fn, repeats):
+        log(f"    {name} ...")
         try:
-            t0 = time.perf_counter()
             times = []
-            for _ in range(repeats):
+            while len(times) < repeats and sum(times) < SCIPY_BUDGET_S:
                 t0 = time.perf_counter()
                 value = fn()
                 times.append(time.perf_counter() - t0)

@@ -170,7 +170,7 @@ def _propagate(rates, grid, u, jumps, T, scale_in):
         if i in jump_at:
             z = z + scale_in * jump_at[i]
         while k < len(T) and t_index[k] == i:
-            out[k] = z
+            out[k] = z if T[k] > 0 else 0.0  # T = 0 is the rest state, before any jump
             k += 1
     return out
 
@@ -330,11 +330,11 @@ def plan(
     if frequency:
         # e_m(X; N) per eval point: d_m − Σ_{n≤N} j_nm R_n(iν) Ψ_n(X)
         proj = np.einsum("nm,fn,pn->fpnm", j, Rm, psi)  # (F, P, N, M)
-        e_m = d.T[None, :, None, :] - np.cumsum(proj, axis=2)  # (F, P, N, M)
+        e_m = d[None, :, None, :] - np.cumsum(proj, axis=2)  # (F, P, N, M)
         terms = K * B[:, None, None, :] * e_m
     else:
         proj = np.einsum("nm,nm,pn->pnm", j, Rlam, psi)  # (P, N, M)
-        e_m = d.T[:, None, :] - np.cumsum(proj, axis=1)  # (P, N, M)
+        e_m = d[:, None, :] - np.cumsum(proj, axis=1)  # (P, N, M)
         terms = K * B[:, None, None, :] * e_m[None]  # (n_T, P, N, M)
     rev = np.cumsum(terms[..., ::-1], axis=-1)[..., ::-1]  # Σ_{m ≥ M'} , index M' (0-based)
     tails = np.concatenate([rev, np.zeros(rev.shape[:-1] + (1,))], axis=-1)  # Σ_{m>M}, M=0..M_C

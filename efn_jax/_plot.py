@@ -13,9 +13,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
 __all__ = [
     "STYLE",
@@ -24,8 +24,8 @@ __all__ = [
     "plot_layout",
     "plot_pressure",
     "plot_snapshots",
-    "plot_stepped_sine",
     "plot_step_responses",
+    "plot_stepped_sine",
     "plot_time_response",
     "save",
 ]
@@ -88,8 +88,14 @@ def _resonance_lines(ax, nu_min, nu_max, n=8):
         if nu_min <= w <= nu_max:
             ax.axvline(w, color="0.4", linestyle="--", linewidth=0.7, zorder=0)
             ax.annotate(
-                rf"$\alpha_{k}^2$", (w, 1.0), xycoords=("data", "axes fraction"),
-                xytext=(2, -2), textcoords="offset points", fontsize=7, va="top", color="0.3",
+                rf"$\alpha_{k}^2$",
+                (w, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(2, -2),
+                textcoords="offset points",
+                fontsize=7,
+                va="top",
+                color="0.3",
             )
 
 
@@ -128,8 +134,16 @@ def plot_step_responses(panels, *, xlabel="$t$ [s]", ylabel="$-d(L, t)$ [mm]"):
     return fig
 
 
-def plot_frf(nu, curves, *, xlabel="$\\nu = \\omega/\\Omega$", ylabel="$|D/\\bar P|$",
-             title=None, resonances=True, phase=False):
+def plot_frf(
+    nu,
+    curves,
+    *,
+    xlabel="$\\nu = \\omega/\\Omega$",
+    ylabel="$|D/\\bar P|$",
+    title=None,
+    resonances=True,
+    phase=False,
+):
     """FRF amplitude on log–log axes with dashed ``α_n²`` lines.
 
     Args:
@@ -137,8 +151,7 @@ def plot_frf(nu, curves, *, xlabel="$\\nu = \\omega/\\Omega$", ylabel="$|D/\\bar
         curves: ``{label: complex or real array (F,)}`` or ``{label: (array, style_dict)}``.
         phase: add a second panel with ``arg D`` in radians.
     """
-    fig, axes = figure(2 if phase else 1, 1, figsize=(6.4, 5.0) if phase else FIGSIZE,
-                       sharex=True)
+    fig, axes = figure(2 if phase else 1, 1, figsize=(6.4, 5.0) if phase else FIGSIZE, sharex=True)
     ax = axes[0, 0]
     for label, value in curves.items():
         y, style = value if isinstance(value, tuple) else (value, {})
@@ -217,11 +230,17 @@ def plot_layout(layout, *, n_channels=60, title=None):
     # sketch: positions X_k with ∫_0^{X_k} |Φ| = (k + 1/2) S(1)/n
     density = np.abs(phi)
     S = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(X))])
-    sk.add_patch(matplotlib.patches.Rectangle((0.0, -1.0), 1.0, 2.0, facecolor="0.93",
-                                              edgecolor="0.3", linewidth=0.8))
+    sk.add_patch(
+        matplotlib.patches.Rectangle(
+            (0.0, -1.0), 1.0, 2.0, facecolor="0.93", edgecolor="0.3", linewidth=0.8
+        )
+    )
     sk.plot([0, 1], [0, 0], color="0.5", linestyle="--", linewidth=0.6)
-    sk.add_patch(matplotlib.patches.Rectangle((-0.03, -1.3), 0.03, 2.6, facecolor="0.6",
-                                              hatch="///", edgecolor="0.3", linewidth=0.6))
+    sk.add_patch(
+        matplotlib.patches.Rectangle(
+            (-0.03, -1.3), 0.03, 2.6, facecolor="0.6", hatch="///", edgecolor="0.3", linewidth=0.6
+        )
+    )
     if S[-1] > 0:
         targets = (np.arange(n_channels) + 0.5) * S[-1] / n_channels
         xs = np.interp(targets, S, X)
@@ -246,14 +265,29 @@ def plot_layout(layout, *, n_channels=60, title=None):
     return fig
 
 
-def plot_stepped_sine(f_curve, amp_curve, f_points, amp_points, *, xlabel="$f$ [Hz]",
-                      ylabel="amplitude [% of peak]", title=None):
+def plot_stepped_sine(
+    f_curve,
+    amp_curve,
+    f_points,
+    amp_points,
+    *,
+    xlabel="$f$ [Hz]",
+    ylabel="amplitude [% of peak]",
+    title=None,
+):
     """Fig. 6-style stepped sine: the FRF curve (line) and steady amplitudes (crosses)."""
     fig, axes = figure()
     ax = axes[0, 0]
     ax.plot(f_curve, amp_curve, color="k", label="FRF (closed form)")
-    ax.plot(f_points, amp_points, "x", color="C3", markersize=7, mew=1.5,
-            label="stepped sine (time domain, steady amplitude)")
+    ax.plot(
+        f_points,
+        amp_points,
+        "x",
+        color="C3",
+        markersize=7,
+        mew=1.5,
+        label="stepped sine (time domain, steady amplitude)",
+    )
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_xlim(float(np.min(f_curve)), float(np.max(f_curve)))
@@ -279,8 +313,14 @@ def _paper_model(fluid, tau_source="paper", layout=None, n_modes=20, n_pressure_
 
     act = ej.Actuator.gamus2018()
     name = f"{fluid}_paper"
-    model = ej.Model.from_actuator(act, name, tau_source=tau_source, layout=layout,
-                                   n_modes=n_modes, n_pressure_modes=n_pressure_modes)
+    model = ej.Model.from_actuator(
+        act,
+        name,
+        tau_source=tau_source,
+        layout=layout,
+        n_modes=n_modes,
+        n_pressure_modes=n_pressure_modes,
+    )
     return act, model
 
 
@@ -295,14 +335,21 @@ def paper_figure_2(t_end_s=6.0, n_times=1200, delta=0.2, n_modes=20, n_pressure_
     import efn_jax as ej
 
     panels = []
-    note = {"figure": "Fig. 2", "inlet_pa": ONE_BAR, "X": 1.0, "t_end_s": t_end_s,
-            "n_times": n_times, "smoothed_delta_T": delta, "method": "closed",
-            "n_modes": n_modes, "n_pressure_modes": n_pressure_modes, "fluids": {}}
+    note = {
+        "figure": "Fig. 2",
+        "inlet_pa": ONE_BAR,
+        "X": 1.0,
+        "t_end_s": t_end_s,
+        "n_times": n_times,
+        "smoothed_delta_T": delta,
+        "method": "closed",
+        "n_modes": n_modes,
+        "n_pressure_modes": n_pressure_modes,
+        "fluids": {},
+    }
     for name in PAPER_FLUIDS:
-        act, model = _paper_model(name, "paper", n_modes=n_modes,
-                                  n_pressure_modes=n_pressure_modes)
-        _, table = _paper_model(name, "table", n_modes=n_modes,
-                                n_pressure_modes=n_pressure_modes)
+        act, model = _paper_model(name, "paper", n_modes=n_modes, n_pressure_modes=n_pressure_modes)
+        _, table = _paper_model(name, "table", n_modes=n_modes, n_pressure_modes=n_pressure_modes)
         P = float(act.nondimensional_pressure(ONE_BAR))
         T = np.linspace(0.0, t_end_s * float(act.omega), n_times)
         t = np.asarray(act.to_time(T))
@@ -313,13 +360,18 @@ def paper_figure_2(t_end_s=6.0, n_times=1200, delta=0.2, n_modes=20, n_pressure_
         curves = {
             "step, paper τ": (tip(model, ej.Step(P)), {"color": "0.45"}),
             f"smoothed step 1 − exp(−T/δ), δ = {delta:g}, paper τ": (
-                tip(model, ej.SmoothedStep(P, delta)), {"color": "C0", "linestyle": "--"}),
+                tip(model, ej.SmoothedStep(P, delta)),
+                {"color": "C0", "linestyle": "--"},
+            ),
             "step, Table I τ": (tip(table, ej.Step(P)), {"color": "C1", "linestyle": ":"}),
         }
         title = f"{name}: τ = {float(model.tau):g} (paper), {float(table.tau):.3g} (Table I)"
         panels.append((title, t, curves))
-        note["fluids"][name] = {"tau_paper": float(model.tau), "tau_table": float(table.tau),
-                                "steady_tip_mm": float(curves[next(iter(curves))][0][-1])}
+        note["fluids"][name] = {
+            "tau_paper": float(model.tau),
+            "tau_table": float(table.tau),
+            "tip_at_t_end_mm": float(curves[next(iter(curves))][0][-1]),
+        }
     note["omega_rad_per_s"] = float(act.omega)
     return plot_step_responses(panels), note
 
@@ -330,10 +382,19 @@ def paper_figure_3(nu_min=0.3, nu_max=300.0, n_nu=800, n_modes=20):
 
     nu = np.geomspace(nu_min, nu_max, n_nu)
     curves = {}
-    note = {"figure": "Fig. 3", "X": 1.0, "nu": [nu_min, nu_max, n_nu], "pressure": "exact",
-            "n_modes": n_modes, "tau": {}}
-    styles = {"air": {"color": "k"}, "water": {"color": "C0", "linestyle": "--"},
-              "glycerol": {"color": "C3", "linestyle": "-."}}
+    note = {
+        "figure": "Fig. 3",
+        "X": 1.0,
+        "nu": [nu_min, nu_max, n_nu],
+        "pressure": "exact",
+        "n_modes": n_modes,
+        "tau": {},
+    }
+    styles = {
+        "air": {"color": "k"},
+        "water": {"color": "C0", "linestyle": "--"},
+        "glycerol": {"color": "C3", "linestyle": "-."},
+    }
     for name in PAPER_FLUIDS:
         _, model = _paper_model(name, "paper", n_modes=n_modes)
         f = ej.frf(model, nu, 1.0, pressure="exact")
@@ -347,11 +408,17 @@ def _fig4_models(n_modes=20, n_pressure_modes=200):
     import efn_jax as ej
 
     act = ej.Actuator.gamus2018()
-    uniform = ej.Model.from_actuator(act, "air_paper", tau_source="paper", n_modes=n_modes,
-                                     n_pressure_modes=n_pressure_modes)
-    isolating = ej.Model.from_actuator(act, "air_paper", tau_source="paper",
-                                       layout=ej.ModeIsolating(2), n_modes=n_modes,
-                                       n_pressure_modes=n_pressure_modes)
+    uniform = ej.Model.from_actuator(
+        act, "air_paper", tau_source="paper", n_modes=n_modes, n_pressure_modes=n_pressure_modes
+    )
+    isolating = ej.Model.from_actuator(
+        act,
+        "air_paper",
+        tau_source="paper",
+        layout=ej.ModeIsolating(2),
+        n_modes=n_modes,
+        n_pressure_modes=n_pressure_modes,
+    )
     return act, uniform, isolating
 
 
@@ -370,10 +437,17 @@ def paper_figure_4a(width=0.1, n_snapshots=8, n_points=61, n_modes=20, n_pressur
     X = np.linspace(0.0, 1.0, n_points)
     w = np.asarray(ej.cantilever_eigenvalues(2), float) ** 2
     fig, axes = figure(1, 2, figsize=(7.2, 3.0))
-    note = {"figure": "Fig. 4(a)", "fluid": "air_paper", "tau": float(uniform.tau),
-            "inlet": {"kind": "bump", "width_T": width, "peak_pa": ONE_BAR},
-            "method": "lti", "max_step": width / 40, "n_modes": n_modes,
-            "n_pressure_modes": n_pressure_modes, "snapshots": {}}
+    note = {
+        "figure": "Fig. 4(a)",
+        "fluid": "air_paper",
+        "tau": float(uniform.tau),
+        "inlet": {"kind": "bump", "width_T": width, "peak_pa": ONE_BAR},
+        "method": "lti",
+        "max_step": width / 40,
+        "n_modes": n_modes,
+        "n_pressure_modes": n_pressure_modes,
+        "snapshots": {},
+    }
     for ax, model, omega_n, title in (
         (axes[0, 0], uniform, w[0], r"uniform $\Phi = \bar\Phi$"),
         (axes[0, 1], isolating, w[1], "Φ = Ψ₂''/α₂² (mode 2 isolated)"),
@@ -394,13 +468,24 @@ def paper_figure_4b(nu_min=0.3, nu_max=300.0, n_nu=800, n_modes=20):
     _, uniform, isolating = _fig4_models(n_modes)
     nu = np.geomspace(nu_min, nu_max, n_nu)
     curves = {
-        r"uniform $\Phi = \bar\Phi$": (np.asarray(ej.frf(uniform, nu, 1.0, "exact").tip), {"color": "k"}),
-        "Φ = Ψ₂''/α₂²": (np.asarray(ej.frf(isolating, nu, 1.0, "exact").tip),
-                          {"color": "C0", "linestyle": "--"}),
+        r"uniform $\Phi = \bar\Phi$": (
+            np.asarray(ej.frf(uniform, nu, 1.0, "exact").tip),
+            {"color": "k"},
+        ),
+        "Φ = Ψ₂''/α₂²": (
+            np.asarray(ej.frf(isolating, nu, 1.0, "exact").tip),
+            {"color": "C0", "linestyle": "--"},
+        ),
     }
     fig = plot_frf(nu, curves, title="mode-2 isolation: FRF amplitude at X = 1")
-    note = {"figure": "Fig. 4(b)", "fluid": "air_paper", "tau": float(uniform.tau),
-            "nu": [nu_min, nu_max, n_nu], "pressure": "exact", "n_modes": n_modes}
+    note = {
+        "figure": "Fig. 4(b)",
+        "fluid": "air_paper",
+        "tau": float(uniform.tau),
+        "nu": [nu_min, nu_max, n_nu],
+        "pressure": "exact",
+        "n_modes": n_modes,
+    }
     return fig, note
 
 
@@ -412,8 +497,16 @@ def paper_figure_4_layout():
     return fig, {"figure": "Fig. 4 layout", "layout": "ModeIsolating(2)", "scale": "1/α₂²"}
 
 
-def paper_figure_6(f_min_hz=0.25, f_max_hz=3.0, n_points=12, settle_T=60.0, n_periods=3,
-                   n_per_period=200, n_modes=20, n_pressure_modes=200):
+def paper_figure_6(
+    f_min_hz=0.25,
+    f_max_hz=3.0,
+    n_points=12,
+    settle_T=60.0,
+    n_periods=3,
+    n_per_period=200,
+    n_modes=20,
+    n_pressure_modes=200,
+):
     """Stepped sine (Fig. 6 spirit): water (paper τ), tip amplitude in % of the FRF peak.
 
     At each frequency a sine inlet is switched on at rest; the response is evaluated in closed
@@ -422,8 +515,7 @@ def paper_figure_6(f_min_hz=0.25, f_max_hz=3.0, n_points=12, settle_T=60.0, n_pe
     """
     import efn_jax as ej
 
-    act, model = _paper_model("water", "paper", n_modes=n_modes,
-                              n_pressure_modes=n_pressure_modes)
+    act, model = _paper_model("water", "paper", n_modes=n_modes, n_pressure_modes=n_pressure_modes)
     to_nu = 2 * np.pi / float(act.omega)
     f_curve = np.linspace(0.05, f_max_hz * 1.15, 600)
     amp_curve = np.abs(np.asarray(ej.frf(model, f_curve * to_nu, 1.0).tip))
@@ -437,14 +529,26 @@ def paper_figure_6(f_min_hz=0.25, f_max_hz=3.0, n_points=12, settle_T=60.0, n_pe
         amp_pts.append(0.5 * (tip.max() - tip.min()))
     amp_pts = np.asarray(amp_pts)
     peak = amp_curve.max()
-    fig = plot_stepped_sine(f_curve, 100 * amp_curve / peak, f_pts, 100 * amp_pts / peak,
-                            title="water, τ = 1e-2: stepped sine vs FRF at X = 1")
+    fig = plot_stepped_sine(
+        f_curve,
+        100 * amp_curve / peak,
+        f_pts,
+        100 * amp_pts / peak,
+        title="water, τ = 1e-2: stepped sine vs FRF at X = 1",
+    )
     frf_at_pts = np.abs(np.asarray(ej.frf(model, f_pts * to_nu, 1.0).tip))
-    note = {"figure": "Fig. 6 (stepped sine, simulated)", "fluid": "water_paper",
-            "tau": float(model.tau), "frequencies_hz": f_pts.tolist(),
-            "settle_T": settle_T, "n_periods": n_periods, "method": "closed",
-            "steady_amplitude": amp_pts.tolist(), "frf_amplitude": frf_at_pts.tolist(),
-            "max_relative_difference": float(np.max(np.abs(amp_pts - frf_at_pts) / frf_at_pts)),
-            "f_peak_hz": float(f_curve[np.argmax(amp_curve)]),
-            "f1_hz": float(act.natural_frequency_hz(1))}
+    note = {
+        "figure": "Fig. 6 (stepped sine, simulated)",
+        "fluid": "water_paper",
+        "tau": float(model.tau),
+        "frequencies_hz": f_pts.tolist(),
+        "settle_T": settle_T,
+        "n_periods": n_periods,
+        "method": "closed",
+        "steady_amplitude": amp_pts.tolist(),
+        "frf_amplitude": frf_at_pts.tolist(),
+        "max_relative_difference": float(np.max(np.abs(amp_pts - frf_at_pts) / frf_at_pts)),
+        "f_peak_hz": float(f_curve[np.argmax(amp_curve)]),
+        "f1_hz": float(act.natural_frequency_hz(1)),
+    }
     return fig, note

@@ -71,7 +71,9 @@ class _Invalid(Exception):
 class _Spec:
     """One key: its type, allowed values, default and a one-line description (for the docs)."""
 
-    type: str  # "number" | "integer" | "bool" | "string" | "numbers" | "choice" | "path" | "auto_int"
+    type: (
+        str  # "number" | "integer" | "bool" | "string" | "numbers" | "choice" | "path" | "auto_int"
+    )
     doc: str = ""
     default: Any = None
     low: float | None = None
@@ -184,7 +186,9 @@ SCHEMA: dict[str, dict[str, _Spec]] = {
         "name": _Spec("choice", "a preset fluid", choices=FLUID_NAMES),
         "viscosity": _positive("dynamic viscosity, Pa·s (instead of name)"),
         "tau_source": _Spec(
-            "choice", "'table': τ from Table I; 'paper': τ quoted in §IV-A", "table",
+            "choice",
+            "'table': τ from Table I; 'paper': τ quoted in §IV-A",
+            "table",
             choices=("table", "paper"),
         ),
     },
@@ -218,9 +222,7 @@ SCHEMA: dict[str, dict[str, _Spec]] = {
         "file": _Spec("path", "samples: CSV file (relative to the scene file)"),
         "times": _Spec("numbers", "samples: sample times (inline, instead of file)", low=0.0),
         "values": _Spec("numbers", "samples: sample values (inline, instead of file)"),
-        "time_unit": _Spec(
-            "choice", "samples: unit of the time column", "T", choices=("T", "s")
-        ),
+        "time_unit": _Spec("choice", "samples: unit of the time column", "T", choices=("T", "s")),
         "value_unit": _Spec(
             "choice", "samples: unit of the value column", "P", choices=("P", "Pa")
         ),
@@ -249,14 +251,16 @@ SCHEMA: dict[str, dict[str, _Spec]] = {
         "method": _Spec("choice", "time-response method", "auto", choices=SOLVER_METHODS),
         "n_modes": _Spec("auto_int", "beam modes N", "auto", low=1, high=5000),
         "n_pressure_modes": _Spec("auto_int", "pressure modes M", "auto", low=1, high=100_000),
-        "accuracy": _Spec("number", "relative accuracy target", 1e-3, low=0.0, low_open=True,
-                          high=0.5),
-        "max_step": _positive("lti/ode: largest internal step in T (default: from the inlet)"),
-        "frf_pressure": _Spec(
-            "choice", "FRF pressure model", "modal", choices=("modal", "exact")
+        "accuracy": _Spec(
+            "number", "relative accuracy target", 1e-3, low=0.0, low_open=True, high=0.5
         ),
-        "error_estimate": _Spec("bool", "rerun with N/2, M/2 (and exact pressure) to estimate "
-                                "the truncation error", True),
+        "max_step": _positive("lti/ode: largest internal step in T (default: from the inlet)"),
+        "frf_pressure": _Spec("choice", "FRF pressure model", "modal", choices=("modal", "exact")),
+        "error_estimate": _Spec(
+            "bool",
+            "rerun with N/2, M/2 (and exact pressure) to estimate the truncation error",
+            True,
+        ),
     },
 }
 
@@ -264,11 +268,18 @@ SCHEMA: dict[str, dict[str, _Spec]] = {
 _EXCLUSIVE = {
     "fluid": [("name", "viscosity")],
     "inlet": [
-        ("amplitude", "pressure_pa"), ("delta", "delta_s"), ("frequency", "frequency_hz"),
-        ("width", "width_s"), ("file", "times"),
+        ("amplitude", "pressure_pa"),
+        ("delta", "delta_s"),
+        ("frequency", "frequency_hz"),
+        ("width", "width_s"),
+        ("file", "times"),
     ],
-    "output": [("t_end", "t_end_s", "times"), ("frequencies", "nu_min"),
-               ("frequencies", "nu_max"), ("frequencies", "n_nu")],
+    "output": [
+        ("t_end", "t_end_s", "times"),
+        ("frequencies", "nu_min"),
+        ("frequencies", "nu_max"),
+        ("frequencies", "n_nu"),
+    ],
 }
 # Keys that need the physical [actuator] (SI conversions).
 _NEEDS_ACTUATOR = {
@@ -438,7 +449,9 @@ def validate(data: dict, source: str, base: Path) -> dict:
         kind = given.get("kind", SCHEMA[table]["kind"].default)
         if kind not in kinds:
             continue
-        allowed = set(kinds[kind]) | ({"kind"} | (set(_INLET_COMMON) if table == "inlet" else set()))
+        allowed = set(kinds[kind]) | (
+            {"kind"} | (set(_INLET_COMMON) if table == "inlet" else set())
+        )
         for key in given:
             if key not in allowed:
                 owners = [k for k, ks in kinds.items() if key in ks]
@@ -447,8 +460,12 @@ def validate(data: dict, source: str, base: Path) -> dict:
 
     layout = out.get("layout", {})
     lkind = layout.get("kind", "uniform")
-    required = {"segments": ("values",), "mode_isolating": ("mode",),
-                "chebyshev": ("coefficients",), "sampled": ("X", "values")}
+    required = {
+        "segments": ("values",),
+        "mode_isolating": ("mode",),
+        "chebyshev": ("coefficients",),
+        "sampled": ("X", "values"),
+    }
     for key in required.get(lkind, ()):
         if key not in layout:
             err(f"[layout] {key}", f"missing (needed by kind {lkind!r})")
@@ -459,8 +476,11 @@ def validate(data: dict, source: str, base: Path) -> dict:
         err("[inlet] frequency", "missing (needed by kind 'sine')")
     if ikind == "samples":
         if "file" in inlet:
-            file = (base / inlet["file"]) if not Path(inlet["file"]).is_absolute() else Path(
-                inlet["file"])
+            file = (
+                (base / inlet["file"])
+                if not Path(inlet["file"]).is_absolute()
+                else Path(inlet["file"])
+            )
             if not file.is_file():
                 err("[inlet] file", f"file not found: {inlet['file']!r} (looked at {file})")
             else:
@@ -469,8 +489,10 @@ def validate(data: dict, source: str, base: Path) -> dict:
             if "times" not in inlet or "values" not in inlet:
                 err("[inlet] times", "give both times and values (or a file)")
             elif len(inlet["times"]) != len(inlet["values"]):
-                err("[inlet] values", f"has {len(inlet['values'])} entries but times has "
-                    f"{len(inlet['times'])}")
+                err(
+                    "[inlet] values",
+                    f"has {len(inlet['values'])} entries but times has {len(inlet['times'])}",
+                )
         else:
             err("[inlet] file", "missing (kind 'samples' needs a file, or times and values)")
         if physical is False and (inlet.get("time_unit") == "s" or inlet.get("value_unit") == "Pa"):
@@ -479,7 +501,7 @@ def validate(data: dict, source: str, base: Path) -> dict:
         inlet.setdefault("amplitude", 1.0)
 
     output = out.get("output", {})
-    if (output.get("snapshots") and "snapshot_times" not in output):
+    if output.get("snapshots") and "snapshot_times" not in output:
         err("[output] snapshot_times", "missing (needed when snapshots = true)")
     if "times" in output and any(np.diff(output["times"]) < 0):
         err("[output] times", "must be non-decreasing")
@@ -496,9 +518,11 @@ def validate(data: dict, source: str, base: Path) -> dict:
         section = out.setdefault(table, {})
         for key, spec in specs.items():
             if key not in section and spec.default is not None:
-                if table == "inlet" and key not in _INLET_COMMON and key not in _KIND_KEYS[
-                    "inlet"
-                ].get(ikind, ()):
+                if (
+                    table == "inlet"
+                    and key not in _INLET_COMMON
+                    and key not in _KIND_KEYS["inlet"].get(ikind, ())
+                ):
                     continue
                 if table == "layout" and key != "kind":
                     continue
@@ -622,8 +646,9 @@ def _read_samples(source, path, columns=2):
                     ) from None
                 continue  # a header line
             if len(values) < columns:
-                raise SceneError(f"{source}: [inlet] file: {path}: line {lineno}: expected "
-                                 f"{columns} columns")
+                raise SceneError(
+                    f"{source}: [inlet] file: {path}: line {lineno}: expected {columns} columns"
+                )
             rows.append(values)
     if len(rows) < 2:
         raise SceneError(f"{source}: [inlet] file: {path}: needs at least 2 samples")
@@ -678,8 +703,11 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
             delta = nd_time("delta")
             inlet = ej.SmoothedStep(amplitude, 0.1 if delta is None else delta)
         elif kind == "sine":
-            nu = spec["frequency"] if "frequency" in spec else (
-                2 * math.pi * spec["frequency_hz"] / omega)
+            nu = (
+                spec["frequency"]
+                if "frequency" in spec
+                else (2 * math.pi * spec["frequency_hz"] / omega)
+            )
             inlet = ej.Sine(amplitude, nu, spec.get("phase", 0.0))
         elif kind == "bump":
             width = nd_time("width")
@@ -749,8 +777,10 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
         factor = 3.0 if accuracy >= 1e-3 else 6.0
         n = int(np.searchsorted(alpha_sq, factor * nu_content)) + 1
         n_modes = int(min(max(n, 6), 200))
-        choices["n_modes"] = (f"auto: smallest N with α_N² ≥ {factor:g}·ν_max "
-                              f"(ν_max = {nu_content:.3g}), clipped to [6, 200]")
+        choices["n_modes"] = (
+            f"auto: smallest N with α_N² ≥ {factor:g}·ν_max "
+            f"(ν_max = {nu_content:.3g}), clipped to [6, 200]"
+        )
     else:
         n_modes = int(solver["n_modes"])
         choices["n_modes"] = "given"
@@ -765,9 +795,11 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
     method = solver["method"]
     if method == "auto":
         method = "closed" if closed_ok else "lti"
-        choices["method"] = ("auto: closed (exact for sums of exponentials)" if closed_ok else
-                             "auto: lti (exact first-order hold; the inlet is not a sum of "
-                             "exponentials)")
+        choices["method"] = (
+            "auto: closed (exact for sums of exponentials)"
+            if closed_ok
+            else "auto: lti (exact first-order hold; the inlet is not a sum of exponentials)"
+        )
     else:
         choices["method"] = "given"
         if method == "closed" and not closed_ok:
@@ -793,26 +825,52 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
         layout = _layout(ej, layout_spec, actuator)
         if actuator is not None:
             model = ej.Model.from_actuator(
-                actuator, fluid, tau_source=tables["fluid"]["tau_source"], layout=layout,
-                n_modes=n_modes, n_pressure_modes=n_pm,
+                actuator,
+                fluid,
+                tau_source=tables["fluid"]["tau_source"],
+                layout=layout,
+                n_modes=n_modes,
+                n_pressure_modes=n_pm,
             )
         else:
             m = tables["model"]
             model = ej.Model(
-                tau=m["tau"], zeta=m["zeta"], gain=m["gain"], layout=layout,
-                length_ratio=m["length_ratio"], n_modes=n_modes, n_pressure_modes=n_pm,
+                tau=m["tau"],
+                zeta=m["zeta"],
+                gain=m["gain"],
+                layout=layout,
+                length_ratio=m["length_ratio"],
+                n_modes=n_modes,
+                n_pressure_modes=n_pm,
             )
     except (ValueError, TypeError) as e:
-        where = "[layout]" if "layout" in str(e).lower() or "Φ" in str(e) else (
-            "[fluid] tau_source" if "tau_source" in str(e) or "quotes" in str(e) else "[model]")
+        where = (
+            "[layout]"
+            if "layout" in str(e).lower() or "Φ" in str(e)
+            else (
+                "[fluid] tau_source" if "tau_source" in str(e) or "quotes" in str(e) else "[model]"
+            )
+        )
         raise _prefix(source, where, e) from None
 
     return Plan(
         source=source,
         name=name or tables.get("scene", {}).get("name") or Path(source).stem,
-        tables=tables, actuator=actuator, fluid=fluid, model=model, inlet=inlet, X=X, T=T,
-        nu=nu, snapshot_times=snaps, method=method, n_modes=n_modes, n_pressure_modes=n_pm,
-        nu_content=nu_content, options=options, choices=choices,
+        tables=tables,
+        actuator=actuator,
+        fluid=fluid,
+        model=model,
+        inlet=inlet,
+        X=X,
+        T=T,
+        nu=nu,
+        snapshot_times=snaps,
+        method=method,
+        n_modes=n_modes,
+        n_pressure_modes=n_pm,
+        nu_content=nu_content,
+        options=options,
+        choices=choices,
     )
 
 
@@ -881,22 +939,24 @@ def execute(plan: Plan) -> dict:
 
     def half(model):
         return dataclasses.replace(
-            model, n_modes=max(model.n_modes // 2, 1),
+            model,
+            n_modes=max(model.n_modes // 2, 1),
             n_pressure_modes=max(model.n_pressure_modes // 2, 1),
         )
 
     if out["time_response"]:
         t0 = time.perf_counter()
-        r = ej.response(plan.model, plan.inlet, plan.T, plan.X, method=plan.method,
-                        **plan.options)
+        r = ej.response(plan.model, plan.inlet, plan.T, plan.X, method=plan.method, **plan.options)
         res["response"] = np.asarray(r.deflection)
         res["wall_s"]["time_response"] = time.perf_counter() - t0
         if estimate:
             t0 = time.perf_counter()
-            coarse = ej.response(half(plan.model), plan.inlet, plan.T, plan.X,
-                                 method=plan.method, **plan.options)
+            coarse = ej.response(
+                half(plan.model), plan.inlet, plan.T, plan.X, method=plan.method, **plan.options
+            )
             res["errors"]["time_response_vs_half_modes"] = _rel_error(
-                coarse.deflection, r.deflection)
+                coarse.deflection, r.deflection
+            )
             res["wall_s"]["time_response_error_estimate"] = time.perf_counter() - t0
     if out["pressure"]:
         t0 = time.perf_counter()
@@ -913,15 +973,17 @@ def execute(plan: Plan) -> dict:
             other = "exact" if pressure_model == "modal" else "modal"
             g = ej.frf(plan.model, plan.nu, plan.X, pressure=other)
             res["errors"][f"frf_{pressure_model}_vs_{other}_pressure"] = _rel_error(
-                f.deflection, g.deflection)
+                f.deflection, g.deflection
+            )
             h = ej.frf(half(plan.model), plan.nu, plan.X, pressure=pressure_model)
             res["errors"]["frf_vs_half_modes"] = _rel_error(h.deflection, f.deflection)
             res["wall_s"]["frf_error_estimate"] = time.perf_counter() - t0
     if plan.snapshot_times is not None:
         t0 = time.perf_counter()
         Xs = np.linspace(0.0, 1.0, out["n_snapshot_points"])
-        r = ej.response(plan.model, plan.inlet, plan.snapshot_times, Xs, method=plan.method,
-                        **plan.options)
+        r = ej.response(
+            plan.model, plan.inlet, plan.snapshot_times, Xs, method=plan.method, **plan.options
+        )
         res["snapshot_X"] = Xs
         res["snapshots"] = np.asarray(r.deflection)
         res["wall_s"]["snapshots"] = time.perf_counter() - t0

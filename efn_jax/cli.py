@@ -119,28 +119,46 @@ def _cmd_run(args) -> int:
 
     if "response" in results:
         D = results["response"]
-        _write_csv(out / "response.csv", ["T"] + [f"D(X={c})" for c in cols_x],
-                   [plan.T] + [D[:, k] for k in range(len(X))], written)
+        _write_csv(
+            out / "response.csv",
+            ["T"] + [f"D(X={c})" for c in cols_x],
+            [plan.T] + [D[:, k] for k in range(len(X))],
+            written,
+        )
         if act is not None:
             t_s = np.asarray(act.to_time(plan.T))
             d_mm = np.asarray(act.to_deflection(D)) * 1e3
-            _write_csv(out / "response_si.csv", ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
-                       [t_s] + [d_mm[:, k] for k in range(len(X))], written)
+            _write_csv(
+                out / "response_si.csv",
+                ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
+                [t_s] + [d_mm[:, k] for k in range(len(X))],
+                written,
+            )
         if plots:
             if act is not None:
                 fig = _plot.plot_time_response(
-                    t_s, {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
-                    xlabel="$t$ [s]", ylabel="$d$ [mm]", title=f"{plan.name}: deflection")
+                    t_s,
+                    {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
+                    xlabel="$t$ [s]",
+                    ylabel="$d$ [mm]",
+                    title=f"{plan.name}: deflection",
+                )
             else:
                 fig = _plot.plot_time_response(
-                    plan.T, {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
-                    title=f"{plan.name}: deflection")
+                    plan.T,
+                    {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
+                    title=f"{plan.name}: deflection",
+                )
             _plot.save(fig, out / "response.png", dpi)
             written.append("response.png")
     if "pressure" in results:
         P = results["pressure"]
-        _write_csv(out / "pressure.csv", ["T"] + [f"P(X={c})" for c in cols_x],
-                   [plan.T] + [P[:, k] for k in range(len(X))], written)
+        _write_csv(
+            out / "pressure.csv",
+            ["T"] + [f"P(X={c})" for c in cols_x],
+            [plan.T] + [P[:, k] for k in range(len(X))],
+            written,
+        )
         if plots:
             _plot.save(_plot.plot_pressure(plan.T, X, P), out / "pressure.png", dpi)
             written.append("pressure.png")
@@ -160,24 +178,35 @@ def _cmd_run(args) -> int:
                 columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
             _write_csv(out / "frf_si.csv", header, columns, written)
         if plots:
-            fig = _plot.plot_frf(plan.nu, {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
-                                 title=f"{plan.name}: frequency response", phase=True)
+            fig = _plot.plot_frf(
+                plan.nu,
+                {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
+                title=f"{plan.name}: frequency response",
+                phase=True,
+            )
             _plot.save(fig, out / "frf.png", dpi)
             written.append("frf.png")
     if "snapshots" in results:
         S = results["snapshots"]
         Xs = results["snapshot_X"]
-        _write_csv(out / "snapshots.csv", ["X"] + [f"D(T={_label(t)})" for t in
-                                                   plan.snapshot_times],
-                   [Xs] + [S[k] for k in range(S.shape[0])], written)
+        _write_csv(
+            out / "snapshots.csv",
+            ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
+            [Xs] + [S[k] for k in range(S.shape[0])],
+            written,
+        )
         if plots:
-            fig = _plot.plot_snapshots(Xs, plan.snapshot_times, S,
-                                       title=f"{plan.name}: snapshots D(X, T)")
+            fig = _plot.plot_snapshots(
+                Xs, plan.snapshot_times, S, title=f"{plan.name}: snapshots D(X, T)"
+            )
             _plot.save(fig, out / "snapshots.png", dpi)
             written.append("snapshots.png")
     if plots:
-        _plot.save(_plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout"),
-                   out / "layout.png", dpi)
+        _plot.save(
+            _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout"),
+            out / "layout.png",
+            dpi,
+        )
         written.append("layout.png")
 
     from . import __version__
@@ -202,17 +231,20 @@ def _cmd_run(args) -> int:
         "grids": {
             "X": X,
             "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
-            "nu": None if plan.nu is None else [float(plan.nu[0]), float(plan.nu[-1]),
-                                                len(plan.nu)],
+            "nu": None
+            if plan.nu is None
+            else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
         },
         "error_estimate": results["errors"],
         "wall_s": wall,
         "files": sorted(written + ["summary.json"]),
     }
     _write_json(out / "summary.json", summary, written)
-    print(f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
-          f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
-          f"{wall['total']:.1f} s]")
+    print(
+        f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
+        f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
+        f"{wall['total']:.1f} s]"
+    )
     return 0
 
 
@@ -254,8 +286,10 @@ def _cmd_info(args) -> int:
             f", L/l = {derived['length_ratio']:.4g}",
         ]
     else:
-        lines += [f"  τ = {derived['tau']:.4g}, ζ = {derived['zeta']:g}, K = {derived['gain']:g},"
-                  f" L/l = {derived['length_ratio']:g}"]
+        lines += [
+            f"  τ = {derived['tau']:.4g}, ζ = {derived['zeta']:g}, K = {derived['gain']:g},"
+            f" L/l = {derived['length_ratio']:g}"
+        ]
     lines += [
         f"  regime: {derived['regime']} (τ·ν_max = {derived['tau_times_nu_max']:.3g}, "
         f"τ·α₁² = {derived['tau_times_alpha1_sq']:.3g}; ν_max = {plan.nu_content:.4g})",
@@ -305,49 +339,75 @@ def _cmd_reproduce(args) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true",
-                        help="show the traceback of an internal error")
+    common.add_argument(
+        "--debug", action="store_true", help="show the traceback of an internal error"
+    )
     parser = argparse.ArgumentParser(
         prog="efn-jax",
         description="Soft beam actuator with an embedded fluidic network (Gamus et al. 2018): "
         "run scenes, reproduce the paper's figures.",
-        epilog="Scene reference: docs/scenes.md. Exit codes: 0 ok, 2 bad input, 1 internal "
-        "error.",
+        epilog="Scene reference: docs/scenes.md. Exit codes: 0 ok, 2 bad input, 1 internal error.",
         parents=[common],
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
     def scene_args(p):
-        p.add_argument("scene", nargs="?", default=None,
-                       help="scene file (TOML); default: the embedded default scene (Table I "
-                       "actuator, water, 1 bar step, tip response and FRF)")
-        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a scene value with a dotted key, e.g. --set "
-                       "fluid.name=air --set output.t_end=10 (values are TOML literals, "
-                       "else strings); repeatable")
+        p.add_argument(
+            "scene",
+            nargs="?",
+            default=None,
+            help="scene file (TOML); default: the embedded default scene (Table I "
+            "actuator, water, 1 bar step, tip response and FRF)",
+        )
+        p.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a scene value with a dotted key, e.g. --set "
+            "fluid.name=air --set output.t_end=10 (values are TOML literals, "
+            "else strings); repeatable",
+        )
 
-    run = sub.add_parser("run", parents=[common], help="run a scene",
-                         description="Run a scene and write CSV, PNG and summary.json.")
+    run = sub.add_parser(
+        "run",
+        parents=[common],
+        help="run a scene",
+        description="Run a scene and write CSV, PNG and summary.json.",
+    )
     scene_args(run)
-    run.add_argument("--out", metavar="DIR",
-                     help="output folder (default: efn_out/<scene name>)")
-    run.add_argument("--force", action="store_true",
-                     help="reuse a non-empty output folder, deleting the efn-jax files in it "
-                     f"({', '.join(OWNED_PATTERNS)})")
+    run.add_argument("--out", metavar="DIR", help="output folder (default: efn_out/<scene name>)")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty output folder, deleting the efn-jax files in it "
+        f"({', '.join(OWNED_PATTERNS)})",
+    )
     run.set_defaults(func=_cmd_run)
 
-    rep = sub.add_parser("reproduce", parents=[common], help="regenerate the paper's figures",
-                         description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
-                         "PNG with a JSON note of its parameters.")
+    rep = sub.add_parser(
+        "reproduce",
+        parents=[common],
+        help="regenerate the paper's figures",
+        description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
+        "PNG with a JSON note of its parameters.",
+    )
     rep.add_argument("--out", metavar="DIR", help="output folder (default: efn_out/reproduce)")
-    rep.add_argument("--force", action="store_true",
-                     help="reuse a non-empty output folder, deleting the efn-jax files in it")
+    rep.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty output folder, deleting the efn-jax files in it",
+    )
     rep.set_defaults(func=_cmd_reproduce)
 
-    info = sub.add_parser("info", parents=[common], help="derived groups and model choice",
-                          description="Print the derived groups (Ω, f₁, τ, regime) and the "
-                          "model a scene would use (method, N, M).")
+    info = sub.add_parser(
+        "info",
+        parents=[common],
+        help="derived groups and model choice",
+        description="Print the derived groups (Ω, f₁, τ, regime) and the "
+        "model a scene would use (method, N, M).",
+    )
     scene_args(info)
     info.add_argument("--json", action="store_true", help="print JSON instead of text")
     info.set_defaults(func=_cmd_info)
@@ -375,13 +435,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("efn-jax: interrupted", file=sys.stderr)
         return 130
-    except Exception as err:  # noqa: BLE001 - the command reports, it does not crash
+    except Exception as err:
         if args.debug:
             traceback.print_exc()
         message = str(err).splitlines()[0] if str(err) else ""
-        print(f"efn-jax: internal error: {type(err).__name__}: {message}"
-              + ("" if args.debug else " (rerun with --debug for the traceback)"),
-              file=sys.stderr)
+        print(
+            f"efn-jax: internal error: {type(err).__name__}: {message}"
+            + ("" if args.debug else " (rerun with --debug for the traceback)"),
+            file=sys.stderr,
+        )
         return 1
 
 

@@ -38,7 +38,11 @@ def env(tmp_path_factory):
 def efn(env, *args, cwd=None, timeout=300):
     return subprocess.run(
         [sys.executable, "-m", "efn_jax.cli", *map(str, args)],
-        capture_output=True, text=True, env=env, cwd=cwd, timeout=timeout,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=cwd,
+        timeout=timeout,
     )
 
 
@@ -66,8 +70,16 @@ def test_help_on_every_subcommand(capsys):
 
 def test_run_default_writes_files(default_run):
     names = {p.name for p in default_run.iterdir()}
-    assert {"response.csv", "response_si.csv", "frf.csv", "frf_si.csv", "summary.json",
-            "response.png", "frf.png", "layout.png"} <= names
+    assert {
+        "response.csv",
+        "response_si.csv",
+        "frf.csv",
+        "frf_si.csv",
+        "summary.json",
+        "response.png",
+        "frf.png",
+        "layout.png",
+    } <= names
     assert not [n for n in names if n.endswith(".tmp")]
     assert png_size(default_run / "response.png") == (960, 600)
     assert png_size(default_run / "frf.png") == (960, 750)
@@ -105,9 +117,20 @@ def test_existing_output_folder(env, default_run):
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1 and "--force" in result.stderr
     (default_run / "mine.txt").write_text("keep")
-    result = efn(env, "run", "--out", default_run, "--force", *SMALL,
-                 "--set", "output.frf=false", "--set", "output.plots=false",
-                 "--set", "solver.error_estimate=false")
+    result = efn(
+        env,
+        "run",
+        "--out",
+        default_run,
+        "--force",
+        *SMALL,
+        "--set",
+        "output.frf=false",
+        "--set",
+        "output.plots=false",
+        "--set",
+        "solver.error_estimate=false",
+    )
     assert result.returncode == 0, result.stderr
     names = {p.name for p in default_run.iterdir()}
     assert "mine.txt" in names and "frf.csv" not in names and "response.csv" in names
@@ -155,13 +178,26 @@ def test_internal_error_exits_1(monkeypatch, capsys, tmp_path):
     assert "internal error: RuntimeError: kaboom" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("path", [None, *EXAMPLES], ids=lambda p: "default" if p is None
-                         else p.stem)
+@pytest.mark.parametrize(
+    "path", [None, *EXAMPLES], ids=lambda p: "default" if p is None else p.stem
+)
 def test_every_scene_runs(path, tmp_path):
     # In-process (shares the jit cache); small grids, few modes, no figures or error estimate.
-    args = ["run", *([str(path)] if path else []), "--out", str(tmp_path / "o"), *SMALL,
-            "--set", "solver.n_modes=6", "--set", "solver.n_pressure_modes=40",
-            "--set", "solver.error_estimate=false", "--set", "output.plots=false"]
+    args = [
+        "run",
+        *([str(path)] if path else []),
+        "--out",
+        str(tmp_path / "o"),
+        *SMALL,
+        "--set",
+        "solver.n_modes=6",
+        "--set",
+        "solver.n_pressure_modes=40",
+        "--set",
+        "solver.error_estimate=false",
+        "--set",
+        "output.plots=false",
+    ]
     assert cli.main(args) == 0
     assert (tmp_path / "o" / "summary.json").exists()
 
@@ -170,8 +206,14 @@ def test_every_scene_runs(path, tmp_path):
 def test_reproduce(env, tmp_path):
     result = efn(env, "reproduce", "--out", tmp_path / "rep", timeout=600)
     assert result.returncode == 0, result.stderr
-    for name in ("fig2_step_response", "fig3_frf", "fig4a_snapshots", "fig4b_frf",
-                 "fig4_layout", "fig6_stepped_sine"):
+    for name in (
+        "fig2_step_response",
+        "fig3_frf",
+        "fig4a_snapshots",
+        "fig4b_frf",
+        "fig4_layout",
+        "fig6_stepped_sine",
+    ):
         assert png_size(tmp_path / "rep" / f"{name}.png")[0] >= 900
         note = json.loads((tmp_path / "rep" / f"{name}.json").read_text())
         assert note["wall_s"] > 0

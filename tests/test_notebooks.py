@@ -15,9 +15,11 @@ def test_notebook_executes(path):
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), (
         "notebooks are committed without outputs"
     )
-    NotebookClient(nb, timeout=600, kernel_name="python3",
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    ).execute()
     text = "\n".join(
         o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs
     )
-    assert "(28) with + (derived)" in text
+    if path.stem == "01_paper_reproduction":
+        assert "(28) with + (derived)" in text

@@ -50,8 +50,9 @@ def test_unknown_key_and_table_suggest(tmp_path):
     problems, path = _problems(tmp_path, "[output]\nt_ned = 3.0\n[solvr]\nmethod = 'lti'\n")
     assert len(problems) == 2
     assert f"{path}: [output] t_ned: unknown key (did you mean 't_end'?)" in problems
-    assert any(p.startswith(f"{path}: [solvr]: unknown table (did you mean [solver]?)")
-               for p in problems)
+    assert any(
+        p.startswith(f"{path}: [solvr]: unknown table (did you mean [solver]?)") for p in problems
+    )
 
 
 def test_wrong_type_and_negative_length(tmp_path):
@@ -119,8 +120,10 @@ def test_overrides_apply():
 
 
 def test_nondimensional_scene_and_si_keys_need_actuator():
-    plan = load_scene(text="[model]\ntau = 0.1\n[layout]\nkind='chebyshev'\ncoefficients=[1, 0.5]\n",
-                      name="m.toml")
+    plan = load_scene(
+        text="[model]\ntau = 0.1\n[layout]\nkind='chebyshev'\ncoefficients=[1, 0.5]\n",
+        name="m.toml",
+    )
     assert isinstance(plan.model.layout, ej.Chebyshev) and plan.actuator is None
     with pytest.raises(SceneError, match=r"\[inlet\] pressure_pa: needs a physical"):
         load_scene(text="[model]\ntau = 0.1\n[inlet]\npressure_pa = 1e5\n", name="m.toml")

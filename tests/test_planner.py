@@ -1,0 +1,249 @@
+"""The model-selection planner (efn_jax._planner) against a brute-force sweep.
+
+For each scene a converged reference (N = 40, M = 1024, quadrature resolving every pressure
+mode) is computed once. A truncated model (N, M) is *exactly* the reference's coupling with
+beam modes n > N and pressure modes m > M removed (j, g rows/columns zeroed, h = g − Σ_{m≤M} j c
+recomputed, Ψ_n and d_m columns zeroed), so every configuration of the sweep is evaluated by
+one jit-compiled function of fixed shapes (no recompilation), with the library's own
+DiagonalSystem. The brute force: for each N of a grid, the smallest adequate M of a grid by
+bisection (the error is non-increasing in M along the grid, checked at the ends).
+
+Error: ``max_{T,X} |D − D_ref| / S₀``, ``S₀ = |K| max |I₂[Φ]| max|P_in|`` (the planner's scale).
+Cost: the deterministic flop count ``N·M·n_T + n_T·(N + M)·P`` (``efn_jax._planner.cost_model``);
+wall times are recorded once in ``RECORD`` (printed with ``-s``), not asserted.
+"""
+
+import time
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import efn_jax as ej
+from efn_jax._model import Coupling
+from efn_jax._planner import cost_model, panels_for, plan
+from efn_jax._response import _hold_grid, inlet_values
+from efn_jax._system import DiagonalSystem, assemble_outputs
+
+N_REF, M_REF = 40, 1024
+N_GRID = [1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40]
+M_GRID = [1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512, 768, 1024]
+TOL = 1e-3
+RECORD = []
+
+T_SHORT = np.linspace(0.0, 20.0, 41)
+T_LONG = np.linspace(0.0, 160.0, 41)  # τ ≥ 1e4: first output after the initial layer of M_REF
+NU = np.linspace(0.0, 40.0, 41)
+U = ej.Uniform(1.0)
+SAMPLES = ej.Samples(np.linspace(0.0, 20.0, 81), np.sin(np.linspace(0.0, 20.0, 81) * 0.7) ** 2)
+
+SCENES = [
+    # (name, tau, zeta, layout, inlet, T or None, nu or None, tolerance)
+    ("inviscid-step", 1e-6, 0.11, U, ej.Step(1.0), T_SHORT, None, TOL),
+    ("air-step", 1e-4, 0.11, U, ej.Step(1.0), T_SHORT, None, TOL),
+    ("water-step", 1e-2, 0.11, U, ej.Step(1.0), T_SHORT, None, TOL),
+    ("coupled-step", 1.0, 0.11, U, ej.Step(1.0), T_SHORT, None, TOL),
+    ("viscous-step", 100.0, 0.11, U, ej.Step(1.0), T_SHORT, None, TOL),
+    ("quasistatic-step", 1e4, 0.3, U, ej.Step(1.0), T_LONG, None, TOL),
+    ("extreme-step", 1e6, 0.3, U, ej.Step(1.0), T_LONG, None, TOL),
+    ("smoothed-fast", 1e-2, 0.11, U, ej.SmoothedStep(1.0, 0.05), T_SHORT, None, TOL),
+    ("smoothed-slow", 1.0, 0.11, U, ej.SmoothedStep(1.0, 2.0), T_SHORT, None, TOL),
+    ("sine-low", 1e-2, 0.05, U, ej.Sine(1.0, 2.0), T_SHORT, None, TOL),
+    ("sine-res2", 1.0, 0.05, U, ej.Sine(1.0, 22.03), T_SHORT, None, TOL),
+    ("release", 1e-1, 0.11, U, ej.Release(1.0), T_SHORT, None, TOL),
+    ("samples", 1e-2, 0.11, U, SAMPLES, T_SHORT, None, TOL),
+    ("bump", 1e-3, 0.11, U, ej.Bump(1.0, 0.5), T_SHORT, None, TOL),
+    ("iso2-step", 1e-2, 0.11, ej.ModeIsolating(2), ej.Step(1.0), T_SHORT, None, TOL),
+    ("iso2-coupled", 1.0, 0.11, ej.ModeIsolating(2), ej.Step(1.0), T_SHORT, None, TOL),
+    ("segments-step", 1e-1, 0.11, ej.Segments([1.0, -0.5, 1.0]), ej.Step(1.0), T_SHORT, None, TOL),
+    (
+        "cheb-sine",
+        1e-1,
+        0.11,
+        ej.Chebyshev([1.0, 0.3, -0.2]),
+        ej.Sine(1.0, 5.0),
+        T_SHORT,
+        None,
+        TOL,
+    ),
+    ("frf-inviscid", 1e-6, 0.11, U, None, None, NU, TOL),
+    ("frf-coupled", 1.0, 0.11, U, None, None, NU, TOL),
+    ("frf-iso2", 1e-2, 0.11, ej.ModeIsolating(2), None, None, NU, TOL),
+    ("frf-cheb", 10.0, 0.2, ej.Chebyshev([1.0, 0.3, -0.2]), None, None, NU, TOL),
+    ("step-tight", 1e-2, 0.11, U, ej.Step(1.0), T_SHORT, None, 3e-4),
+    ("frf-segments", 1e-1, 0.05, ej.Segments([1.0, -0.5, 1.0]), None, None, NU, TOL),
+]
+
+
+class _Frozen(eqx.Module):
+    """Just what DiagonalSystem.from_model reads: coupling(), gain, zeta."""
+
+    cp: Coupling
+    gain: jnp.ndarray
+    zeta: jnp.ndarray
+
+    def coupling(self):
+        return self.cp
+
+
+def _masked(cp, ops, nmask, mmask):
+    j = cp.j * nmask[:, None] * mmask[None, :]
+    g = cp.g * nmask
+    c = Coupling(omega=cp.omega, lam=cp.lam, c=cp.c, g=g, j=j, h=g - j @ cp.c)
+    psi, i2phi, d, sines = ops
+    return c, (psi * nmask[None, :], i2phi, d * mmask[None, :], sines)
+
+
+@eqx.filter_jit
+def _time_tip(cp, gain, zeta, ops, nmask, mmask, inlet, T, grid, keep):
+    c, ops = _masked(cp, ops, nmask, mmask)
+    system = DiagonalSystem.from_model(_Frozen(c, gain, zeta))
+    if grid is None:
+        a, b = system.closed(inlet.exponential_terms(), inlet.initial_level, T)
+    else:
+        left = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
+        u_grid = jnp.where(left, jnp.where(grid == 0, inlet.initial_level, 0.0), inlet(grid))
+        a, b = system.hold(grid, u_grid)
+        a, b = a[keep], b[keep]
+    return assemble_outputs(system, ops, a, b, inlet_values(inlet, T))[0]
+
+
+@eqx.filter_jit
+def _frf_tip(cp, gain, zeta, ops, nmask, mmask, nu):
+    c, (psi, i2phi, d, _) = _masked(cp, ops, nmask, mmask)
+    omega2 = c.omega**2
+    b = (c.lam * c.c)[None, :] / (c.lam[None, :] + 1j * nu[:, None])
+    q = gain * (c.h[None, :] + b @ c.j.T)
+    qs = -gain * ((i2phi - d @ c.c)[None, :] + b @ d.T)
+    iv = 1j * nu[:, None]
+    res = (2 * zeta * iv - nu[:, None] ** 2) / (omega2[None, :] - nu[:, None] ** 2 + 2 * zeta * iv)
+    return (q * res) @ psi.T + qs
+
+
+def _setup(scene):
+    name, tau, zeta, layout, inlet, T, nu, tol = scene
+    model = ej.Model(
+        tau=tau,
+        zeta=zeta,
+        layout=layout,
+        n_modes=N_REF,
+        n_pressure_modes=M_REF,
+        n_panels=panels_for(M_REF),
+    )
+    cp = model.coupling()
+    X = jnp.ones(1)
+    ops = model.output_operators(X)
+    gain, z = model.gain, model.zeta
+    if nu is not None:
+        nu_j = jnp.asarray(nu)
+
+        def run(N, M):
+            nm = (jnp.arange(N_REF) < N).astype(float)
+            mm = (jnp.arange(M_REF) < M).astype(float)
+            return np.asarray(_frf_tip(cp, gain, z, ops, nm, mm, nu_j))
+
+        u_max = 1.0
+    else:
+        T_j = jnp.asarray(T)
+        grid = keep = None
+        if inlet.exponential_terms() is None:
+            step = float(inlet.width) / 64 if isinstance(inlet, ej.Bump) else None
+            grid, keep = _hold_grid(inlet, T, step)
+            grid, keep = jnp.asarray(grid), jnp.asarray(keep)
+
+        def run(N, M):
+            nm = (jnp.arange(N_REF) < N).astype(float)
+            mm = (jnp.arange(M_REF) < M).astype(float)
+            return np.asarray(_time_tip(cp, gain, z, ops, nm, mm, inlet, T_j, grid, keep))
+
+        fine = np.linspace(0.0, float(T[-1]), 4001)
+        u_max = max(np.max(np.abs(np.asarray(inlet(jnp.asarray(fine))))), abs(inlet.initial_level))
+    static = float(np.max(np.abs(np.asarray(model.static_deflection(jnp.linspace(0, 1, 33))))))
+    scale = static * float(u_max)
+    ref = run(N_REF, M_REF)
+    return run, ref, scale
+
+
+def _brute_force(run, ref, scale, tol, n_eval):
+    def err(N, M):
+        return float(np.max(np.abs(run(N, M) - ref))) / scale
+
+    best = (np.inf, None)
+    for N in N_GRID:
+        if err(N, M_GRID[-1]) > tol:
+            continue
+        lo, hi = -1, len(M_GRID) - 1  # M_GRID[hi] adequate
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if err(N, M_GRID[mid]) <= tol:
+                hi = mid
+            else:
+                lo = mid
+        c = cost_model(N, M_GRID[hi], n_eval, 1)
+        if c < best[0]:
+            best = (c, (N, M_GRID[hi]))
+    return best, err
+
+
+@pytest.fixture(scope="module")
+def outcomes():
+    results = []
+    for scene in SCENES:
+        name, tau, zeta, layout, inlet, T, nu, tol = scene
+        run, ref, scale = _setup(scene)
+        model = ej.Model(tau=tau, zeta=zeta, layout=layout)
+        t0 = time.perf_counter()
+        p = plan(model, inlet, T, nu, X=1.0, tolerance=tol)
+        t_plan = time.perf_counter() - t0
+        n_eval = len(nu) if nu is not None else len(T)
+        (best_cost, best_cfg), err = _brute_force(run, ref, scale, tol, n_eval)
+        N, M = min(p.n_modes, N_REF), min(p.n_pressure_modes, M_REF)
+        actual = err(N, M)
+        results.append((name, p, actual, best_cost, best_cfg, tol))
+        RECORD.append(
+            f"{name:18s} plan N={p.n_modes:3d} M={p.n_pressure_modes:5d} est={p.estimated_error:.1e}"
+            f" err={actual:.1e} cost={p.cost:.3g} best={best_cfg} {best_cost:.3g}"
+            f" ratio={p.cost / best_cost:.2f} plan {t_plan:.2f}s"
+        )
+    print("\n".join(RECORD))
+    return results
+
+
+def test_suite_spans_regimes_inlets_layouts():
+    assert len(SCENES) >= 20
+    taus = [s[1] for s in SCENES]
+    assert min(taus) <= 1e-6 and max(taus) >= 1e4
+    kinds = {type(s[4]).__name__ for s in SCENES if s[4] is not None}
+    assert kinds >= {"Step", "SmoothedStep", "Sine", "Release", "Samples", "Bump"}
+    layouts = {type(s[3]).__name__ for s in SCENES}
+    assert layouts >= {"Uniform", "ModeIsolating", "Segments", "Chebyshev"}
+
+
+def test_plans_meet_target(outcomes):
+    failed = [(n, p.n_modes, p.n_pressure_modes, a) for n, p, a, _, _, tol in outcomes if a > tol]
+    assert not failed, failed
+
+
+def test_plans_cost_at_most_twice_brute_force(outcomes):
+    ratios = {n: p.cost / best for n, p, _, best, _, _ in outcomes}
+    bad = {n: r for n, r in ratios.items() if r > 2.0}
+    assert not bad, bad
+
+
+def test_regimes_reported(outcomes):
+    regimes = {n: p.regime for n, p, *_ in outcomes}
+    assert regimes["inviscid-step"] == "inviscid" and regimes["frf-inviscid"] == "inviscid"
+    assert regimes["extreme-step"] == "quasi-static"
+    assert regimes["coupled-step"] == "coupled"
+
+
+def test_overrides_and_apply():
+    model = ej.Model(tau=1e-2, zeta=0.11)
+    p = plan(model, ej.Step(1.0), T_SHORT, tolerance=1e-3, n_modes=7)
+    assert p.n_modes == 7
+    q = plan(model, ej.Samples(T_SHORT, np.ones_like(T_SHORT)), T_SHORT, method="lti")
+    assert q.method == "lti"
+    applied = p.apply(model)
+    assert applied.n_modes == 7 and applied.n_pressure_modes == p.n_pressure_modes
+    assert float(applied.tau) == 1e-2 and float(applied.zeta) == 0.11
