@@ -268,6 +268,7 @@ def plan(
         R = (s**2 + 2 * zeta * s) / (s**2 + 2 * zeta * s + omega[None, :] ** 2)  # (F, N)
         A_hat = np.max(np.abs(q * R), axis=0)
         B = b - c[None, :]  # (F, M): B_m(ν)
+        ring_M = 0.0  # the FRF's e_m already carries R_n(iν)
         Rm = R  # factor per (eval, n), independent of m
         u_max = 1.0
         jumps_abs, slope_max = 0.0, nu_max
@@ -301,30 +302,50 @@ def plan(
         # Pressure coordinates B_m(T) (exact, M_C modes), ringing phasors ρ_n(T).
         B_time = _propagate(lam, grid, u, jumps, T, 1.0) * (-c)[None, :]  # (n_T, M)
         rho = _propagate(-pole, grid, u, jumps, T, 1.0)  # (n_T, N)
-        q_res = np.abs(
-            K
-            * (
-                h
-                + np.einsum(
-                    "nm,nm->n", j, (lam * c)[None, :] / (lam[None, :] + 1j * omega[:, None])
-                )
-            )
-        )
-        q_nu = np.abs(K * (h + j @ (lam * c / (lam + 1j * nu_c))))
+        # the residual h_n (modes beyond M_C) relaxes at about λ_{M_C}, not instantly
+        lam_top = lam[-1]
+        # ringing phasor amplitude q̂_n: pressure filter at resonance (the residual h_n, modes
+        # beyond M_C, relaxes at about λ_{M_C}) or at the inlet's own frequency if larger
+        lam_top = lam[-1]
+
+        def excitation(s_):  # (N,) complex, s_ broadcast against (N, 1)
+            filt = (lam * c)[None, :] / (lam[None, :] + s_)
+            return K * (h * lam_top / (lam_top + s_[:, 0]) + np.einsum("nm,nm->n", j, filt))
+
+        s_res = 1j * omega[:, None]
+        s_inl = 1j * nu_c + 0 * omega[:, None]
+        q_res, q_nu = excitation(s_res), excitation(s_inl)
+        use_inlet = np.abs(q_nu) > np.abs(q_res)
+        q_hat = np.where(use_inlet, q_nu, q_res)
+        s_hat = np.where(use_inlet[:, None], s_inl, s_res)
         Rlam = (lam[None, :] ** 2 - 2 * zeta * lam[None, :]) / (
             lam[None, :] ** 2 - 2 * zeta * lam[None, :] + omega[:, None] ** 2
         )  # (N, M) = R_n(−λ_m)
-        transient = np.max(np.abs(B_time @ (K * j * Rlam).T), axis=0)  # (N,)
-        A_hat = np.maximum(q_res, q_nu) * np.max(np.abs(rho), axis=0) + transient
+        # signed modal amplitudes A_n(T) ≈ Re[q̂_n ρ_n(T)] + Σ_m K j_nm R_n(−λ_m) B_m(T)
+        A_time = np.real(q_hat[None, :] * rho) + B_time @ (K * j * Rlam).T  # (n_T, N)
+        # ringing of retained modes from the pressure modes the truncation equilibrates:
+        # Δq̂_n = −K Σ_{m>M} j_nm c_m s/(λ_m + s) at the same s
+        dq = -K * j * c[None, :] * s_hat / (lam[None, :] + s_hat)  # (N, M)
+        tail_q = np.concatenate(
+            [np.cumsum(dq[:, ::-1], axis=1)[:, ::-1], np.zeros((N_MAX, 1))], axis=1
+        )  # (N, M_C + 1): Σ_{m>M}
+        ring_terms = np.real(tail_q[None, :, :] * rho[:, :, None])  # (n_T, N, M+1)
+        ring_M = np.cumsum(psi[None, :, :, None] * ring_terms[:, None], axis=2)  # (n_T,P,N,M+1)
         B = B_time
         Rm = None
 
     scale = max(static * u_max, 1e-300)
     # -- beam tail e_N (N = 1..N_MAX), with a power-law continuation beyond N_MAX
     weights = np.max(np.abs(psi), axis=0)  # (N,)
-    contrib = weights * A_hat
-    tail_beyond = contrib[-1] * N_MAX / 2.0
-    e_N = np.concatenate([np.cumsum(contrib[::-1])[::-1][1:], [0.0]]) + tail_beyond  # e_N[N-1]
+    if frequency:
+        contrib = weights * A_hat
+        e_N = np.concatenate([np.cumsum(contrib[::-1])[::-1][1:], [0.0]])  # e_N[N-1]
+    else:
+        contrib = weights * np.max(np.abs(A_time), axis=0)
+        modal = psi[None, :, :] * A_time[:, None, :]  # (n_T, P, N)
+        rev_n = np.cumsum(modal[..., ::-1], axis=-1)[..., ::-1]  # Σ_{n ≥ N'}
+        e_N = np.concatenate([np.max(np.abs(rev_n[..., 1:]), axis=(0, 1)), [0.0]])
+    e_N = e_N + contrib[-1] * N_MAX / 2.0  # power-law continuation beyond N_MAX
 
     # -- pressure tail e_M(N) for M = 0..M_C (exact modes), each N
     if frequency:
@@ -338,7 +359,7 @@ def plan(
         terms = K * B[:, None, None, :] * e_m[None]  # (n_T, P, N, M)
     rev = np.cumsum(terms[..., ::-1], axis=-1)[..., ::-1]  # Σ_{m ≥ M'} , index M' (0-based)
     tails = np.concatenate([rev, np.zeros(rev.shape[:-1] + (1,))], axis=-1)  # Σ_{m>M}, M=0..M_C
-    e_M_exact = np.max(np.abs(tails), axis=(0, 1))  # (N, M_C + 1)
+    e_M_exact = np.max(np.abs(tails + ring_M), axis=(0, 1))  # (N, M_C + 1)
     # continuation beyond M_C: |e_m| ≈ E/β_m, |B_m| from jumps and slope
     beta = np.pi * (np.arange(1, M_HI + 1) - 0.5)
     window = slice(M_C // 2, M_C)

@@ -3,6 +3,8 @@
     efn-jax run [SCENE] [--set KEY=VALUE ...] [--out DIR] [--force]
     efn-jax reproduce [--out DIR] [--force]
     efn-jax info [SCENE] [--set KEY=VALUE ...] [--json]
+    efn-jax design SCENE [--set KEY=VALUE ...] [--out DIR] [--resume]
+    efn-jax fit SCENE --data FILE.csv [--set KEY=VALUE ...] [--out DIR] [--force]
 
 Exit codes: 0 success; 2 bad input (one line per problem on stderr, no traceback); 1 internal
 error (a short message; the traceback with ``--debug``). See ``docs/scenes.md``.
@@ -334,6 +336,56 @@ def _cmd_reproduce(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# design and fit
+
+
+def _cmd_design(args) -> int:
+    from ._design import run_design_scene
+
+    out = Path(args.out) if args.out else Path("design_out") / Path(args.scene).stem
+    if not args.resume:
+        out = _prepare_out(out, args.force)
+    result = run_design_scene(args.scene, out, resume=args.resume, overrides=args.set)
+    print(f"efn-jax design: {args.scene} → {out}")
+    print(
+        f"  status {result['status']} after {result['steps']} steps "
+        f"({result['wall_time_s']:.1f} s, of which compile {result['compile_time_s']:.1f} s)"
+    )
+    for stage in ("initial", "final", "mode_isolating_reference"):
+        if stage in result:
+            values = ", ".join(
+                f"{k} {v:.3g}" for k, v in result[stage].items() if isinstance(v, int | float)
+            )
+            print(f"  {stage}: {values}")
+    if "verification" in result:
+        check = result["verification"]
+        print(
+            f"  leakage from a {check['method']} time response: {check['time']:.3g} "
+            f"(closed form {check['closed']:.3g}, relative difference "
+            f"{check['relative_difference']:.1e})"
+        )
+    return 0
+
+
+def _cmd_fit(args) -> int:
+    from ._fit import run_fit_scene
+
+    out = _prepare_out(
+        Path(args.out) if args.out else Path("efn_out") / f"{Path(args.scene).stem}_fit",
+        args.force,
+    )
+    result = run_fit_scene(args.scene, args.data, out, args.set)
+    summary = result["summary"]
+    print(f"efn-jax fit: {args.scene} with {args.data} → {out}")
+    for name, value in summary["estimates"].items():
+        print(f"  {name} = {value:.6g} ± {summary['stderr'][name]:.2g}")
+    files = result.get("files", {})
+    for path in files.values() if isinstance(files, dict) else files:
+        print(f"  wrote {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
 # entry point
 
 
@@ -411,6 +463,63 @@ def _parser() -> argparse.ArgumentParser:
     scene_args(info)
     info.add_argument("--json", action="store_true", help="print JSON instead of text")
     info.set_defaults(func=_cmd_info)
+
+    design = sub.add_parser(
+        "design",
+        parents=[common],
+        help="optimise a channel layout from a design scene",
+        description="Optimise the channel layout of a scene with a [design] table "
+        "(see design/README.md); writes the layout (CSV, JSON), summary.json and figures, "
+        "checkpointing as it goes.",
+    )
+    design.add_argument("scene", help="design scene file (TOML)")
+    design.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene value with a dotted key; repeatable",
+    )
+    design.add_argument(
+        "--out", metavar="DIR", help="output folder (default: design_out/<scene name>)"
+    )
+    design.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from the last checkpoint in the output folder",
+    )
+    design.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty output folder, deleting the efn-jax files in it",
+    )
+    design.set_defaults(func=_cmd_design)
+
+    fit = sub.add_parser(
+        "fit",
+        parents=[common],
+        help="calibrate ζ, gain and τ against a measured response",
+        description="Least-squares fit of the parameters named in the scene's [fit] table "
+        "to a measured tip time series or stepped-sine FRF (docs/fit.md).",
+    )
+    fit.add_argument("scene", help="scene file (TOML) with a [fit] table")
+    fit.add_argument("--data", required=True, metavar="FILE.csv", help="measured data (CSV)")
+    fit.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene value with a dotted key; repeatable",
+    )
+    fit.add_argument(
+        "--out", metavar="DIR", help="output folder (default: efn_out/<scene name>_fit)"
+    )
+    fit.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty output folder, deleting the efn-jax files in it",
+    )
+    fit.set_defaults(func=_cmd_fit)
     return parser
 
 

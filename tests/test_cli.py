@@ -219,3 +219,39 @@ def test_reproduce(env, tmp_path):
         assert note["wall_s"] > 0
     note = json.loads((tmp_path / "rep" / "fig6_stepped_sine.json").read_text())
     assert note["max_relative_difference"] < 1e-2
+
+
+def test_fit_command_recovers_the_example_and_rejects_bad_data(env, tmp_path):
+    scene = ROOT / "examples" / "data" / "release_water.toml"
+    data = ROOT / "examples" / "data" / "release_water_si.csv"
+    done = efn(env, "fit", scene, "--data", data, "--out", tmp_path / "fit")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "fit" / "summary.json").read_text())
+    # make_data.py generated the file with ζ = 0.11 (fd, Table I water, 1% noise).
+    assert abs(summary["estimates"]["zeta"] - 0.11) < 3 * summary["stderr"]["zeta"] + 2e-3
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# units: si\nt,d\n0.0,0.0\n0.1,nan\n0.2,0.001\n")
+    done = efn(env, "fit", scene, "--data", bad, "--out", tmp_path / "fit2")
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "line 4" in done.stderr
+
+
+@pytest.mark.slow
+def test_design_command_isolates_mode_2(env, tmp_path):
+    scene = ROOT / "design" / "01_isolate_mode2_inviscid.toml"
+    done = efn(env, "design", scene, "--out", tmp_path / "d")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert summary["final"]["leakage"] < 1e-6
+    assert summary["verification"]["relative_difference"] < 1e-2
+    assert (tmp_path / "d" / "layout.csv").exists()
+
+
+def test_design_command_bad_scene_exits_2(env, tmp_path):
+    scene = tmp_path / "bad.toml"
+    scene.write_text(
+        (ROOT / "design" / "01_isolate_mode2_inviscid.toml").read_text().replace("\nmode =", "\nmdoe =", 1)
+    )
+    done = efn(env, "design", scene, "--out", tmp_path / "d")
+    assert done.returncode == 2, done.stderr
+    assert "bad.toml" in done.stderr and "\n" not in done.stderr.strip()

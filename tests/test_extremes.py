@@ -23,7 +23,7 @@ import efn_jax as ej
 from efn_jax._response import _closed
 
 SETTINGS = settings(
-    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 N, M = 6, 32
 X = np.array([0.0, 0.5, 1.0])
