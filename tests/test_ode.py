@@ -29,7 +29,18 @@ def max_error(a, b):
 # -- ode vs closed ------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("tau", [1e-4, 1e-2, 1.0, 100.0])
+SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize(
+    "tau",
+    [
+        pytest.param(1e-4, marks=SLOW),
+        1e-2,
+        pytest.param(1.0, marks=SLOW),
+        pytest.param(100.0, marks=SLOW),
+    ],
+)
 def test_ode_matches_closed_step(tau):
     # Same truncation (N = 5, M = 200) on both sides, so the only difference is the time
     # integration: the target is 1e-6 of the steady tip; measured (N = 10) 3e-9 (τ ≤ 1e-2) to
@@ -88,6 +99,7 @@ def test_ode_matches_lti_samples():
     assert err < 1e-6
 
 
+@SLOW
 def test_ode_matches_lti_bump():
     # lti holds the inlet linearly between grid points: its error is O(Δ²) — with
     # max_step = 2e-4 and width 0.5 it is ~1e-8 (checked by halving Δ), well inside 1e-6.
@@ -103,6 +115,7 @@ def test_ode_matches_lti_bump():
 # -- extremes -----------------------------------------------------------------------------------
 
 
+@SLOW
 @pytest.mark.parametrize("tau, zeta", [(1e-8, 0.11), (1e6, 0.11), (1e-2, 0.0)])
 def test_ode_extremes(tau, zeta):
     # τ = 1e-8: λ_M ≈ 4e13, handled by the L-stable pressure solve; τ = 1e6: the channel
@@ -116,6 +129,7 @@ def test_ode_extremes(tau, zeta):
     assert err < 1e-6
 
 
+@SLOW
 def test_ode_release():
     # Starts at rest in the pressurised steady state (initial_level = P̄).
     T = jnp.linspace(0.0, 3.0, 31)
@@ -166,6 +180,7 @@ def test_ode_no_recompilation():
 # -- gradients ----------------------------------------------------------------------------------
 
 
+@SLOW
 def test_ode_gradients_vs_finite_differences():
     # d(tip at T = 0.5, 1, 2)/d(τ, ζ, K, Chebyshev coefficients) by reverse mode through
     # diffeqsolve, against central differences of the exact closed response (smooth in the
@@ -221,7 +236,7 @@ def test_ode_float32(float32):
 # -- pde ----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("tau", [1e-2, 1.0])
+@pytest.mark.parametrize("tau", [1e-2, pytest.param(1.0, marks=SLOW)])
 def test_pde_converges_to_closed(tau):
     # Reference: closed with M = 2000 pressure modes (its own truncation error ≪ the pde's);
     # same beam truncation N = 4 on both sides. Second-order FD + linear interpolation:
