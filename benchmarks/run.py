@@ -1,6 +1,6 @@
 """Run the efn_jax benchmarks and regenerate benchmarks/RESULTS.md (issue 6).
 
-    python benchmarks/run.py            # the recorded run (a quiet machine: ~15–30 min on 2 cores)
+    python benchmarks/run.py            # the recorded run (estimated 15–25 min on a quiet 2-core CPU)
     python benchmarks/run.py --quick    # smaller sizes, for validating the scripts
     python benchmarks/run.py --tiny --out /tmp/b --results /tmp/b/RESULTS.md --json /tmp/b/r.json
 

@@ -108,9 +108,9 @@ def _frf(model, nu, X, pressure):
     iv = 1j * nu[:, None]
     if pressure == "modal":
         b = (system.lam * system.c)[None, :] / (system.lam[None, :] + iv)  # (F, M)
-        q = K * (system.h[None, :] + b @ system.j.T)  # (F, N)
-        quasi_static = -K * ((i2phi - d @ system.c)[None, :] + b @ d.T)
-        field = 1.0 + (b - system.c[None, :]) @ sines.T
+        q = K * (system.h[None, :] + _complex_times_real(b, system.j.T))  # (F, N)
+        quasi_static = -K * ((i2phi - d @ system.c)[None, :] + _complex_times_real(b, d.T))
+        field = 1.0 + _complex_times_real(b - system.c[None, :], sines.T)
     else:
         from ._pressure import _harmonic_pressure
 
@@ -130,6 +130,11 @@ def _frf(model, nu, X, pressure):
     modal = q * resonance
     elastic = modal @ psi.T
     return FrequencyResponse(nu, X, elastic + quasi_static, elastic, quasi_static, field, modal)
+
+
+def _complex_times_real(z, real):
+    """``z @ real`` for complex z and a real matrix: two real products, half the flops."""
+    return jnp.real(z) @ real + 1j * (jnp.imag(z) @ real)
 
 
 def pressure_frf(model: Model, nu, X=1.0) -> jax.Array:
@@ -176,4 +181,4 @@ def modal_excitation(model: Model, nu=0.0) -> jax.Array:
 def _modal_excitation(model, nu):
     system = DiagonalSystem.from_model(model)
     b = (system.lam * system.c)[None, :] / (system.lam[None, :] + 1j * nu[:, None])
-    return model.gain * (system.h[None, :] + b @ system.j.T)
+    return model.gain * (system.h[None, :] + _complex_times_real(b, system.j.T))

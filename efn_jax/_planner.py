@@ -315,7 +315,7 @@ def plan(
         s_res = 1j * omega[:, None]
         s_inl = 1j * nu_c + 0 * omega[:, None]
         q_res, q_nu = excitation(s_res), excitation(s_inl)
-        use_inlet = np.abs(q_nu) > np.abs(q_res)
+        use_inlet = (nu_c > 0) & (np.abs(q_nu) > np.abs(q_res))
         q_hat = np.where(use_inlet, q_nu, q_res)
         s_hat = np.where(use_inlet[:, None], s_inl, s_res)
         Rlam = (lam[None, :] ** 2 - 2 * zeta * lam[None, :]) / (
