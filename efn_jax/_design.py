@@ -598,7 +598,7 @@ def _model_for(base, parametrisation, budget, theta, layout=None):
     layout = parametrisation.constrain(theta) if layout is None else layout
     tau = base.tau
     if budget == "follow":
-        rule = layout.rule(base.n_panels, base.order)
+        rule = layout.rule(base.panels, base.order)
         S = rule.integrate(jnp.abs(layout(rule.nodes))) + base.length_ratio
         tau = base.tau * (S / (1.0 + base.length_ratio)) ** 2
     return eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, tau))

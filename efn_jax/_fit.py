@@ -53,7 +53,6 @@ from ._frf import _frf
 from ._inlets import Inlet, Release, Samples, SmoothedRelease, SmoothedStep
 from ._model import Model
 from ._response import _closed, _hold_grid, _lti
-from ._validate import check_positive, check_real
 
 __all__ = [
     "PARAMETERS",

@@ -40,7 +40,17 @@ from ._layouts import DEFAULT_ORDER, DEFAULT_PANELS, Layout, Uniform, double_int
 from ._modes import EulerBernoulliBasis, _check_count, pressure_wavenumbers
 from ._validate import check_range, is_concrete
 
-__all__ = ["Coupling", "Model"]
+__all__ = ["Coupling", "Model", "default_panels"]
+
+
+def default_panels(n_pressure_modes: int) -> int:
+    """Quadrature panels that resolve ``sin(β_M X_f)``: ``max(64, ⌈πM/12⌉)``.
+
+    A panel is split in two sub-panels of width ``1/(2 n_panels)``; this keeps the phase of
+    ``sin(β_M X)`` across a sub-panel below ~6 rad, which a 12-node Gauss rule integrates to
+    ~1e-13 relative.
+    """
+    return max(DEFAULT_PANELS, int(np.ceil(np.pi * n_pressure_modes / 12)))
 
 
 def _as_float(value):
@@ -81,7 +91,9 @@ class Model(eqx.Module):
         length_ratio: ``L/l``, beam length over channel length (enters ``X_f``; default 0).
         n_modes: number of beam modes ``N`` (static).
         n_pressure_modes: number of pressure modes ``M`` (static).
-        n_panels: quadrature panels for the layout integrals (static).
+        n_panels: quadrature panels for the layout integrals (static; default
+            ``max(64, ⌈πM/12⌉)``: a sub-panel then spans at most ~1 period of
+            ``sin(β_M X_f)``, which 12 Gauss nodes integrate to ~1e-13).
         order: Gauss–Legendre nodes per sub-panel (static).
 
     Example:
@@ -98,7 +110,7 @@ class Model(eqx.Module):
     length_ratio: jax.Array = eqx.field(default=0.0, converter=_as_float)
     n_modes: int = eqx.field(static=True, default=20)
     n_pressure_modes: int = eqx.field(static=True, default=200)
-    n_panels: int = eqx.field(static=True, default=DEFAULT_PANELS)
+    n_panels: int | None = eqx.field(static=True, default=None)
     order: int = eqx.field(static=True, default=DEFAULT_ORDER)
 
     def __check_init__(self):
@@ -108,7 +120,8 @@ class Model(eqx.Module):
         check_range("Model.length_ratio", self.length_ratio, 0.0, np.inf, closed_high=False)
         _check_count("Model.n_modes", self.n_modes, maximum=5000)
         _check_count("Model.n_pressure_modes", self.n_pressure_modes, maximum=100_000)
-        _check_count("Model.n_panels", self.n_panels, maximum=100_000)
+        if self.n_panels is not None:
+            _check_count("Model.n_panels", self.n_panels, maximum=100_000)
         _check_count("Model.order", self.order, maximum=64)
         if not isinstance(self.layout, Layout):
             raise TypeError(f"Model.layout must be an efn_jax Layout, got {self.layout!r}")
@@ -149,9 +162,16 @@ class Model(eqx.Module):
         """The beam's modal basis (the only way solvers reach the mode shapes)."""
         return EulerBernoulliBasis(self.n_modes)
 
+    @property
+    def panels(self) -> int:
+        """The number of quadrature panels actually used (see ``n_panels``)."""
+        if self.n_panels is not None:
+            return self.n_panels
+        return default_panels(self.n_pressure_modes)
+
     def rule(self):
         """Quadrature rule adapted to the layout."""
-        return self.layout.rule(self.n_panels, self.order)
+        return self.layout.rule(self.panels, self.order)
 
     def _arc(self, rule):
         density = jnp.abs(self.layout(rule.nodes))

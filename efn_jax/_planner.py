@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedStep, Step
-from ._model import Model
+from ._model import Model, default_panels
 
 __all__ = ["Plan", "plan"]
 
@@ -77,7 +77,7 @@ class Plan:
     n_panels: int = 64
 
     def apply(self, model: Model) -> Model:
-        """``model`` rebuilt with this plan's N, M (and enough quadrature panels for M)."""
+        """``model`` rebuilt with this plan's N and M (its quadrature follows M by default)."""
         return Model(
             tau=model.tau,
             zeta=model.zeta,
@@ -86,7 +86,7 @@ class Plan:
             length_ratio=model.length_ratio,
             n_modes=self.n_modes,
             n_pressure_modes=self.n_pressure_modes,
-            n_panels=max(model.n_panels, self.n_panels),
+            n_panels=model.n_panels,  # None: the default grows with M (default_panels)
             order=model.order,
         )
 
@@ -97,9 +97,9 @@ class Plan:
         )
 
 
-def panels_for(n_pressure_modes: int, base: int = 64) -> int:
-    """Panels whose 12-node Gauss rule resolves ``sin(β_M X_f)`` (≤ ~25 rad per panel)."""
-    return max(base, math.ceil(n_pressure_modes * math.pi / 25.0))
+def panels_for(n_pressure_modes: int) -> int:
+    """Panels whose 12-node Gauss rule resolves ``sin(β_M X_f)`` (the Model's own default)."""
+    return default_panels(n_pressure_modes)
 
 
 def cost_model(N, M, n_T, P=1):
@@ -193,7 +193,7 @@ def _data(model, X):
         length_ratio=model.length_ratio,
         n_modes=N_MAX,
         n_pressure_modes=M_C,
-        n_panels=max(model.n_panels, panels_for(M_C)),
+        n_panels=max(model.panels, panels_for(M_C)),
         order=model.order,
     )
     coupling = probe.coupling()

@@ -853,6 +853,11 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
         )
         raise _prefix(source, where, e) from None
 
+    if "auto" in (solver["n_modes"], solver["n_pressure_modes"]):
+        model, n_modes, n_pm = _planned_model(
+            model, inlet, T, nu, X, accuracy, solver, method, choices
+        )
+
     return Plan(
         source=source,
         name=name or tables.get("scene", {}).get("name") or Path(source).stem,
@@ -872,6 +877,44 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
         options=options,
         choices=choices,
     )
+
+
+def _planned_model(model, inlet, T, nu, X, accuracy, solver, method, choices):
+    """N and M from :func:`efn_jax._planner.plan` for each requested output; the larger wins."""
+    from ._planner import plan as plan_model
+
+    given = {
+        key: int(solver[key]) for key in ("n_modes", "n_pressure_modes") if solver[key] != "auto"
+    }
+    plans = []
+    if T is not None:
+        plans.append(
+            plan_model(
+                model,
+                inlet,
+                T=T,
+                X=X,
+                tolerance=accuracy,
+                method=method if method in ("closed", "lti") else None,
+                **given,
+            )
+        )
+    if nu is not None:
+        plans.append(plan_model(model, nu=nu, X=X, tolerance=accuracy, **given))
+    if not plans:
+        return model, model.n_modes, model.n_pressure_modes
+    n_modes = max(p.n_modes for p in plans)
+    n_pm = max(p.n_pressure_modes for p in plans)
+    estimate = max(p.estimated_error for p in plans)
+    for key, value in (("n_modes", n_modes), ("n_pressure_modes", n_pm)):
+        if key not in given:
+            choices[key] = (
+                f"planned: {value} (estimated error {estimate:.1e} of the static scale, "
+                f"target {accuracy:g})"
+            )
+    choices["plan"] = " | ".join(p.reason for p in plans)
+    model = dataclasses.replace(plans[0], n_modes=n_modes, n_pressure_modes=n_pm).apply(model)
+    return model, n_modes, n_pm
 
 
 def _default_t_end(inlet):

@@ -250,7 +250,9 @@ def test_design_command_isolates_mode_2(env, tmp_path):
 def test_design_command_bad_scene_exits_2(env, tmp_path):
     scene = tmp_path / "bad.toml"
     scene.write_text(
-        (ROOT / "design" / "01_isolate_mode2_inviscid.toml").read_text().replace("\nmode =", "\nmdoe =", 1)
+        (ROOT / "design" / "01_isolate_mode2_inviscid.toml")
+        .read_text()
+        .replace("\nmode =", "\nmdoe =", 1)
     )
     done = efn(env, "design", scene, "--out", tmp_path / "d")
     assert done.returncode == 2, done.stderr

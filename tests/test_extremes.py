@@ -16,7 +16,6 @@ Model sizes are small (N = 6, M = 32) and shapes are fixed so each dtype compile
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -187,13 +186,9 @@ def test_gradients_finite_float32(float32, log_tau, zeta, T, kind):
 
 
 # -- regressions ----------------------------------------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="Model.coupling()/output_operators: the default 64-panel rule aliases "
-    "sin(β_m X_f) for m ≳ 500–1000, so j_nm and d_m are wrong for large M "
-    "(reported; fix in efn_jax._model: choose n_panels ≳ M·π/25)",
-)
 def test_large_pressure_mode_count_resolved_by_quadrature():
+    # Regression: a fixed 64-panel rule aliased sin(β_m X_f) for m ≳ 500; the default panel
+    # count now grows with M.
     coarse = ej.Model(tau=1.0, zeta=0.1, n_modes=2, n_pressure_modes=2000)
     fine = ej.Model(tau=1.0, zeta=0.1, n_modes=2, n_pressure_modes=2000, n_panels=512)
     j_c, j_f = np.asarray(coarse.coupling().j), np.asarray(fine.coupling().j)

@@ -163,7 +163,7 @@ def test_pde_residual(name):
 
     def residual_terms(X, T):  # forward mode: elementwise in X and T, so jvp = derivative
         P_T = jax.jvp(lambda s: P(X, s), (T,), (one,))[1]
-        P_X = lambda x: jax.jvp(lambda y: P(y, T), (x,), (one,))[1]  # noqa: E731
+        P_X = lambda x: jax.jvp(lambda y: P(y, T), (x,), (one,))[1]
         P_XX = jax.jvp(P_X, (X,), (one,))[1]
         return P_T, P_XX / TAU
 
