@@ -145,9 +145,10 @@ def test_ode_max_steps_errors():
     # Up-front estimate (T·ω_N/3 ≈ 3e6 steps for T = 1e4).
     with pytest.raises(ValueError, match="max_steps"):
         ej.response(m, ej.Step(1.0), jnp.array([0.0, 1e4]), method="ode")
-    # Estimate passes (≈1500) but the solve needs ~6000 steps: diffrax's limit → ValueError.
-    with pytest.raises(ValueError, match="max_steps=2000"):
-        ej.response(m, ej.Step(1.0), jnp.array([0.0, 5.0]), method="ode", max_steps=2000)
+    # Estimate passes (T·ω_5/3 ≈ 330) but the solve needs ~1500 steps: diffrax's limit →
+    # ValueError.
+    with pytest.raises(ValueError, match="max_steps=500"):
+        ej.response(m, ej.Step(1.0), jnp.array([0.0, 5.0]), method="ode", max_steps=500)
     with pytest.raises(ValueError, match="solver"):
         ej.response(m, ej.Step(1.0), jnp.array([0.0, 1.0]), method="ode", solver="euler")
 
@@ -225,11 +226,12 @@ def test_ode_gradients_vs_finite_differences():
 def test_ode_float32(float32):
     T = jnp.linspace(0.0, 2.0, 21)
     m = model(1e-2, n_modes=4, n_pressure_modes=100)
-    r = ej.response(m, ej.Step(1.0), T, X3, method="ode", rtol=1e-5, atol=1e-7)
+    # Tolerances a float32 state can meet (ε₃₂ ≈ 1.2e-7): tighter ones stall the step control.
+    r = ej.response(m, ej.Step(1.0), T, X3, method="ode", rtol=1e-4, atol=1e-6)
     assert r.deflection.dtype == jnp.float32
     assert bool(jnp.all(jnp.isfinite(r.deflection)))
     ref = ej.response(m, ej.Step(1.0), T, X3, method="closed")
-    # float32 closed form as the comparison (same dtype); rtol 1e-5 → ~1e-4 of the tip.
+    # float32 closed form as the comparison (same dtype); rtol 1e-4 → ~1e-3 of the tip.
     assert max_error(r, ref) < 1e-3
 
 
