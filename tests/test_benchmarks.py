@@ -58,6 +58,7 @@ def test_fit_exponent_and_format(common):
     assert float(out[0]) == 2.0
 
 
+@pytest.mark.slow
 def test_run_tiny_writes_well_formed_output(tmp_path):
     results_md = tmp_path / "RESULTS.md"
     summary = tmp_path / "results.json"

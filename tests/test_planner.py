@@ -220,17 +220,20 @@ def test_suite_spans_regimes_inlets_layouts():
     assert layouts >= {"Uniform", "ModeIsolating", "Segments", "Chebyshev"}
 
 
+@pytest.mark.slow
 def test_plans_meet_target(outcomes):
     failed = [(n, p.n_modes, p.n_pressure_modes, a) for n, p, a, _, _, tol in outcomes if a > tol]
     assert not failed, failed
 
 
+@pytest.mark.slow
 def test_plans_cost_at_most_twice_brute_force(outcomes):
     ratios = {n: p.cost / best for n, p, _, best, _, _ in outcomes}
     bad = {n: r for n, r in ratios.items() if r > 2.0}
     assert not bad, bad
 
 
+@pytest.mark.slow
 def test_regimes_reported(outcomes):
     regimes = {n: p.regime for n, p, *_ in outcomes}
     assert regimes["inviscid-step"] == "inviscid" and regimes["frf-inviscid"] == "inviscid"
