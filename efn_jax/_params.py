@@ -31,6 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._modes import cantilever_eigenvalues
+from ._validate import is_concrete
 
 __all__ = [
     "FLUID_PRESETS",
@@ -54,16 +55,11 @@ PAPER_QUOTED_TAU: dict[str, float] = {"air": 1e-4, "water": 1e-2, "glycerol": 1.
 # validation helpers
 
 
-def _is_concrete(x: Any) -> bool:
-    """False for JAX tracers: under jit/grad/vmap the values are unknown and cannot be checked."""
-    return not isinstance(x, jax.core.Tracer)
-
-
 def _real_scalar_converter(qualified_name: str) -> Callable[[Any], jax.Array]:
     """Converter turning a real number into a floating JAX array, naming the field on failure."""
 
     def convert(value: Any) -> jax.Array:
-        if not _is_concrete(value):
+        if not is_concrete(value):
             return value
         # bool is an int subclass; True as a length is a bug, not a value.
         if isinstance(value, bool | np.bool_) or value is None or isinstance(value, str | bytes):
@@ -83,7 +79,7 @@ def _real_scalar_converter(qualified_name: str) -> Callable[[Any], jax.Array]:
 
 def _scalar_value(qualified_name: str, value: Any) -> float | None:
     """The python float of a concrete scalar field (None for tracers); rejects non-scalars."""
-    if not _is_concrete(value):
+    if not is_concrete(value):
         return None
     shape = np.shape(value)
     if shape != ():
@@ -143,7 +139,7 @@ def rectangular_channel_conductance(aspect: Any = 1.0, n_terms: int = 16) -> jax
     a = jnp.asarray(aspect)
     if not jnp.issubdtype(a.dtype, jnp.floating):
         a = a.astype(jnp.result_type(float))
-    if _is_concrete(a):
+    if is_concrete(a):
         a_np = np.asarray(a)
         if not np.all(np.isfinite(a_np) & (a_np > 0)):
             raise ValueError(f"aspect must be finite and positive, got {aspect!r}")

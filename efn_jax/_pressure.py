@@ -39,6 +39,7 @@ import numpy as np
 from jax.scipy.special import erfc
 
 from ._modes import pressure_wavenumbers
+from ._validate import is_concrete
 
 __all__ = [
     "harmonic_pressure",
@@ -153,13 +154,9 @@ def _phi(z):
     return jnp.where(small, 1.0 - z / 2.0 + z * z / 6.0, -jnp.expm1(-zs) / zs)
 
 
-def _is_concrete(value) -> bool:
-    return not any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(value))
-
-
 def _check(name, value, *, positive: bool, what: str):
     """Raise ``ValueError`` if a concrete ``value`` is not finite and > 0 (or ≥ 0)."""
-    if not _is_concrete(value):
+    if not is_concrete(value):
         return  # traced inside someone else's jit: the caller is responsible
     v = np.asarray(value, dtype=np.float64)
     ok = np.isfinite(v) & ((v > 0) if positive else (v >= 0))
