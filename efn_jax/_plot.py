@@ -365,7 +365,7 @@ def paper_figure_2(t_end_s=6.0, n_times=1200, delta=0.2, n_modes=20, n_pressure_
             ),
             "step, Table I τ": (tip(table, ej.Step(P)), {"color": "C1", "linestyle": ":"}),
         }
-        title = f"{name}: τ = {float(model.tau):g} (paper), {float(table.tau):.3g} (Table I)"
+        title = f"{name}\nτ = {float(model.tau):g}; Table I: {float(table.tau):.3g}"
         panels.append((title, t, curves))
         note["fluids"][name] = {
             "tau_paper": float(model.tau),
