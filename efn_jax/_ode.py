@@ -71,6 +71,8 @@ SOLVERS = tuple(_EXPLICIT) + tuple(_IMPLICIT)
 # Rough steps per unit time an explicit Runge–Kutta solver needs for a rate/frequency w:
 # stability radius ~3 on the imaginary/real axis → w/3 steps per unit time at least.
 _STABILITY = 3.0
+# A pressure mode is slaved to the inlet when λ_m > _SLAVED · max(ω_N, 1/T_end).
+_SLAVED = 1e8
 
 
 def _check_options(solver, rtol, atol, max_steps, valid=SOLVERS):
@@ -214,15 +216,22 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
     rtol, atol = rtol.astype(dtype), atol.astype(dtype)
     N = omega2.shape[0]
 
+    # Pressure modes far faster than anything the beam or the horizon resolves are slaved to
+    # the inlet, b_m = c_m u: their initial layer (length 1/λ_m) imparts an impulse
+    # ~ω_N K j_nm c_m/λ_m < 1e-8 K |j c| to the beam, and integrating them only forces the
+    # implicit solver through layers of length down to τ/β_M² (4e-14 for τ = 1e-8).
+    horizon = jnp.maximum(T[-1], 1e-30)
+    slaved = lam > _SLAVED * jnp.maximum(jnp.sqrt(omega2[-1]), 1.0 / horizon)
+
     def pressure_field(t, b, args):
-        return -lam * (b - c * inlet(t))
+        return jnp.where(slaved, 0.0, -lam * (b - c * inlet(t)))
 
     if solver in _IMPLICIT:
 
         def field(t, y, args):
             a, w, b = y[:N], y[N : 2 * N], y[2 * N :]
             u = inlet(t)
-            q = K * (h * u + j @ b)
+            q = K * (h * u + j @ jnp.where(slaved, c * u, b))
             return jnp.concatenate(
                 [w, -2.0 * zeta * w - omega2 * (a + q), pressure_field(t, b, args)]
             )
@@ -232,6 +241,7 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
             field, _IMPLICIT[solver](), y0, T, rtol, atol, jumps, max_steps, implicit=True
         )
         a, b = ys[:, :N], ys[:, 2 * N :]
+        b = jnp.where(slaved[None, :], c[None, :] * inlet_values(inlet, T)[:, None], b)
     else:
         # Eliminated beam (DiagonalSystem): r = a − V b, s = a' + V Λ b.
         r_in = -(v @ (lam * c))
@@ -253,6 +263,8 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
             result_beam == diffrax.RESULTS.successful, result_p, result_beam
         )
         steps = (steps_beam, steps_p)
+        u_out = inlet_values(inlet, T)
+        b = jnp.where(slaved[None, :], c[None, :] * u_out[:, None], b)
         a = rs[:, :N] + b @ v.T
     u = inlet_values(inlet, T)
     outputs = assemble_outputs(system, model.output_operators(X), a, b, u)
