@@ -31,6 +31,8 @@ Normalisation: ``Model(tau, zeta, gain=1)`` with the default uniform layout (Φ 
 
 from __future__ import annotations
 
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -154,6 +156,16 @@ class Model(eqx.Module):
             layout=layout,
             length_ratio=params["length_ratio"],
             **config,
+        )
+
+    def with_truncation(self, n_modes: int | None = None, n_pressure_modes: int | None = None):
+        """The same actuator with other mode counts (``None`` keeps the current one)."""
+        return dataclasses.replace(
+            self,
+            n_modes=self.n_modes if n_modes is None else n_modes,
+            n_pressure_modes=self.n_pressure_modes
+            if n_pressure_modes is None
+            else n_pressure_modes,
         )
 
     # -- geometry ---------------------------------------------------------------------------

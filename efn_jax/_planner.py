@@ -77,18 +77,8 @@ class Plan:
     n_panels: int = 64
 
     def apply(self, model: Model) -> Model:
-        """``model`` rebuilt with this plan's N and M (its quadrature follows M by default)."""
-        return Model(
-            tau=model.tau,
-            zeta=model.zeta,
-            gain=model.gain,
-            layout=model.layout,
-            length_ratio=model.length_ratio,
-            n_modes=self.n_modes,
-            n_pressure_modes=self.n_pressure_modes,
-            n_panels=model.n_panels,  # None: the default grows with M (default_panels)
-            order=model.order,
-        )
+        """``model`` with this plan's N and M (its quadrature follows M by default)."""
+        return model.with_truncation(self.n_modes, self.n_pressure_modes)
 
     def __str__(self):
         return (
