@@ -404,14 +404,16 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
-    def scene_args(p):
+    def output_args(p, default):
+        p.add_argument("--out", metavar="DIR", help=f"output folder (default: {default})")
         p.add_argument(
-            "scene",
-            nargs="?",
-            default=None,
-            help="scene file (TOML); default: the embedded default scene (Table I "
-            "actuator, water, 1 bar step, tip response and FRF)",
+            "--force",
+            action="store_true",
+            help="reuse a non-empty output folder, deleting the efn-jax files in it "
+            f"({', '.join(OWNED_PATTERNS)})",
         )
+
+    def set_arg(p):
         p.add_argument(
             "--set",
             action="append",
@@ -422,6 +424,16 @@ def _parser() -> argparse.ArgumentParser:
             "else strings); repeatable",
         )
 
+    def scene_args(p):
+        p.add_argument(
+            "scene",
+            nargs="?",
+            default=None,
+            help="scene file (TOML); default: the embedded default scene (Table I "
+            "actuator, water, 1 bar step, tip response and FRF)",
+        )
+        set_arg(p)
+
     run = sub.add_parser(
         "run",
         parents=[common],
@@ -429,13 +441,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Run a scene and write CSV, PNG and summary.json.",
     )
     scene_args(run)
-    run.add_argument("--out", metavar="DIR", help="output folder (default: efn_out/<scene name>)")
-    run.add_argument(
-        "--force",
-        action="store_true",
-        help="reuse a non-empty output folder, deleting the efn-jax files in it "
-        f"({', '.join(OWNED_PATTERNS)})",
-    )
+    output_args(run, "efn_out/<scene name>")
     run.set_defaults(func=_cmd_run)
 
     rep = sub.add_parser(
@@ -445,12 +451,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
         "PNG with a JSON note of its parameters.",
     )
-    rep.add_argument("--out", metavar="DIR", help="output folder (default: efn_out/reproduce)")
-    rep.add_argument(
-        "--force",
-        action="store_true",
-        help="reuse a non-empty output folder, deleting the efn-jax files in it",
-    )
+    output_args(rep, "efn_out/reproduce")
     rep.set_defaults(func=_cmd_reproduce)
 
     info = sub.add_parser(
@@ -473,25 +474,12 @@ def _parser() -> argparse.ArgumentParser:
         "checkpointing as it goes.",
     )
     design.add_argument("scene", help="design scene file (TOML)")
-    design.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene value with a dotted key; repeatable",
-    )
-    design.add_argument(
-        "--out", metavar="DIR", help="output folder (default: design_out/<scene name>)"
-    )
+    set_arg(design)
+    output_args(design, "design_out/<scene name>")
     design.add_argument(
         "--resume",
         action="store_true",
         help="continue from the last checkpoint in the output folder",
-    )
-    design.add_argument(
-        "--force",
-        action="store_true",
-        help="reuse a non-empty output folder, deleting the efn-jax files in it",
     )
     design.set_defaults(func=_cmd_design)
 
@@ -504,21 +492,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     fit.add_argument("scene", help="scene file (TOML) with a [fit] table")
     fit.add_argument("--data", required=True, metavar="FILE.csv", help="measured data (CSV)")
-    fit.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene value with a dotted key; repeatable",
-    )
-    fit.add_argument(
-        "--out", metavar="DIR", help="output folder (default: efn_out/<scene name>_fit)"
-    )
-    fit.add_argument(
-        "--force",
-        action="store_true",
-        help="reuse a non-empty output folder, deleting the efn-jax files in it",
-    )
+    set_arg(fit)
+    output_args(fit, "efn_out/<scene name>_fit")
     fit.set_defaults(func=_cmd_fit)
     return parser
 
