@@ -15,7 +15,6 @@ from ._fit import TimeSeries as TimeSeries
 from ._fit import fit as fit
 from ._fit import read_data as read_data
 from ._fit import write_data as write_data
-from ._frf import FrequencyResponse as FrequencyResponse
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
 from ._frf import pressure_frf as pressure_frf
@@ -46,15 +45,20 @@ from ._params import Actuator as Actuator
 from ._params import Fluid as Fluid
 from ._params import fluid as fluid
 from ._params import rectangular_channel_conductance as rectangular_channel_conductance
+from ._budget import ResourceError as ResourceError
 from ._pressure import harmonic_pressure as harmonic_pressure
 from ._pressure import harmonic_pressure_series as harmonic_pressure_series
 from ._pressure import release_pressure as release_pressure
 from ._pressure import sine_pressure as sine_pressure
 from ._pressure import smoothed_step_pressure as smoothed_step_pressure
 from ._pressure import step_pressure as step_pressure
+from ._poles import PreparedModel as PreparedModel
+from ._poles import prepare as prepare
 from ._response import METHODS as METHODS
-from ._response import Response as Response
 from ._response import pressure as pressure
 from ._response import response as response
+from ._sharding import sweep as sweep
+from ._solution import FrequencyResponse as FrequencyResponse
+from ._solution import Response as Response
 
 __version__ = "0.1.0"

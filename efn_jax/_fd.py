@@ -60,7 +60,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._response import Response, inlet_values
+from ._solution import Response, inlet_values
 
 __all__ = ["fd_response"]
 

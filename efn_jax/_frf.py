@@ -20,74 +20,57 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from ._layouts import double_integral_from_nodes
 from ._model import Model
-from ._response import prepare_points
-from ._system import DiagonalSystem
-from ._validate import check_range
+from ._poles import (
+    FRF_FIELDS,
+    PreparedModel,
+    build_prepared,
+    check_fields,
+    evaluate_frf,
+    excitation_frf,
+    frf_from_columns,
+)
+from ._solution import FrequencyResponse, prepare_frequencies, prepare_points
 
 __all__ = ["FrequencyResponse", "frf", "modal_excitation", "pressure_frf"]
 
 PRESSURE_MODELS = ("modal", "exact")
 
 
-class FrequencyResponse(eqx.Module):
-    """Complex frequency response per unit inlet amplitude ``P̄``.
-
-    Attributes:
-        nu: frequencies ``ν = ω/Ω``, shape ``(F,)``.
-        X: beam points, shape ``(P,)``.
-        deflection: ``D(X, ν)/P̄``, shape ``(F, P)`` complex.
-        elastic: ``D_e/P̄``; quasi_static: ``D_p/P̄``; pressure: ``P(X, ν)/P̄`` — same shape.
-        modal: the modal amplitudes ``A_n/P̄``, shape ``(F, N)``.
-    """
-
-    nu: jax.Array
-    X: jax.Array
-    deflection: jax.Array
-    elastic: jax.Array
-    quasi_static: jax.Array
-    pressure: jax.Array
-    modal: jax.Array
-
-    @property
-    def tip(self) -> jax.Array:
-        """``D/P̄`` at the last point (the tip by default), shape ``(F,)``."""
-        return self.deflection[:, -1]
-
-
-def _prepare_frequencies(nu):
-    array = np.asarray(nu, dtype=float)
-    if array.ndim == 0:
-        array = array[None]
-    if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"nu must be a scalar or non-empty 1-D array, got shape {array.shape}")
-    check_range("nu", array, 0.0, np.inf, closed_high=False, shape=None)
-    return jnp.asarray(array, dtype=jnp.result_type(float))
-
-
 def _check(model, pressure):
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    if not isinstance(model, Model | PreparedModel):
+        raise TypeError(
+            f"model must be an efn_jax.Model or PreparedModel, got {type(model).__name__}"
+        )
     if pressure not in PRESSURE_MODELS:
         raise ValueError(f"pressure must be one of {PRESSURE_MODELS}, got {pressure!r}")
+    if pressure == "exact" and isinstance(model, PreparedModel):
+        raise ValueError(
+            "pressure='exact' integrates the exact field over the layout, which a "
+            "PreparedModel does not keep: pass the Model"
+        )
 
 
-def frf(model: Model, nu, X=1.0, pressure: str = "modal") -> FrequencyResponse:
+def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> FrequencyResponse:
     """Frequency response ``D(X, ν)/P̄`` and its parts, in closed form (module docstring).
 
     Args:
-        model: the :class:`Model`.
-        nu: nondimensional angular frequencies ``ν = ω/Ω ≥ 0``, scalar or ``(F,)``.
-        X: beam points in ``[0, 1]``, scalar or ``(P,)`` (default: the tip).
+        model: the :class:`Model`, or a :class:`PreparedModel` (from :func:`efn_jax.prepare`;
+            ``pressure="modal"`` only) to reuse its residues.
+        nu: nondimensional angular frequencies ``ν = ω/Ω ≥ 0``, scalar or ``(F,)`` (may be
+            traced).
+        X: beam points in ``[0, 1]``, scalar or ``(P,)`` (default: the tip; with a
+            PreparedModel its prepared points, and X must not be given).
         pressure: ``"modal"`` (M pressure modes, consistent with the time-domain methods)
             or ``"exact"`` (the exact harmonic pressure field; no truncation in M).
+        fields: the fields to compute (``"modal"`` pressure model), a subset of
+            ``("deflection", "elastic", "quasi_static", "pressure", "modal")``.
 
     Returns:
         A :class:`FrequencyResponse`. Jit-compiled; a second call with new values of the same
-        shapes does not recompile.
+        shapes does not recompile. Works under ``jax.jit``, ``jax.vmap`` and ``jax.grad``.
 
     Example:
         >>> import efn_jax
@@ -96,34 +79,57 @@ def frf(model: Model, nu, X=1.0, pressure: str = "modal") -> FrequencyResponse:
         0.5
     """
     _check(model, pressure)
-    return _frf(model, _prepare_frequencies(nu), prepare_points(X), pressure)
+    fields = check_fields(fields)
+    nu = prepare_frequencies(nu)
+    if isinstance(model, PreparedModel):
+        if X is not None:
+            raise ValueError(
+                "X cannot be given with a PreparedModel: it was prepared at fixed points"
+            )
+        missing = [f for f in fields if f not in model.fields]
+        if missing:
+            raise ValueError(f"this PreparedModel was prepared without the fields {missing}")
+        return _frf_prepared(model, nu)
+    X = prepare_points(1.0 if X is None else X)
+    if pressure == "modal":
+        return _frf_modal(model, nu, X, fields)
+    return _frf(model, nu, X, pressure)
+
+
+@eqx.filter_jit
+def _frf_prepared(prepared, nu):
+    return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
+
+
+@eqx.filter_jit
+def _frf_modal(model, nu, X, fields):
+    prepared = build_prepared(model, X, fields)
+    return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
 
 @eqx.filter_jit
 def _frf(model, nu, X, pressure):
-    system = DiagonalSystem.from_model(model)
-    psi, i2phi, d, sines = model.output_operators(X)
-    K = model.gain
-    omega2 = system.omega**2
-    iv = 1j * nu[:, None]
+    """Jit-safe FRF of every field (inputs already checked)."""
     if pressure == "modal":
-        b = (system.lam * system.c)[None, :] / (system.lam[None, :] + iv)  # (F, M)
-        q = K * (system.h[None, :] + _complex_times_real(b, system.j.T))  # (F, N)
-        quasi_static = -K * ((i2phi - d @ system.c)[None, :] + _complex_times_real(b, d.T))
-        field = 1.0 + _complex_times_real(b - system.c[None, :], sines.T)
-    else:
-        from ._pressure import _harmonic_pressure
+        return _frf_modal(model, nu, X, FRF_FIELDS)
+    model = model.checked()
+    psi = model.basis.shape(X)
+    K = model.gain
+    omega2 = model.basis.eigenvalues(nu.dtype) ** 4
+    from ._pressure import _harmonic_pressure
 
-        rule = model.rule()
-        phi = model.layout(rule.nodes)
-        X_f_nodes = model._nodes_channel_coordinate(rule)
-        H = _harmonic_pressure(X_f_nodes[None], nu[:, None, None], model.tau)  # (F, K, Q)
-        curvature = model.basis.shape(rule.nodes, derivative=2) / system.omega[None, None, :] ** 2
-        weighted = (rule.weights * phi)[..., None] * curvature
-        q = K * jnp.einsum("kqn,fkq->fn", weighted, H)
-        values = jnp.moveaxis(phi[None] * H, 0, -1)  # (K, Q, F)
-        quasi_static = -K * double_integral_from_nodes(rule, values, X).T
-        field = _harmonic_pressure(model.channel_coordinate(X, rule)[None], nu[:, None], model.tau)
+    # The exact harmonic field cosh(s(1 − X_f))/cosh(s) integrated over the layout: no
+    # truncation in M, at the price of F × (quadrature nodes) field evaluations.
+    rule = model.rule()
+    phi = model.layout(rule.nodes)
+    X_f_nodes = model._nodes_channel_coordinate(rule)
+    H = _harmonic_pressure(X_f_nodes[None], nu[:, None, None], model.tau)  # (F, K, Q)
+    curvature = model.basis.shape(rule.nodes, derivative=2) / omega2[None, None, :]
+    weighted = (rule.weights * phi)[..., None] * curvature
+    q = K * jnp.einsum("kqn,fkq->fn", weighted, H)
+    values = jnp.moveaxis(phi[None] * H, 0, -1)  # (K, Q, F)
+    quasi_static = -K * double_integral_from_nodes(rule, values, X).T
+    field = _harmonic_pressure(model.channel_coordinate(X, rule)[None], nu[:, None], model.tau)
     resonance = (2j * model.zeta * nu[:, None] - nu[:, None] ** 2) / (
         omega2[None, :] - nu[:, None] ** 2 + 2j * model.zeta * nu[:, None]
     )
@@ -132,12 +138,7 @@ def _frf(model, nu, X, pressure):
     return FrequencyResponse(nu, X, elastic + quasi_static, elastic, quasi_static, field, modal)
 
 
-def _complex_times_real(z, real):
-    """``z @ real`` for complex z and a real matrix: two real products, half the flops."""
-    return jnp.real(z) @ real + 1j * (jnp.imag(z) @ real)
-
-
-def pressure_frf(model: Model, nu, X=1.0) -> jax.Array:
+def pressure_frf(model, nu, X=1.0) -> jax.Array:
     """Exact harmonic pressure ``P(X, ν)/P̄ = cosh(s(1 − X_f))/cosh(s)``, ``s = sqrt(iντ)``.
 
     Args:
@@ -148,18 +149,21 @@ def pressure_frf(model: Model, nu, X=1.0) -> jax.Array:
     Returns:
         Complex array ``(F, P)``.
     """
+    if isinstance(model, PreparedModel):
+        model = model.model
     _check(model, "exact")
-    return _pressure_frf(model, _prepare_frequencies(nu), prepare_points(X))
+    return _pressure_frf(model, prepare_frequencies(nu), prepare_points(X))
 
 
 @eqx.filter_jit
 def _pressure_frf(model, nu, X):
     from ._pressure import _harmonic_pressure
 
+    model = model.checked()
     return _harmonic_pressure(model.channel_coordinate(X)[None], nu[:, None], model.tau)
 
 
-def modal_excitation(model: Model, nu=0.0) -> jax.Array:
+def modal_excitation(model, nu=0.0) -> jax.Array:
     """Modal excitation ``q_n(ν)/P̄ = ⟨Ψ_n, K I₂[Φ P(·, ν)]⟩`` — what each beam mode is driven by.
 
     Mode n's elastic amplitude is ``q_n`` times the resonance factor, so ``|q_n|/|q_k|`` for
@@ -167,18 +171,31 @@ def modal_excitation(model: Model, nu=0.0) -> jax.Array:
     pressure is uniform and ``q_n = K g_n = K α_n⁻⁴ ∫ Φ Ψ_n'' dX`` (paper (32)).
 
     Args:
-        model: the :class:`Model`.
-        nu: frequencies ``ν ≥ 0``, scalar or ``(F,)``.
+        model: the :class:`Model` or a :class:`PreparedModel`.
+        nu: frequencies ``ν ≥ 0``, scalar or ``(F,)`` (may be traced).
 
     Returns:
         Complex array ``(F, N)``.
+
+    Example:
+        >>> import efn_jax as ej
+        >>> q = ej.modal_excitation(ej.Model(tau=1e-6, zeta=0.1, layout=ej.ModeIsolating(2)))
+        >>> bool(abs(q[0, 0]) < 1e-8 * abs(q[0, 1]))
+        True
     """
     _check(model, "modal")
-    return _modal_excitation(model, _prepare_frequencies(nu))
+    nu = prepare_frequencies(nu)
+    if isinstance(model, PreparedModel):
+        return _excitation_prepared(model, nu)
+    return _modal_excitation(model, nu)
+
+
+@eqx.filter_jit
+def _excitation_prepared(prepared, nu):
+    return excitation_frf(prepared, nu)
 
 
 @eqx.filter_jit
 def _modal_excitation(model, nu):
-    system = DiagonalSystem.from_model(model)
-    b = (system.lam * system.c)[None, :] / (system.lam[None, :] + 1j * nu[:, None])
-    return model.gain * (system.h[None, :] + _complex_times_real(b, system.j.T))
+    X = jnp.ones(1, dtype=nu.dtype)
+    return excitation_frf(build_prepared(model, X, ("modal",)), nu)

@@ -134,6 +134,28 @@ class Model(eqx.Module):
                     f"Model.layout has no channel: ∫|Φ|dX + L/l = {total!r} (must be > 0)"
                 )
 
+    def checked(self) -> Model:
+        """This model with its parameters checked at run time when they are traced.
+
+        ``__check_init__`` checks concrete values; under ``jit``/``vmap``/``grad`` the values
+        are tracers, so the solvers call this to attach :func:`equinox.error_if` checks that
+        fail with the parameter's name and range (a negative τ would otherwise give NaN).
+        """
+        leaves = (self.tau, self.zeta, self.gain, self.length_ratio)
+        if is_concrete(*leaves):
+            return self
+        from ._solution import checked_range
+
+        tau = checked_range("Model.tau", self.tau, 0.0, np.inf, closed_low=False, closed_high=False)
+        zeta = checked_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
+        gain = checked_range("Model.gain", self.gain)
+        ratio = checked_range(
+            "Model.length_ratio", self.length_ratio, 0.0, np.inf, closed_high=False
+        )
+        return eqx.tree_at(
+            lambda m: (m.tau, m.zeta, m.gain, m.length_ratio), self, (tau, zeta, gain, ratio)
+        )
+
     @classmethod
     def from_actuator(cls, actuator, fluid, *, tau_source: str = "table", layout=None, **config):
         """Build the model of a physical actuator filled with a fluid.

@@ -54,7 +54,7 @@ import numpy as np
 
 from ._inlets import Samples
 from ._layouts import double_integral_from_nodes
-from ._response import Response, inlet_values
+from ._solution import Response, inlet_values
 from ._system import DiagonalSystem, assemble_outputs
 from ._validate import check_range
 

@@ -18,85 +18,88 @@ Conventions: the actuator is at rest at ``T = 0`` in the steady state of
 
 from __future__ import annotations
 
+import importlib
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._budget import check_memory
 from ._inlets import Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
 from ._model import Model
-from ._system import DiagonalSystem, assemble_outputs
-from ._validate import check_range, check_time_grid
+from ._poles import (
+    FIELDS,
+    PreparedModel,
+    build_prepared,
+    check_fields,
+    closed_columns,
+    evaluate_hold,
+    response_from_columns,
+)
+from ._solution import Response, inlet_values, prepare_points, prepare_times
+from ._validate import check_range, check_time_grid, is_concrete
 
 __all__ = ["METHODS", "Response", "inlet_values", "prepare_points", "pressure", "response"]
 
 METHODS = ("closed", "lti", "ode", "pde", "fd")
-
-
-class Response(eqx.Module):
-    """A time response at points X.
-
-    Attributes:
-        T: times, shape ``(n_T,)`` (beam time ``Ωt``).
-        X: beam points, shape ``(P,)``.
-        deflection: ``D(X, T) = d/h``, shape ``(n_T, P)``.
-        elastic: ``D_e``, shape ``(n_T, P)``.
-        quasi_static: ``D_p``, shape ``(n_T, P)``.
-        pressure: ``P(X, T) = p/E`` at the beam points, shape ``(n_T, P)``.
-        method: the method that produced it.
-    """
-
-    T: jax.Array
-    X: jax.Array
-    deflection: jax.Array
-    elastic: jax.Array
-    quasi_static: jax.Array
-    pressure: jax.Array
-    method: str = eqx.field(static=True, default="closed")
-
-    @property
-    def tip(self) -> jax.Array:
-        """``D`` at the last output point (the tip for the default ``X = 1``), shape ``(n_T,)``."""
-        return self.deflection[:, -1]
-
-
-def inlet_values(inlet: Inlet, T):
-    """``P_in`` at T with the rest convention: ``initial_level`` at ``T ≤ 0``."""
-    T = jnp.asarray(T)
-    return jnp.where(T > 0, inlet(jnp.where(T > 0, T, 1.0)), inlet.initial_level)
-
-
-def prepare_points(X):
-    """Check output points X (scalar or 1-D, in [0, 1]); return a 1-D float array."""
-    array = np.asarray(X, dtype=float)
-    if array.ndim == 0:
-        array = array[None]
-    if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"X must be a scalar or a non-empty 1-D array, got shape {array.shape}")
-    check_range("X", array, 0.0, 1.0, shape=None)
-    return jnp.asarray(array, dtype=jnp.result_type(float))
+# Solvers by name: the modal ones here, the integrators in their own modules, imported on
+# first use (diffrax is not needed to evaluate a closed form).
+_SOLVERS = {
+    "closed": "_solve_closed",
+    "lti": "_solve_lti",
+    "ode": ("._ode", "ode_response"),
+    "pde": ("._ode", "pde_response"),
+    "fd": ("._fd", "fd_response"),
+}
 
 
 def _check_model_inlet(model, inlet):
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    if not isinstance(model, Model | PreparedModel):
+        raise TypeError(
+            f"model must be an efn_jax.Model or PreparedModel, got {type(model).__name__}"
+        )
     if not isinstance(inlet, Inlet):
         raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
 
 
-def response(model: Model, inlet: Inlet, T, X=1.0, method: str = "closed", **options) -> Response:
+def _points_for(model, X):
+    """Output points: X for a Model (default the tip), the prepared points for a PreparedModel."""
+    if isinstance(model, PreparedModel):
+        if X is not None:
+            raise ValueError(
+                "X cannot be given with a PreparedModel: it was prepared at fixed points "
+                "(prepare it again with efn_jax.prepare(model, X))"
+            )
+        return model.X
+    return prepare_points(1.0 if X is None else X)
+
+
+def response(
+    model, inlet: Inlet, T, X=None, method: str = "closed", *, fields=FIELDS, **options
+) -> Response:
     """Time response of the actuator to an inlet pressure.
 
     Solves the coupled beam–channel problem (module docstring of :mod:`efn_jax._model`) from
-    rest and returns ``D(X, T)``, ``D_e``, ``D_p`` and ``P(X, T)``.
+    rest and returns ``D(X, T)``, ``D_e``, ``D_p`` and ``P(X, T)``. The closed form and the
+    first-order hold evaluate a pole–residue sum (:mod:`efn_jax._poles`): ``O(n_T·(M + 2N)·P)``
+    per call after the model is prepared; pass a :class:`PreparedModel` (from
+    :func:`efn_jax.prepare`) to prepare it once for many calls.
+
+    Works under ``jax.jit`` (T and X may be traced), ``jax.vmap`` (over models and inlets) and
+    ``jax.grad``. Shapes are checked when traced; values are checked when concrete, and by
+    :func:`equinox.error_if` at run time otherwise.
 
     Args:
-        model: the :class:`Model` (τ, ζ, K, layout, mode counts).
+        model: the :class:`Model` (τ, ζ, K, layout, mode counts), or a :class:`PreparedModel`.
         inlet: the inlet pressure ``P_in(T)`` (``Step``, ``SmoothedStep``, ``Release``, ``Sine``,
             ``Bump``, ``Samples``).
         T: output times ``(n_T,)``, non-negative and non-decreasing (beam time ``Ωt``).
-        X: output points in ``[0, 1]``, scalar or ``(P,)``; default the tip.
+        X: output points in ``[0, 1]``, scalar or ``(P,)``; default the tip (with a
+            PreparedModel: its prepared points, and X must not be given).
         method: ``"closed"``, ``"lti"``, ``"ode"``, ``"pde"`` or ``"fd"`` (table above).
+        fields: the output fields to compute (``closed`` and ``lti``), a subset of
+            ``("deflection", "elastic", "quasi_static", "pressure")``; the others are ``None``.
         **options: method options (``lti``: ``max_step``; ``ode``/``pde``/``fd``: see their
             modules).
 
@@ -113,44 +116,91 @@ def response(model: Model, inlet: Inlet, T, X=1.0, method: str = "closed", **opt
     _check_model_inlet(model, inlet)
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    X = _points_for(model, X)
+    solver = _SOLVERS[method]
+    if isinstance(solver, str):
+        fields = check_fields(fields, FIELDS)
+        return globals()[solver](model, inlet, T, X, fields, **options)
+    if isinstance(model, PreparedModel):
+        model = model.model
     T_np = check_time_grid("T", T)
-    X = prepare_points(X)
     T = jnp.asarray(T_np, dtype=jnp.result_type(float))
-    if method == "closed":
-        if inlet.exponential_terms() is None:
-            raise ValueError(
-                f"method='closed' needs an inlet that is a sum of exponentials (Step, "
-                f"SmoothedStep, Sine, Release); got {type(inlet).__name__}: use method='lti' "
-                "or method='ode'"
-            )
-        if options:
-            raise TypeError(f"method='closed' takes no options, got {sorted(options)}")
-        return _closed(model, inlet, T, X)
-    if method == "lti":
-        grid, keep = _hold_grid(inlet, T_np, options.pop("max_step", None))
-        if options:
-            raise TypeError(f"method='lti' got unknown options {sorted(options)}")
-        return _lti(model, inlet, jnp.asarray(grid, T.dtype), jnp.asarray(keep), T, X)
-    if method == "ode":
-        from ._ode import ode_response
+    module, name = solver
+    return getattr(importlib.import_module(module, __package__), name)(
+        model, inlet, T, X, **options
+    )
 
-        return ode_response(model, inlet, T, X, **options)
-    if method == "pde":
-        from ._ode import pde_response
 
-        return pde_response(model, inlet, T, X, **options)
-    from ._fd import fd_response
+def _solve_closed(model, inlet, T, X, fields, **options):
+    if inlet.exponential_terms() is None:
+        raise ValueError(
+            f"method='closed' needs an inlet that is a sum of exponentials (Step, "
+            f"SmoothedStep, Sine, Release); got {type(inlet).__name__}: use method='lti' "
+            "or method='ode'"
+        )
+    if options:
+        raise TypeError(f"method='closed' takes no options, got {sorted(options)}")
+    T, uniform = prepare_times(T)
+    if isinstance(model, PreparedModel):
+        _check_prepared_fields(model, fields)
+        return _closed_prepared(model, inlet, T, uniform)
+    return _closed_model(model, inlet, T, X, fields, uniform)
 
-    return fd_response(model, inlet, T, X, **options)
+
+def _check_prepared_fields(prepared, fields):
+    missing = [f for f in fields if f not in prepared.fields]
+    if missing:
+        raise ValueError(
+            f"this PreparedModel was prepared without the fields {missing}: prepare it with "
+            f"fields={fields!r} or ask for fewer fields"
+        )
+
+
+@eqx.filter_jit
+def _closed_prepared(prepared, inlet, T, uniform):
+    columns = closed_columns(prepared, inlet, T, uniform)
+    return response_from_columns(prepared, T, columns, "closed")
+
+
+@eqx.filter_jit
+def _closed_model(model, inlet, T, X, fields, uniform):
+    prepared = build_prepared(model, X, fields)
+    columns = closed_columns(prepared, inlet, T, uniform)
+    return response_from_columns(prepared, T, columns, "closed")
 
 
 @eqx.filter_jit
 def _closed(model, inlet, T, X):
-    system = DiagonalSystem.from_model(model)
-    a, b = system.closed(inlet.exponential_terms(), inlet.initial_level, T)
-    u = inlet_values(inlet, T)
-    outputs = assemble_outputs(system, model.output_operators(X), a, b, u)
-    return Response(T, X, *outputs, method="closed")
+    """Jit-safe closed form of every field (for callers that already checked their inputs)."""
+    return _closed_model(model, inlet, T, X, FIELDS, False)
+
+
+def _solve_lti(model, inlet, T, X, fields, max_step=None, **options):
+    if options:
+        raise TypeError(f"method='lti' got unknown options {sorted(options)}")
+    if not is_concrete(T):
+        raise TypeError(
+            "method='lti' builds its time grid from the values of T, so T cannot be traced; "
+            "use method='closed' under jit, or call response outside jit"
+        )
+    T_np = check_time_grid("T", T)
+    prepared = model if isinstance(model, PreparedModel) else None
+    base = model.model if prepared is not None else model
+    grid, keep = _hold_grid(inlet, T_np, max_step)
+    width = base.n_pressure_modes + 2 * base.n_modes
+    outputs = 4 * X.shape[0]
+    check_memory(
+        f"method='lti' on {grid.size:.3g} grid points",
+        8.0 * grid.size * (outputs + 4) + 16.0 * width * 64,
+        "increase max_step (or pass fewer output times)",
+    )
+    dtype = jnp.result_type(float)
+    T = jnp.asarray(T_np, dtype)
+    grid, keep = jnp.asarray(grid, dtype), jnp.asarray(keep)
+    if prepared is not None:
+        _check_prepared_fields(prepared, fields)
+        return _lti_prepared(prepared, inlet, grid, keep, T)
+    return _lti_model(model, inlet, grid, keep, T, X, fields)
 
 
 def _hold_grid(inlet, T, max_step):
@@ -177,22 +227,40 @@ def _hold_grid(inlet, T, max_step):
     return grid, keep
 
 
-@eqx.filter_jit
-def _lti(model, inlet, grid, keep, T, X):
-    system = DiagonalSystem.from_model(model)
+def _hold_inputs(inlet, grid):
     # At a doubled point the first copy holds the left limit (the rest level at T = 0, zero
     # before a late first sample), the second the value the inlet jumps to.
     left_copy = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
     left_value = jnp.where(grid == 0, inlet.initial_level, 0.0)
-    u_grid = jnp.where(left_copy, left_value, inlet(grid))
-    a, b = system.hold(grid, u_grid)
-    a, b = a[keep], b[keep]
+    return jnp.where(left_copy, left_value, inlet(grid))
+
+
+def _lti_columns(prepared, inlet, grid, keep, T):
+    columns = evaluate_hold(prepared, grid, _hold_inputs(inlet, grid))[keep]
+    # The output at a kept time uses the inlet value there (rest convention at T = 0).
+    u_hold = _hold_inputs(inlet, grid)[keep]
     u = inlet_values(inlet, T)
-    outputs = assemble_outputs(system, model.output_operators(X), a, b, u)
-    return Response(T, X, *outputs, method="lti")
+    return columns + (u - u_hold)[:, None] * prepared.direct[None, :]
 
 
-def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
+@eqx.filter_jit
+def _lti_prepared(prepared, inlet, grid, keep, T):
+    return response_from_columns(prepared, T, _lti_columns(prepared, inlet, grid, keep, T), "lti")
+
+
+@eqx.filter_jit
+def _lti_model(model, inlet, grid, keep, T, X, fields):
+    prepared = build_prepared(model, X, fields)
+    return response_from_columns(prepared, T, _lti_columns(prepared, inlet, grid, keep, T), "lti")
+
+
+@eqx.filter_jit
+def _lti(model, inlet, grid, keep, T, X):
+    """Jit-safe first-order hold of every field (inputs already checked)."""
+    return _lti_model(model, inlet, grid, keep, T, X, FIELDS)
+
+
+def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
     """Pressure ``P(X, T) = p/E`` along the beam, from the exact field where one is known.
 
     For ``Step``, ``Release``, ``SmoothedStep``, ``SmoothedRelease`` and ``Sine`` (zero phase) the field is the
@@ -203,8 +271,8 @@ def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
     Args:
         model: the :class:`Model` (τ and the channel coordinate ``X_f(X)``).
         inlet: the inlet.
-        T: times ``(n_T,)``, ``≥ 0``, non-decreasing.
-        X: beam points, scalar or ``(P,)``.
+        T: times ``(n_T,)``, ``≥ 0``, non-decreasing (may be traced for the exact fields).
+        X: beam points, scalar or ``(P,)`` (may be traced).
 
     Returns:
         Array ``(n_T, P)``.
@@ -216,13 +284,15 @@ def pressure(model: Model, inlet: Inlet, T, X=1.0) -> jax.Array:
         (2, 1)
     """
     _check_model_inlet(model, inlet)
-    T = jnp.asarray(check_time_grid("T", T), dtype=jnp.result_type(float))
+    if isinstance(model, PreparedModel):
+        model = model.model
     X = prepare_points(X)
     exact = isinstance(inlet, Step | Release | SmoothedStep | SmoothedRelease) or (
-        isinstance(inlet, Sine) and float(inlet.phase) == 0.0
+        isinstance(inlet, Sine) and is_concrete(inlet.phase) and float(inlet.phase) == 0.0
     )
     if not exact:
-        return response(model, inlet, T, X, method="lti").pressure
+        return response(model, inlet, T, X, method="lti", fields="pressure").pressure
+    T, _ = prepare_times(T)
     return _exact_pressure(model, inlet, T, X)
 
 

@@ -11,17 +11,16 @@ mesh (docs/scaling.md): after ``jax.distributed.initialize()`` the default mesh 
 
 Example:
     >>> import jax.numpy as jnp, efn_jax as ej
-    >>> from efn_jax._sharding import sweep
     >>> nu = jnp.linspace(0.0, 30.0, 64)
     >>> def tip(p):
     ...     m = ej.Model(tau=p["tau"], zeta=p["zeta"], n_modes=8, n_pressure_modes=32)
-    ...     return ej._frf._frf(m, nu, jnp.ones(1), "modal").tip
-    >>> out = sweep(tip, {"tau": jnp.logspace(-3, 1, 8), "zeta": jnp.full(8, 0.1)})
-    >>> out.shape  # doctest: +SKIP
+    ...     return ej.frf(m, nu, fields="deflection").tip
+    >>> out = ej.sweep(tip, {"tau": jnp.logspace(-3, 1, 8), "zeta": jnp.full(8, 0.1)})
+    >>> out.shape
     (8, 64)
 
-Inside ``fn`` use the internal, jit-safe entry points (``efn_jax._frf._frf``,
-``efn_jax._response._closed``); the public functions check their inputs on concrete values.
+The public functions (``efn_jax.response``, ``frf``, ``modal_excitation``, ``pressure``) work
+inside ``fn``: traced parameters are checked at run time (``equinox.error_if``).
 """
 
 from __future__ import annotations

@@ -38,22 +38,31 @@ def _series(z, coefficients):
 
 
 def phi1(z):
-    """``φ₁(z) = (e^z − 1)/z`` for real or complex z, accurate near 0 and for large ``|z|``."""
+    """``φ₁(z) = (e^z − 1)/z`` for real or complex z, accurate near 0 and for large ``|z|``.
+
+    Each branch is evaluated at arguments where it is finite (the other branch's inputs are
+    replaced by harmless values), so gradients are finite everywhere: a Taylor polynomial at
+    ``|z| = 1e13`` would overflow and turn ``where``'s zero cotangent into NaN.
+    """
     small = jnp.abs(z) < 0.1
-    z_safe = jnp.where(small, 1.0, z)
+    z_small = jnp.where(small, z, 0.0)
+    z_large = jnp.where(small, 1.0, z)
     # Taylor series 1/(k+1)! to 11 terms: error < 0.1¹¹/12! ≈ 2e-20 on |z| < 0.1.
-    taylor = _series(z, [1.0 / _factorial(k + 1) for k in range(11)])
+    taylor = _series(z_small, [1.0 / _factorial(k + 1) for k in range(11)])
     # Off the disc |z| < 0.1 the subtraction loses at most one digit.
-    direct = jnp.expm1(z_safe) if not jnp.iscomplexobj(z_safe) else jnp.exp(z_safe) - 1.0
-    return jnp.where(small, taylor, direct / z_safe)
+    direct = jnp.expm1(z_large) if not jnp.iscomplexobj(z_large) else jnp.exp(z_large) - 1.0
+    return jnp.where(small, taylor, direct / z_large)
 
 
 def phi2(z):
-    """``φ₂(z) = (e^z − 1 − z)/z²``, accurate near 0 and for large ``|z|``."""
+    """``φ₂(z) = (e^z − 1 − z)/z²``, accurate near 0 and for large ``|z|`` (see :func:`phi1`)."""
     small = jnp.abs(z) < 0.1
-    z_safe = jnp.where(small, 1.0, z)
-    taylor = _series(z, [1.0 / _factorial(k + 2) for k in range(11)])
-    direct = (jnp.exp(z_safe) - 1.0 - z_safe) / z_safe**2
+    z_small = jnp.where(small, z, 0.0)
+    z_large = jnp.where(small, 1.0, z)
+    taylor = _series(z_small, [1.0 / _factorial(k + 2) for k in range(11)])
+    # (φ₁(z) − 1)/z: no z² that overflows float32 for |z| > 1.8e19.
+    expm1 = jnp.expm1(z_large) if not jnp.iscomplexobj(z_large) else jnp.exp(z_large) - 1.0
+    direct = (expm1 / z_large - 1.0) / z_large
     return jnp.where(small, taylor, direct)
 
 

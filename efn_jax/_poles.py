@@ -1,0 +1,481 @@
+"""Evaluation at the cost of the poles: the model's outputs as a pole–residue sum.
+
+The modal system of :mod:`efn_jax._system` has M real pressure poles ``μ_m = −λ_m`` and N
+complex beam poles ``p_n = −ζ + i ω_d,n`` (with their conjugates). In its eigen-coordinates
+every coordinate obeys ``z' = μ_z z + β_z u``, and every output at the requested points is
+
+    y = Σ_m C^b_m b_m + Σ_n 2 Re(C^ξ_n ξ_n) + D u.
+
+:class:`PreparedModel` holds the poles, the input coefficients ``β``, the output maps ``C`` and
+the direct term ``D`` for one model and one set of output points — everything that does not
+depend on the inlet or on the time/frequency grid. It is computed once (``prepare``) and reused
+by every later call, which then pays only for its grid:
+
+* **frequency response** ``H(iν) = D + Σ_z C_z β_z/(iν − μ_z)``: ``F·(M + 2N)`` complex
+  divisions shared by all outputs and two real matrix products per pole family;
+* **time response** for ``u = Re Σ_k c_k e^{s_k T}`` (steps, smoothed steps, sines, releases):
+
+      y(T) = D u(T) + Re Σ_k c_k G(s_k) e^{s_k T} + Σ_z Q_z e^{μ_z T},
+      G(s) = Σ_z C_z β_z/(s − μ_z),   Q_z = C_z (z_rest − β_z Σ_k c_k/(s_k − μ_z)),
+
+  so a grid of ``n_T`` times costs ``n_T·(M + 2N)`` exponentials and one ``(n_T, M + 2N) @
+  (M + 2N, O)`` product. On a uniform grid ``T_i = T_0 + (bB + j)Δ`` the exponentials factor as
+  ``e^{μ(T_0 + bBΔ)} · e^{μ jΔ}``: ``(n_T/B + B)·(M + 2N)`` transcendental calls and one
+  multiplication per entry (``B ≈ √n_T``). Long grids are evaluated in chunks so that memory
+  stays ``O(chunk·(M + N) + n_T·O)``.
+
+  When an inlet rate ``s_k`` (nearly) coincides with a pole — a smoothed step whose ``δ``
+  equals ``τ/β_m²``, a sine at the resonance of an undamped beam — the two residues above
+  become large and cancel. For every ``k`` the nearest pole of each family is therefore taken
+  out of the residue sums and its contribution evaluated as the divided difference
+  ``β c_k C (e^{s_k T} − e^{μT})/(s_k − μ)`` (``T e^{μT}`` in the confluent limit) by
+  :func:`efn_jax._system.exp_divided_difference`. Every remaining pair is separated by at least
+  half the spacing of the poles, so no residue is amplified by more than ~M.
+* **first-order hold** (``lti``): the eigen-coordinates are propagated exactly between grid
+  points and projected to the outputs inside the scan, so memory is ``O(G·O)``, not ``O(G·M)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from ._solution import FrequencyResponse, Response, inlet_values
+from ._system import exp_divided_difference, phi1, phi2
+
+__all__ = ["FIELDS", "FRF_FIELDS", "PreparedModel", "prepare"]
+
+FIELDS = ("deflection", "elastic", "quasi_static", "pressure")
+FRF_FIELDS = (*FIELDS, "modal")
+# Entries of one exponential table (times × poles) evaluated at once; 2²¹ float64 = 16 MiB.
+_TABLE_ENTRIES = 2**21
+
+
+class PreparedModel(eqx.Module):
+    """A model reduced to poles and residues at fixed output points (module docstring).
+
+    Build it with :func:`efn_jax.prepare`; pass it wherever a :class:`~efn_jax.Model` is
+    accepted by :func:`efn_jax.response` (methods ``closed`` and ``lti``), :func:`efn_jax.frf`
+    (``pressure="modal"``) and :func:`efn_jax.modal_excitation`, to reuse the coupling, the
+    output operators and the residues across calls.
+
+    Attributes:
+        model: the :class:`~efn_jax.Model` it was prepared from.
+        X: output points, shape ``(P,)``.
+        fields: the output fields it can evaluate (static), a subset of
+            ``("deflection", "elastic", "quasi_static", "pressure", "modal")``.
+        rates: pressure decay rates ``λ_m = β_m²/τ``, shape ``(M,)`` (poles ``−λ_m``).
+        poles: beam poles ``p_n = −ζ + i sqrt(ω_n² − ζ²)``, shape ``(N,)`` complex.
+        input_pressure: ``β^b_m = λ_m c_m``, shape ``(M,)``.
+        input_beam: ``β^ξ_n``, shape ``(N,)`` complex.
+        rest_pressure: pressure eigen-coordinates at rest under a unit inlet, ``(M,)``.
+        rest_beam: beam eigen-coordinates at rest under a unit inlet, ``(N,)`` complex.
+        out_pressure: ``C^b``, shape ``(M, O)``; out_beam: ``C^ξ``, shape ``(N, O)`` complex;
+        direct: ``D``, shape ``(O,)``. Columns: the fields' blocks of P (``modal``: N) columns.
+        excitation_pressure: ``K j_nm``, shape ``(N, M)``; excitation_direct: ``K h_n``,
+            shape ``(N,)`` — the modal excitation ``q_n = K(h_n u + Σ_m j_nm b_m)``.
+    """
+
+    model: eqx.Module
+    X: jax.Array
+    rates: jax.Array
+    poles: jax.Array
+    input_pressure: jax.Array
+    input_beam: jax.Array
+    rest_pressure: jax.Array
+    rest_beam: jax.Array
+    out_pressure: jax.Array
+    out_beam: jax.Array
+    direct: jax.Array
+    excitation_pressure: jax.Array
+    excitation_direct: jax.Array
+    fields: tuple[str, ...] = eqx.field(static=True)
+    columns: tuple[tuple[str, int, int], ...] = eqx.field(static=True)
+
+    def split(self, values):
+        """Split trailing output columns ``(..., O)`` into ``{field: (..., P or N)}``."""
+        out = {name: values[..., start:stop] for name, start, stop in self.columns}
+        if "deflection" in self.fields and "deflection" not in out:
+            out["deflection"] = out["elastic"] + out["quasi_static"]
+        return {name: out.get(name) for name in FRF_FIELDS}
+
+    @property
+    def n_outputs(self) -> int:
+        return self.columns[-1][2]
+
+
+def _column_plan(fields, P, N):
+    """Which column blocks to build: deflection comes free when both its parts are built."""
+    derived = "deflection" in fields and "elastic" in fields and "quasi_static" in fields
+    blocks, start = [], 0
+    for name in FRF_FIELDS:
+        if name not in fields or (name == "deflection" and derived):
+            continue
+        width = N if name == "modal" else P
+        blocks.append((name, start, start + width))
+        start += width
+    return tuple(blocks)
+
+
+def check_fields(fields, allowed=FRF_FIELDS):
+    if isinstance(fields, str):
+        fields = (fields,)
+    fields = tuple(fields)
+    bad = [f for f in fields if f not in allowed]
+    if bad or not fields:
+        raise ValueError(f"fields must be a non-empty subset of {allowed}, got {fields!r}")
+    return tuple(f for f in allowed if f in fields)
+
+
+def _denominator_forms(lam, zeta, omega2):
+    """Functions of ``den = λ(λ − 2ζ) + ω²`` without overflow: ``1/den``, ``λ/den``, ``λ²/den``,
+    ``λ(λ − 2ζ)/den``.
+
+    For ``λ > 4`` they are written in ``1/λ`` so that ``λ²`` (``~1e35`` for τ = 1e-12) never
+    has to be formed in float32; elsewhere the direct forms are used (``den > 0`` always, since
+    ``ω > 1 > ζ``). Both branches are evaluated at safe arguments so that gradients stay finite.
+    """
+    large = lam > 4.0
+    big = jnp.where(large, lam, 4.0)
+    small = jnp.where(large, 1.0, lam)
+    u = 1.0 - 2.0 * zeta / big + omega2 / big**2  # den/λ², in (0.5, ∞)
+    den_small = small * (small - 2.0 * zeta) + omega2
+    inverse = jnp.where(large, 1.0 / (big * big * u), 1.0 / den_small)
+    rate = jnp.where(large, 1.0 / (big * u), small / den_small)
+    square = jnp.where(large, 1.0 / u, small * small / den_small)
+    # λ(λ − 2ζ)/den = 1 − ω²/den, written without that subtraction (it cancels for small λ).
+    ratio = jnp.where(large, (1.0 - 2.0 * zeta / big) / u, small * (small - 2.0 * zeta) / den_small)
+    return inverse, rate, square, ratio
+
+
+def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
+    """Reduce a model to poles and residues at output points X, for repeated evaluation.
+
+    The coupling (``g``, ``j``, ``h``), the output operators at X and the output maps are
+    computed once; :func:`efn_jax.response` (``closed``, ``lti``), :func:`efn_jax.frf` and
+    :func:`efn_jax.modal_excitation` accept the result in place of the model and then cost
+    ``O((n_T or F)·(M + 2N)·P)`` per call. Works under ``jit``, ``vmap`` and ``grad``.
+
+    Args:
+        model: a :class:`~efn_jax.Model`.
+        X: output points in ``[0, 1]``, scalar or ``(P,)`` (default: the tip).
+        fields: output fields to prepare, any of ``"deflection"``, ``"elastic"``,
+            ``"quasi_static"``, ``"pressure"``, ``"modal"`` (default: all). Fewer fields make
+            every later evaluation cheaper; fields not prepared come back as ``None``.
+
+    Returns:
+        A :class:`PreparedModel`.
+
+    Example:
+        >>> import jax.numpy as jnp, efn_jax as ej
+        >>> prepared = ej.prepare(ej.Model(tau=1e-2, zeta=0.11), X=1.0, fields="deflection")
+        >>> tip = ej.response(prepared, ej.Step(1.0), jnp.linspace(0, 20, 201)).tip
+        >>> round(float(tip[-1]), 2)
+        -0.5
+    """
+    from ._model import Model
+    from ._solution import prepare_points
+
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    return _prepare(model, prepare_points(X), check_fields(fields))
+
+
+@eqx.filter_jit
+def _prepare(model, X, fields):
+    return build_prepared(model, X, fields)
+
+
+def build_prepared(model, X, fields) -> PreparedModel:
+    """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array)."""
+    model = model.checked()
+    coupling = model.coupling()
+    psi, i2phi, d, sines = model.output_operators(X)
+    K, zeta = model.gain, model.zeta
+    omega, lam, c, h, j = coupling.omega, coupling.lam, coupling.c, coupling.h, coupling.j
+    omega2 = omega**2
+    N, P = omega.shape[0], X.shape[0]
+    damped = jnp.sqrt(omega2 - zeta**2)
+    pole = -zeta + 1j * damped
+    inverse, rate, square, ratio = _denominator_forms(lam[None, :], zeta, omega2[:, None])  # (N, M)
+    coupling_scale = -(omega2[:, None] * K) * j  # v_nm = coupling_scale · inverse
+    # DiagonalSystem's eliminated beam r = a − V b, s = r': its input and rest state.
+    v_lam_c = (coupling_scale * rate) @ c  # Σ_m v_nm λ_m c_m
+    v_lam2_c = (coupling_scale * square) @ c  # Σ_m v_nm λ_m² c_m
+    v_c = (coupling_scale * inverse) @ c
+    r_in = -v_lam_c
+    s_in = -omega2 * K * h + v_lam2_c
+    input_beam = (s_in - jnp.conj(pole) * r_in) / (2j * damped)
+    # Rest state under a unit inlet: b = c, a = −K g, a' = 0 → r = a − V c, s = V Λ c.
+    rest_beam = (v_lam_c - jnp.conj(pole) * (-K * coupling.g - v_c)) / (2j * damped)
+    # The elastic part sees a_n + q_n = 2 Re ξ_n + Σ_m (v_nm + K j_nm) b_m + K h_n u, and
+    # v + K j = K j · λ(λ − 2ζ)/den.
+    beam_from_pressure = K * j * ratio
+
+    blocks = _column_plan(fields, P, N)
+    out_b, out_xi, direct = [], [], []
+    for name, _, _ in blocks:
+        if name in ("elastic", "deflection"):
+            cb = beam_from_pressure.T @ psi.T
+            cx = psi.T + 0j
+            dd = K * (psi @ h)
+            if name == "deflection":
+                cb = cb - K * d.T
+                dd = dd - K * (i2phi - d @ c)
+        elif name == "quasi_static":
+            cb, cx, dd = -K * d.T, jnp.zeros((N, P), pole.dtype), -K * (i2phi - d @ c)
+        elif name == "pressure":
+            cb, cx, dd = sines.T, jnp.zeros((N, P), pole.dtype), 1.0 - sines @ c
+        else:  # modal amplitudes A_n = a_n + q_n
+            cb = beam_from_pressure.T
+            cx = jnp.eye(N, dtype=pole.dtype)
+            dd = K * h
+        out_b.append(cb)
+        out_xi.append(cx)
+        direct.append(dd)
+    return PreparedModel(
+        model=model,
+        X=X,
+        rates=lam,
+        poles=pole,
+        input_pressure=lam * c,
+        input_beam=input_beam,
+        rest_pressure=c,
+        rest_beam=rest_beam,
+        out_pressure=jnp.concatenate(out_b, axis=1),
+        out_beam=jnp.concatenate(out_xi, axis=1),
+        direct=jnp.concatenate(direct),
+        excitation_pressure=K * j,
+        excitation_direct=K * h,
+        fields=fields,
+        columns=blocks,
+    )
+
+# -- frequency responses -------------------------------------------------------------------
+
+
+def _pressure_transfer(rates, nu):
+    """``Re`` and ``−Im`` parts of ``1/(iν + λ)``, shape ``(F, M)``: ``λ/(λ²+ν²)``, ``ν/(λ²+ν²)``.
+
+    Scaled by ``max(λ, ν)`` so that ``λ²`` (up to ~1e35 for τ = 1e-12) is never formed.
+    """
+    lam = rates[None, :]
+    w = nu[:, None]
+    scale = jnp.maximum(lam, w)
+    a, b = lam / scale, w / scale
+    denominator = scale * (a * a + b * b)
+    return a / denominator, b / denominator
+
+
+def transfer(prepared: PreparedModel, s, exclude=None):
+    """``G(s) = Σ_z C_z β_z/(s − μ_z)`` at complex points s ``(K,)``, shape ``(K, O)``.
+
+    ``exclude``: optional one-hot masks ``(mask_pressure (K, M), mask_beam (K, N),
+    mask_conjugate (K, N))`` of pole pairs left out of the sum (evaluated exactly elsewhere).
+    """
+    rb = prepared.out_pressure * prepared.input_pressure[:, None]
+    rx = prepared.out_beam * prepared.input_beam[:, None]
+    s = s[:, None]
+    den_b = s + prepared.rates[None, :]
+    den_x = s - prepared.poles[None, :]
+    den_c = s - jnp.conj(prepared.poles)[None, :]
+    if exclude is None:
+        inv_b, inv_x, inv_c = 1.0 / den_b, 1.0 / den_x, 1.0 / den_c
+    else:
+        mb, mx, mc = exclude
+        inv_b = jnp.where(mb, 0.0, 1.0 / jnp.where(mb, 1.0, den_b))
+        inv_x = jnp.where(mx, 0.0, 1.0 / jnp.where(mx, 1.0, den_x))
+        inv_c = jnp.where(mc, 0.0, 1.0 / jnp.where(mc, 1.0, den_c))
+    value = _complex_real_matmul(inv_b, rb) + inv_x @ rx + inv_c @ jnp.conj(rx)
+    return value, (inv_b, inv_x, inv_c)
+
+
+def _complex_real_matmul(z, real):
+    """``z @ real`` for complex z and a real matrix: two real products."""
+    return jnp.real(z) @ real + 1j * (jnp.imag(z) @ real)
+
+
+def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
+    """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring)."""
+    rb = prepared.out_pressure * prepared.input_pressure[:, None]
+    rx = prepared.out_beam * prepared.input_beam[:, None]
+    re_w, im_w = _pressure_transfer(prepared.rates, nu)
+    pressure_part = re_w @ rb - 1j * (im_w @ rb)
+    iv = 1j * nu[:, None]
+    beam_part = (1.0 / (iv - prepared.poles[None, :])) @ rx + (
+        1.0 / (iv - jnp.conj(prepared.poles)[None, :])
+    ) @ jnp.conj(rx)
+    return prepared.direct[None, :] + pressure_part + beam_part
+
+
+def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
+    """Modal excitation ``q_n(ν) = K(h_n + Σ_m j_nm b_m(ν))``, ``b_m = λ_m c_m/(λ_m + iν)``."""
+    re_w, im_w = _pressure_transfer(prepared.rates, nu)
+    b_re = re_w * prepared.input_pressure[None, :]
+    b_im = -im_w * prepared.input_pressure[None, :]
+    jT = prepared.excitation_pressure.T
+    return prepared.excitation_direct[None, :] + b_re @ jT + 1j * (b_im @ jT)
+
+
+# -- time responses ------------------------------------------------------------------------
+
+
+def _chunking(n, width, uniform):
+    """Static chunk layout ``(chunk, n_chunks, inner)`` for an ``(n, width)`` table."""
+    chunk = n if n * width <= _TABLE_ENTRIES else max(1, _TABLE_ENTRIES // max(width, 1))
+    inner = max(1, math.isqrt(chunk - 1) + 1) if uniform else 1
+    chunk = -(-chunk // inner) * inner
+    return chunk, -(-n // chunk), inner
+
+
+def _pole_sum(mu, weights, T, uniform, complex_poles):
+    """``Σ_z w_z e^{μ_z T}`` (or ``2 Re`` of it for complex poles), shape ``(n_T, O)``.
+
+    Uniform grids factor each exponential as an outer block times an inner offset; long grids
+    are processed in chunks (module docstring).
+    """
+    n, width = T.shape[0], mu.shape[0]
+    chunk, n_chunks, inner = _chunking(n, width, uniform)
+    if uniform:
+        start = T[0]
+        step = (T[-1] - T[0]) / max(n - 1, 1)
+        offsets = jnp.exp(mu[None, :] * (step * jnp.arange(inner, dtype=T.dtype))[:, None])
+
+    def table(index):
+        if uniform:
+            first = start + step * (index * chunk + inner * jnp.arange(chunk // inner, dtype=T.dtype))
+            outer = jnp.exp(mu[None, :] * first[:, None])
+            return (outer[:, None, :] * offsets[None, :, :]).reshape(chunk, width)
+        times = jax.lax.dynamic_slice_in_dim(padded, index * chunk, chunk)
+        return jnp.exp(mu[None, :] * times[:, None])
+
+    def block(index):
+        E = table(index)
+        if complex_poles:
+            return 2.0 * (jnp.real(E) @ jnp.real(weights) - jnp.imag(E) @ jnp.imag(weights))
+        return E @ weights
+
+    if not uniform:
+        padded = jnp.concatenate([T, jnp.broadcast_to(T[-1], (n_chunks * chunk - n,))])
+    if n_chunks == 1:
+        return block(0)[:n]
+    out = jax.lax.map(block, jnp.arange(n_chunks))
+    return out.reshape(n_chunks * chunk, -1)[:n]
+
+
+def _nearest(values, poles):
+    """One-hot ``(K, Z)`` mask of the pole nearest to each value."""
+    index = jnp.argmin(jnp.abs(values[:, None] - poles[None, :]), axis=1)
+    return jnp.arange(poles.shape[0])[None, :] == index[:, None]
+
+
+def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool) -> jax.Array:
+    """Outputs ``(n_T, O)`` for ``u = Re Σ_k c_k e^{s_k T}`` (``T > 0``) from rest at ``level``.
+
+    Excludes the direct term ``D u(T)`` (added by the caller with the rest convention at
+    ``T = 0``). Module docstring: residues, nearest-pole divided differences, pole sums.
+    """
+    coefficients, rates = terms
+    dtype = T.dtype
+    cdtype = jnp.result_type(dtype, 1j)
+    coefficients = jnp.asarray(coefficients, cdtype)
+    rates = jnp.asarray(rates, cdtype)
+    level = jnp.asarray(level, dtype)
+    mu_b = -prepared.rates.astype(cdtype)
+    mask_b = _nearest(rates, mu_b)
+    mask_x = _nearest(rates, prepared.poles)
+    mask_c = _nearest(rates, jnp.conj(prepared.poles))
+    G, (inv_b, inv_x, inv_c) = transfer(prepared, rates, (mask_b, mask_x, mask_c))
+    forced = coefficients[:, None] * G  # (K, O): Re Σ_k forced_k e^{s_k T}
+    beta_b, beta_x = prepared.input_pressure, prepared.input_beam
+    # Coefficients of the free exponentials e^{μ_z T}.
+    q_b = level * prepared.rest_pressure - beta_b * jnp.real(coefficients @ inv_b)
+    q_x = level * prepared.rest_beam - beta_x * (
+        (coefficients / 2) @ inv_x + (jnp.conj(coefficients) / 2) @ jnp.conj(inv_c)
+    )
+    weights_b = prepared.out_pressure * q_b[:, None]
+    weights_x = prepared.out_beam * q_x[:, None]
+    y = _pole_sum(-prepared.rates, weights_b, T, uniform, complex_poles=False)
+    y = y + _pole_sum(prepared.poles, weights_x, T, uniform, complex_poles=True)
+    phases = jnp.exp(T[:, None] * rates[None, :])  # (n_T, K)
+    y = y + jnp.real(phases @ forced)
+    # The pairs taken out of the residue sums, as exact divided differences.
+    rb = prepared.out_pressure * beta_b[:, None]
+    rx = prepared.out_beam * beta_x[:, None]
+    Tc = T[:, None]
+    near_b = mask_b.astype(dtype) @ (-prepared.rates)  # (K,) the excluded pole of each k
+    near_x = mask_x.astype(cdtype) @ prepared.poles
+    near_c = mask_c.astype(cdtype) @ prepared.poles  # pole p_n whose conjugate is nearest
+    E_b = exp_divided_difference(rates[None, :], near_b[None, :] + 0j, Tc)  # (n_T, K)
+    E_x = exp_divided_difference(rates[None, :], near_x[None, :], Tc)
+    E_c = exp_divided_difference(jnp.conj(rates)[None, :], near_c[None, :], Tc)
+    y = y + jnp.real((E_b * coefficients[None, :]) @ (mask_b.astype(dtype) @ rb))
+    y = y + 2.0 * jnp.real((E_x * (coefficients / 2)[None, :]) @ (mask_x.astype(cdtype) @ rx))
+    y = y + 2.0 * jnp.real(
+        (E_c * (jnp.conj(coefficients) / 2)[None, :]) @ (mask_c.astype(cdtype) @ rx)
+    )
+    return y
+
+
+def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
+    """Outputs ``(G, O)`` on ``grid`` for ``u`` linear between grid points (first-order hold).
+
+    ``u[0]`` continues the rest state. The eigen-coordinates are propagated exactly and
+    projected inside the scan, so nothing of size ``G × M`` is stored.
+    """
+    b0 = u[0] * prepared.rest_pressure
+    xi0 = u[0] * prepared.rest_beam
+    beta_b, beta_x = prepared.input_pressure, prepared.input_beam
+    out_b, out_x, direct = prepared.out_pressure, prepared.out_beam, prepared.direct
+
+    def output(b, xi, value):
+        return b @ out_b + 2.0 * (jnp.real(xi) @ jnp.real(out_x) - jnp.imag(xi) @ jnp.imag(out_x)) + direct * value
+
+    def step(carry, interval):
+        b, xi = carry
+        dt, u0, u1 = interval
+        zb = -prepared.rates * dt
+        b = jnp.exp(zb) * b + beta_b * dt * (u0 * phi1(zb) + (u1 - u0) * phi2(zb))
+        zx = prepared.poles * dt
+        xi = jnp.exp(zx) * xi + beta_x * dt * (u0 * phi1(zx) + (u1 - u0) * phi2(zx))
+        return (b, xi), output(b, xi, u1)
+
+    intervals = (grid[1:] - grid[:-1], u[:-1], u[1:])
+    _, ys = jax.lax.scan(step, (b0, xi0), intervals)
+    return jnp.concatenate([output(b0, xi0, u[0])[None], ys])
+
+
+def response_from_columns(prepared, T, columns, method) -> Response:
+    fields = prepared.split(columns)
+    return Response(
+        T,
+        prepared.X,
+        fields["deflection"],
+        fields["elastic"],
+        fields["quasi_static"],
+        fields["pressure"],
+        method=method,
+    )
+
+
+def frf_from_columns(prepared, nu, columns) -> FrequencyResponse:
+    fields = prepared.split(columns)
+    return FrequencyResponse(
+        nu,
+        prepared.X,
+        fields["deflection"],
+        fields["elastic"],
+        fields["quasi_static"],
+        fields["pressure"],
+        fields["modal"],
+    )
+
+
+def closed_columns(prepared: PreparedModel, inlet, T, uniform: bool) -> jax.Array:
+    """All output columns ``(n_T, O)`` of the closed form, including ``D u(T)``."""
+    y = evaluate_exponential(prepared, inlet.exponential_terms(), inlet.initial_level, T, uniform)
+    u = inlet_values(inlet, T)
+    return y + u[:, None] * prepared.direct[None, :]
+

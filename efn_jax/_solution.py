@@ -1,0 +1,184 @@
+"""Result types and input preparation shared by every solver (below the solvers, above nothing).
+
+Every public entry point turns its array arguments into checked JAX arrays here, so that the
+same code path serves concrete calls and calls under ``jax.jit``/``vmap``/``grad``:
+
+* shapes (and dtypes) are checked statically, always;
+* values are checked in Python with a clear :class:`ValueError` when they are concrete;
+* when they are traced, the same check becomes an :func:`equinox.error_if` on the array, so an
+  invalid value still fails at run time with the parameter's name and allowed range (a traced
+  value cannot be printed into the message; the message says it was traced).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._validate import check_range, check_time_grid, is_concrete
+
+__all__ = [
+    "FrequencyResponse",
+    "Response",
+    "checked_range",
+    "inlet_values",
+    "prepare_frequencies",
+    "prepare_points",
+    "prepare_times",
+]
+
+
+class Response(eqx.Module):
+    """A time response at points X.
+
+    Attributes:
+        T: times, shape ``(n_T,)`` (beam time ``Ωt``).
+        X: beam points, shape ``(P,)``.
+        deflection: ``D(X, T) = d/h``, shape ``(n_T, P)``.
+        elastic: ``D_e``, shape ``(n_T, P)`` (``None`` when not requested, see ``fields``).
+        quasi_static: ``D_p``, shape ``(n_T, P)`` (or ``None``).
+        pressure: ``P(X, T) = p/E`` at the beam points, shape ``(n_T, P)`` (or ``None``).
+        method: the method that produced it.
+    """
+
+    T: jax.Array
+    X: jax.Array
+    deflection: jax.Array | None
+    elastic: jax.Array | None
+    quasi_static: jax.Array | None
+    pressure: jax.Array | None
+    method: str = eqx.field(static=True, default="closed")
+
+    @property
+    def tip(self) -> jax.Array:
+        """``D`` at the last output point (the tip for the default ``X = 1``), shape ``(n_T,)``."""
+        return self.deflection[:, -1]
+
+
+class FrequencyResponse(eqx.Module):
+    """Complex frequency response per unit inlet amplitude ``P̄``.
+
+    Attributes:
+        nu: frequencies ``ν = ω/Ω``, shape ``(F,)``.
+        X: beam points, shape ``(P,)``.
+        deflection: ``D(X, ν)/P̄``, shape ``(F, P)`` complex.
+        elastic: ``D_e/P̄``; quasi_static: ``D_p/P̄``; pressure: ``P(X, ν)/P̄`` — same shape
+            (``None`` when not requested).
+        modal: the modal amplitudes ``A_n/P̄``, shape ``(F, N)`` (``None`` when not requested).
+    """
+
+    nu: jax.Array
+    X: jax.Array
+    deflection: jax.Array | None
+    elastic: jax.Array | None
+    quasi_static: jax.Array | None
+    pressure: jax.Array | None
+    modal: jax.Array | None
+
+    @property
+    def tip(self) -> jax.Array:
+        """``D/P̄`` at the last point (the tip by default), shape ``(F,)``."""
+        return self.deflection[:, -1]
+
+
+def _float_dtype():
+    return jnp.result_type(float)
+
+
+def checked_range(name, array, low=-np.inf, high=np.inf, *, closed_low=True, closed_high=True):
+    """``array`` checked to be finite and in the interval: eagerly if concrete, else at run time.
+
+    Returns the array (wrapped in :func:`equinox.error_if` when traced, so that the check is
+    part of the computation and cannot be optimised away).
+    """
+    if is_concrete(array):
+        check_range(
+            name, array, low, high, closed_low=closed_low, closed_high=closed_high, shape=None
+        )
+        return array
+    ok = jnp.isfinite(array)
+    ok &= (array >= low) if closed_low else (array > low)
+    ok &= (array <= high) if closed_high else (array < high)
+    interval = f"{'[' if closed_low else '('}{low}, {high}{']' if closed_high else ')'}"
+    return eqx.error_if(
+        array, ~jnp.all(ok), f"{name} must be finite and in {interval} (got a traced value outside)"
+    )
+
+
+def _one_dimensional(name, value, what):
+    if isinstance(value, jax.Array | np.ndarray) or hasattr(value, "shape"):
+        shape = tuple(np.shape(value))
+    else:
+        try:
+            shape = np.shape(np.asarray(value, dtype=float))
+        except (TypeError, ValueError):
+            raise TypeError(f"{name} must be {what}, got {value!r}") from None
+    if len(shape) > 1 or (len(shape) == 1 and shape[0] == 0):
+        raise ValueError(f"{name} must be a scalar or a non-empty 1-D array, got shape {shape}")
+    array = jnp.asarray(value)
+    if not (
+        jnp.issubdtype(array.dtype, jnp.floating) or jnp.issubdtype(array.dtype, jnp.integer)
+    ):
+        raise TypeError(f"{name} must be real, got dtype {array.dtype}")
+    array = array.astype(_float_dtype()) if not is_concrete(value) else array
+    return jnp.atleast_1d(array)
+
+
+def prepare_points(X):
+    """Output points X (scalar or ``(P,)``, in ``[0, 1]``) as a 1-D float array (traceable)."""
+    if is_concrete(X):
+        array = np.asarray(X, dtype=float) if not isinstance(X, jax.Array) else np.asarray(X)
+        if array.ndim == 0:
+            array = array[None]
+        if array.ndim != 1 or array.size == 0:
+            raise ValueError(f"X must be a scalar or a non-empty 1-D array, got shape {array.shape}")
+        check_range("X", array, 0.0, 1.0, shape=None)
+        return jnp.asarray(array, dtype=_float_dtype())
+    X = _one_dimensional("X", X, "beam points in [0, 1]").astype(_float_dtype())
+    return checked_range("X", X, 0.0, 1.0)
+
+
+def prepare_frequencies(nu):
+    """Frequencies ν (scalar or ``(F,)``, ``≥ 0``) as a 1-D float array (traceable)."""
+    if is_concrete(nu):
+        array = np.asarray(nu, dtype=float) if not isinstance(nu, jax.Array) else np.asarray(nu)
+        if array.ndim == 0:
+            array = array[None]
+        if array.ndim != 1 or array.size == 0:
+            raise ValueError(
+                f"nu must be a scalar or non-empty 1-D array, got shape {array.shape}"
+            )
+        check_range("nu", array, 0.0, np.inf, closed_high=False, shape=None)
+        return jnp.asarray(array, dtype=_float_dtype())
+    nu = _one_dimensional("nu", nu, "frequencies >= 0").astype(_float_dtype())
+    return checked_range("nu", nu, 0.0, np.inf, closed_high=False)
+
+
+def prepare_times(T):
+    """Output times (scalar or ``(n_T,)``, ``≥ 0``, non-decreasing) and whether they are uniform.
+
+    Returns:
+        ``(T, uniform)``: a 1-D float array, and ``True`` when T is concrete and equally spaced
+        to 1e-12 of its span (then :mod:`efn_jax._poles` evaluates it by blocked products
+        instead of one exponential per time and pole). Traced T is never assumed uniform.
+    """
+    if is_concrete(T):
+        array = check_time_grid("T", T)
+        uniform = False
+        if array.size >= 8:
+            spacing = np.diff(array)
+            span = array[-1] - array[0]
+            uniform = bool(span > 0 and np.all(np.abs(spacing - span / (array.size - 1)) <= 1e-12 * span))
+        return jnp.asarray(array, dtype=_float_dtype()), uniform
+    T = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
+    T = checked_range("T", T, 0.0, np.inf, closed_high=False)
+    T = eqx.error_if(T, jnp.any(T[1:] < T[:-1]), "T must be non-decreasing (traced value)")
+    return T, False
+
+
+def inlet_values(inlet, T):
+    """``P_in`` at T with the rest convention: ``initial_level`` at ``T ≤ 0``."""
+    T = jnp.asarray(T)
+    return jnp.where(T > 0, inlet(jnp.where(T > 0, T, 1.0)), inlet.initial_level)

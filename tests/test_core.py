@@ -1,0 +1,295 @@
+"""The fast core: pole–residue evaluation (efn_jax._poles) against the full-state evaluation.
+
+Reference: :meth:`efn_jax._system.DiagonalSystem.closed` / ``.hold`` + ``assemble_outputs``
+form the whole modal state ``(a, b)`` on the grid (divided differences per time, pole and
+inlet rate) and project it afterwards — the same mathematics by a different algorithm, with a
+different cancellation structure, so agreement to ~1e-13 checks the residues, the masks of the
+nearest-pole terms, the blocked uniform-grid products and the chunking (tests/README.md).
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import efn_jax as ej
+from efn_jax import _poles
+from efn_jax._response import _hold_grid
+from efn_jax._solution import inlet_values
+from efn_jax._system import DiagonalSystem, assemble_outputs
+
+N, M = 6, 40
+X = jnp.array([0.0, 0.3, 0.7, 1.0])
+T_UNIFORM = jnp.linspace(0.0, 20.0, 161)
+T_GEOMETRIC = jnp.concatenate([jnp.zeros(1), jnp.geomspace(1e-7, 1e4, 120)])
+FIELDS = ("deflection", "elastic", "quasi_static", "pressure")
+
+INLETS = {
+    "step": ej.Step(1.0),
+    "smoothed": ej.SmoothedStep(1.0, 0.3),
+    "sine": ej.Sine(0.7, 2.0),
+    "release": ej.Release(1.0),
+    "smoothed_release": ej.SmoothedRelease(1.0, 0.3),
+}
+LAYOUTS = {
+    "uniform": ej.Uniform(1.0),
+    "isolating": ej.ModeIsolating(2),
+    "chebyshev": ej.Chebyshev(jnp.array([1.0, -0.6, 0.3])),
+    "segments": ej.Segments(jnp.array([1.0, -1.0, 0.5])),
+}
+
+
+@jax.jit
+def _full_state_closed(model, inlet, T, X):
+    system = DiagonalSystem.from_model(model)
+    a, b = system.closed(inlet.exponential_terms(), inlet.initial_level, T)
+    return assemble_outputs(system, model.output_operators(X), a, b, inlet_values(inlet, T))
+
+
+def _reference(model, inlet, T, X):
+    return dict(zip(FIELDS, _full_state_closed(model, inlet, T, X), strict=True))
+
+
+def _max_difference(response, reference):
+    return max(float(jnp.max(jnp.abs(getattr(response, f) - reference[f]))) for f in FIELDS)
+
+
+@pytest.mark.parametrize("inlet", list(INLETS))
+@pytest.mark.parametrize("grid", ["uniform", "geometric"])
+def test_closed_equals_full_state_on_every_inlet(inlet, grid):
+    """Tolerance 1e-13 absolute on outputs of size O(1): both are float64 closed forms."""
+    T = T_UNIFORM if grid == "uniform" else T_GEOMETRIC
+    worst = 0.0
+    for tau, zeta in [(1e-2, 0.11), (1.0, 0.0), (1e-8, 0.5), (1e6, 0.11)]:
+        model = ej.Model(tau=tau, zeta=zeta, n_modes=N, n_pressure_modes=M)
+        r = ej.response(model, INLETS[inlet], T, X)
+        worst = max(worst, _max_difference(r, _reference(model, INLETS[inlet], T, X)))
+    assert worst < 1e-13
+
+
+@pytest.mark.parametrize("layout", list(LAYOUTS))
+def test_closed_equals_full_state_on_every_layout(layout):
+    model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS[layout], n_modes=N, n_pressure_modes=M)
+    for inlet in (INLETS["step"], INLETS["sine"]):
+        r = ej.response(model, inlet, T_UNIFORM, X)
+        assert _max_difference(r, _reference(model, inlet, T_UNIFORM, X)) < 1e-13
+
+
+def test_long_horizon_and_undamped():
+    """T = 1e4 with ζ = 0: the ringing never decays; phases of size ω_N T ~ 1e4 rad."""
+    model = ej.Model(tau=1e-2, zeta=0.0, n_modes=N, n_pressure_modes=M)
+    T = jnp.linspace(0.0, 1e4, 2001)
+    for inlet in (INLETS["step"], INLETS["sine"]):
+        r = ej.response(model, inlet, T, X)
+        # The phase ω_N T ≈ 1e4 carries an absolute rounding of ~1e-12 in either method.
+        assert _max_difference(r, _reference(model, inlet, T, X)) < 1e-11
+
+
+def test_prepared_reuse_and_fields():
+    model = ej.Model(tau=0.1, zeta=0.2, layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M)
+    prepared = ej.prepare(model, X)
+    r1 = ej.response(prepared, INLETS["sine"], T_UNIFORM)
+    r2 = ej.response(model, INLETS["sine"], T_UNIFORM, X)
+    for f in FIELDS:
+        np.testing.assert_allclose(getattr(r1, f), getattr(r2, f), rtol=0, atol=1e-14)
+    only = ej.response(ej.prepare(model, X, fields="deflection"), INLETS["sine"], T_UNIFORM, fields="deflection")
+    assert only.pressure is None and only.elastic is None
+    np.testing.assert_allclose(only.deflection, r2.deflection, rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match="without the fields"):
+        ej.response(ej.prepare(model, X, fields="deflection"), INLETS["step"], T_UNIFORM)
+    with pytest.raises(ValueError, match="X cannot be given"):
+        ej.response(prepared, INLETS["step"], T_UNIFORM, X=0.5)
+
+
+def test_chunked_equals_single_table(monkeypatch):
+    """Chunking of long grids (memory bound) changes nothing but the order of the sums."""
+    model = ej.Model(tau=0.1, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    reference = ej.response(model, INLETS["smoothed"], T_UNIFORM, X)
+    reference_geo = ej.response(model, INLETS["smoothed"], T_GEOMETRIC, X)
+    monkeypatch.setattr(_poles, "_TABLE_ENTRIES", 97)
+    chunked = _poles.closed_columns(ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_UNIFORM, True)
+    chunked_geo = _poles.closed_columns(ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_GEOMETRIC, False)
+    P = X.shape[0]
+    np.testing.assert_allclose(chunked[:, :P] + chunked[:, P : 2 * P], reference.deflection, atol=1e-14)
+    np.testing.assert_allclose(chunked_geo[:, :P] + chunked_geo[:, P : 2 * P], reference_geo.deflection, atol=1e-14)
+
+
+def test_confluent_smoothed_step_pressure_pole():
+    """δ = τ/β_m² puts the inlet rate exactly on pressure pole m: T e^{μT} limit, no 0/0."""
+    tau = 0.5
+    beta2 = (3 * np.pi / 2) ** 2
+    model = ej.Model(tau=tau, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    inlet = ej.SmoothedStep(1.0, tau / beta2)
+    r = ej.response(model, inlet, T_UNIFORM, X)
+    assert np.all(np.isfinite(r.deflection))
+    # Reference: the same model by the first-order hold on a fine grid (second method).
+    lti = ej.response(model, inlet, T_UNIFORM, X, method="lti", max_step=2e-3)
+    # FOH error of a smooth inlet: O(Δ²·u'') ≈ 4e-6·(1/δ)² ≈ 1e-6 of the unit scale.
+    assert float(jnp.max(jnp.abs(r.deflection - lti.deflection))) < 5e-6
+    assert _max_difference(r, _reference(model, inlet, T_UNIFORM, X)) < 1e-12
+
+
+def test_undamped_resonance_grows_linearly():
+    """ζ = 0, Sine at ν = ω_1: mode 1 grows like T sin; the closed form stays exact."""
+    model = ej.Model(tau=1e-6, zeta=0.0, n_modes=N, n_pressure_modes=M)
+    omega1 = float(ej.cantilever_eigenvalues(1)[0]) ** 2
+    inlet = ej.Sine(1.0, omega1)
+    T = jnp.linspace(0.0, 200.0, 801)
+    r = ej.response(model, inlet, T, X)
+    assert _max_difference(r, _reference(model, inlet, T, X)) < 1e-11
+    envelope = jnp.max(jnp.abs(r.tip[-100:])) / jnp.max(jnp.abs(r.tip[100:200]))
+    assert 3.0 < float(envelope) < 12.0  # linear growth: ≈ 200/40
+
+
+def test_lti_equals_full_state_hold():
+    model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS["segments"], n_modes=N, n_pressure_modes=M)
+    samples = ej.Samples(jnp.linspace(0.0, 5.0, 11), jnp.sin(jnp.linspace(0.0, 5.0, 11)))
+    T = jnp.linspace(0.0, 6.0, 61)
+    r = ej.response(model, samples, T, X, method="lti")
+    grid, keep = _hold_grid(samples, np.asarray(T), None)
+    grid = jnp.asarray(grid)
+    system = DiagonalSystem.from_model(model)
+    left = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
+    u_grid = jnp.where(left, jnp.where(grid == 0, 0.0, 0.0), samples(grid))
+    a, b = system.hold(grid, u_grid)
+    ref = assemble_outputs(system, model.output_operators(X), a[keep], b[keep], inlet_values(samples, T))
+    for f, value in zip(FIELDS, ref, strict=True):
+        np.testing.assert_allclose(getattr(r, f), value, rtol=0, atol=1e-13)
+
+
+def test_frf_equals_paper_formula():
+    """frf by residues vs (30)–(31) evaluated directly from the coupling (DiagonalSystem)."""
+    model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M)
+    nu = jnp.concatenate([jnp.zeros(1), jnp.geomspace(1e-3, 1e4, 200)])
+    H = ej.frf(model, nu, X)
+    system = DiagonalSystem.from_model(model)
+    psi, i2phi, d, sines = model.output_operators(X)
+    K = model.gain
+    b = (system.lam * system.c)[None, :] / (system.lam[None, :] + 1j * nu[:, None])
+    q = K * (system.h[None, :] + b @ system.j.T)
+    qs = -K * ((i2phi - d @ system.c)[None, :] + b @ d.T)
+    resonance = (2j * model.zeta * nu[:, None] - nu[:, None] ** 2) / (
+        system.omega[None, :] ** 2 - nu[:, None] ** 2 + 2j * model.zeta * nu[:, None]
+    )
+    modal = q * resonance
+    field = 1.0 + (b - system.c[None, :]) @ sines.T
+    expected = {"modal": modal, "elastic": modal @ psi.T, "quasi_static": qs, "pressure": field}
+    expected["deflection"] = expected["elastic"] + qs
+    for f, value in expected.items():
+        np.testing.assert_allclose(getattr(H, f), value, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(ej.modal_excitation(model, nu), q, rtol=0, atol=1e-14)
+
+
+# -- transformations ---------------------------------------------------------------------------
+
+
+def test_jit_with_traced_times_points_and_frequencies():
+    model = ej.Model(tau=0.1, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    eager = ej.response(model, INLETS["step"], T_UNIFORM, X)
+    traced = jax.jit(lambda T, X: ej.response(model, ej.Step(1.0), T, X).deflection)(T_UNIFORM, X)
+    np.testing.assert_allclose(traced, eager.deflection, rtol=0, atol=1e-14)
+    nu = jnp.linspace(0.0, 50.0, 33)
+    H = jax.jit(lambda nu, X: ej.frf(model, nu, X).deflection)(nu, X)
+    np.testing.assert_allclose(H, ej.frf(model, nu, X).deflection, rtol=0, atol=1e-14)
+    q = jax.jit(lambda nu: ej.modal_excitation(model, nu))(nu)
+    np.testing.assert_allclose(q, ej.modal_excitation(model, nu), rtol=0, atol=1e-15)
+    p = jax.jit(lambda T, X: ej.pressure(model, ej.Step(1.0), T, X))(T_UNIFORM[1:], X)
+    np.testing.assert_allclose(p, ej.pressure(model, ej.Step(1.0), T_UNIFORM[1:], X), atol=1e-14)
+
+
+def test_traced_invalid_values_raise_with_the_parameter_name():
+    T = T_UNIFORM
+
+    def tip(tau, zeta):
+        return ej.response(ej.Model(tau=tau, zeta=zeta, n_modes=N, n_pressure_modes=M), ej.Step(1.0), T).tip
+
+    f = jax.jit(tip)
+    assert np.isfinite(float(f(0.1, 0.1)[-1]))
+    with pytest.raises(Exception, match="Model.tau"):
+        jax.block_until_ready(f(-1.0, 0.1))
+    with pytest.raises(Exception, match="Model.zeta"):
+        jax.block_until_ready(f(0.1, 1.5))
+    with pytest.raises(Exception, match="X must be finite and in"):
+        jax.block_until_ready(jax.jit(lambda X: ej.frf(ej.Model(tau=0.1, zeta=0.1, n_modes=N, n_pressure_modes=M), 1.0, X).tip)(jnp.array([1.5])))
+    with pytest.raises(ValueError, match="scalar or a non-empty 1-D"):
+        jax.jit(lambda T: ej.response(ej.Model(tau=0.1, zeta=0.1), ej.Step(1.0), T).tip)(jnp.ones((2, 2)))
+
+
+def test_vmap_over_models_and_inlets_equals_the_loop():
+    taus = jnp.array([1e-3, 0.1, 3.0])
+    zetas = jnp.array([0.0, 0.11, 0.5])
+    gains = jnp.array([1.0, -0.5, 2.0])
+    coefficients = jnp.array([[1.0, -0.6, 0.3], [0.5, 0.2, 0.0], [1.0, 1.0, -0.5]])
+    deltas = jnp.array([0.1, 0.5, 1.0])
+
+    def tip(tau, zeta, gain, c, delta):
+        model = ej.Model(tau=tau, zeta=zeta, gain=gain, layout=ej.Chebyshev(c), n_modes=N, n_pressure_modes=M)
+        return ej.response(model, ej.SmoothedStep(1.0, delta), T_UNIFORM).tip
+
+    batched = jax.vmap(tip)(taus, zetas, gains, coefficients, deltas)
+    for i in range(3):
+        single = tip(taus[i], zetas[i], gains[i], coefficients[i], deltas[i])
+        np.testing.assert_allclose(batched[i], single, rtol=0, atol=1e-13)
+
+
+def test_sweep_over_layouts_is_public_and_equals_the_loop():
+    nu = jnp.linspace(0.0, 40.0, 21)
+    coefficients = jnp.stack([jnp.array([1.0, -0.6, 0.3]) * s for s in (1.0, 0.5, -1.0, 2.0)])
+
+    def tip(c):
+        model = ej.Model(tau=1e-2, zeta=0.11, layout=ej.Chebyshev(c), n_modes=N, n_pressure_modes=M)
+        return ej.frf(model, nu, fields="deflection").tip
+
+    out = ej.sweep(tip, coefficients)
+    for i in range(coefficients.shape[0]):
+        np.testing.assert_allclose(out[i], tip(coefficients[i]), rtol=0, atol=1e-14)
+
+
+def test_second_call_does_not_recompile(monkeypatch):
+    """A new τ, ζ or T value of the same shapes reuses the compiled function."""
+    traces = []
+    original = _poles.build_prepared
+
+    def counting(*args, **kwargs):
+        traces.append(1)
+        return original(*args, **kwargs)
+
+    import efn_jax._response as response_module
+
+    monkeypatch.setattr(response_module, "build_prepared", counting)
+    for tau, zeta in [(0.1, 0.1), (0.2, 0.3), (5.0, 0.0)]:
+        ej.response(ej.Model(tau=tau, zeta=zeta, n_modes=3, n_pressure_modes=7), ej.Step(1.0), jnp.linspace(0, 1, 9 + 0))
+    assert len(traces) == 1
+
+
+@pytest.mark.parametrize("parameter", ["tau", "zeta", "gain"])
+def test_gradients_match_central_differences(parameter):
+    """∂ tip(T)/∂p by reverse mode vs a central difference (h = 1e-6 relative, error O(h²))."""
+    base = {"tau": 0.05, "zeta": 0.11, "gain": 1.0}
+    T = jnp.linspace(0.0, 5.0, 41)
+
+    def tip_sum(value):
+        kwargs = dict(base, **{parameter: value})
+        model = ej.Model(layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M, **kwargs)
+        r = ej.response(model, ej.SmoothedStep(1.0, 0.2), T)
+        return jnp.sum(r.tip * jnp.linspace(0.0, 1.0, T.shape[0]))
+
+    p = base[parameter]
+    h = 1e-6 * p
+    fd = (tip_sum(p + h) - tip_sum(p - h)) / (2 * h)
+    grad = jax.grad(tip_sum)(p)
+    assert abs(float(grad) - float(fd)) <= 1e-6 * max(1.0, abs(float(fd)))
+
+
+def test_float32_agrees_with_float64(float32):
+    """float32 closed form and FRF within float32 accuracy (≈1e-5 of the O(1) outputs)."""
+    model = ej.Model(tau=0.05, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    r = ej.response(model, ej.Step(1.0), jnp.linspace(0.0, 20.0, 161), X)
+    assert r.deflection.dtype == jnp.float32
+    H = ej.frf(model, jnp.linspace(0.0, 50.0, 51), X)
+    with jax.enable_x64(True):
+        model64 = ej.Model(tau=0.05, zeta=0.11, n_modes=N, n_pressure_modes=M)
+        r64 = ej.response(model64, ej.Step(1.0), jnp.linspace(0.0, 20.0, 161), X)
+        H64 = ej.frf(model64, jnp.linspace(0.0, 50.0, 51), X)
+        assert float(jnp.max(jnp.abs(r.deflection - r64.deflection))) < 2e-5
+        assert float(jnp.max(jnp.abs(H.deflection - H64.deflection))) < 2e-5
