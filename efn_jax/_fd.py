@@ -153,6 +153,11 @@ def fd_response(
     Returns:
         A :class:`Response` with ``method="fd"``.
     """
+    if getattr(model, "beam", "euler-bernoulli") != "euler-bernoulli":
+        raise ValueError(
+            f"method='fd' is the paper's Euler–Bernoulli scheme; model.beam = {model.beam!r} "
+            "needs a modal method ('closed', 'lti', 'ode', 'pde')"
+        )
     n_grid = _check_int("n_grid", n_grid, 4)
     n_pressure = _check_int("pressure_grid", n_grid if pressure_grid is None else pressure_grid, 2)
     max_steps = _check_int("max_steps", max_steps, 1)

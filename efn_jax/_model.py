@@ -24,6 +24,14 @@ with the boundary conditions, ``⟨Ψ_n, I₂[f]⟩ = α_n⁻⁴ ∫₀¹ f Ψ_n
 Outputs use the mode-acceleration split ``D = D_p + Σ_n (a_n + q_n) Ψ_n``: the quasi-static part
 ``D_p`` is kept whole and only the dynamic remainder is truncated at N modes.
 
+Thick beams: ``Model(..., beam="timoshenko", rotary_inertia=r², shear_flexibility=s²)`` uses the
+Timoshenko basis (:mod:`efn_jax._timoshenko`, docs/timoshenko.md). The pressure is then an
+eigen-curvature ``κ = −KΦP`` in the bending moment ``M ∝ Θ' − κ``; the static shape is the same
+``D_p = I₂[κ]``, the total coordinates ``a_n = ⟨(W_n, Θ_n), (D, Θ)⟩`` under the mass inner product
+``∫(W W + r² Θ Θ)`` obey the same equation with ``ω_n`` the Timoshenko frequencies, and
+``⟨(W_n, Θ_n), (D_p, D_p')⟩ = ω_n⁻² ∫ κ Θ_n' dX``: every formula above holds with ``α_n⁴ → ω_n²``
+and ``Ψ_n'' → Θ_n'`` (the basis's ``curvature``), and ``Ψ_n → W_n`` in the outputs.
+
 Normalisation: ``Model(tau, zeta, gain=1)`` with the default uniform layout (Φ ≡ 1,
 ``X_f = X``) settles under a unit step at ``D(X) = −X²/2`` (tip ``−1/2``): the paper's
 ``D = −K Φ̄ P̄ X²/2`` with ``K = λφ*L²/h``.
@@ -39,10 +47,24 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._layouts import DEFAULT_ORDER, DEFAULT_PANELS, Layout, Uniform, double_integral_from_nodes
-from ._modes import EulerBernoulliBasis, _check_count, pressure_wavenumbers
+from ._modes import BeamBasis, EulerBernoulliBasis, _check_count, pressure_wavenumbers
+from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
+from ._timoshenko import TimoshenkoBasis
 from ._validate import check_range, is_concrete
 
-__all__ = ["Coupling", "Model", "default_panels"]
+__all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels"]
+
+#: The beam theories a :class:`Model` can use.
+BEAM_THEORIES = ("euler-bernoulli", "timoshenko")
+
+
+def _static_float(value):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        # Static configuration must be a concrete, hashable number.
+        if isinstance(value, jax.Array | np.ndarray) and np.ndim(value) == 0 and is_concrete(value):
+            return float(value)
+        raise TypeError(f"expected a real number (static configuration), got {value!r}")
+    return float(value)
 
 
 def default_panels(n_pressure_modes: int) -> int:
@@ -97,6 +119,11 @@ class Model(eqx.Module):
             ``max(64, ⌈πM/12⌉)``: a sub-panel then spans at most ~1 period of
             ``sin(β_M X_f)``, which 12 Gauss nodes integrate to ~1e-13).
         order: Gauss–Legendre nodes per sub-panel (static).
+        beam: ``"euler-bernoulli"`` (default) or ``"timoshenko"`` (static): the beam theory,
+            i.e. the modal basis (module docstring).
+        rotary_inertia: ``r² = I/(AL²)`` (static, Timoshenko only; ``h²/(12L²)`` for a
+            rectangle; Table I: 3.0e-4).
+        shear_flexibility: ``s² = EI/(kGAL²)`` (static, Timoshenko only; Table I: 1.05e-3).
 
     Example:
         >>> import efn_jax
@@ -114,8 +141,24 @@ class Model(eqx.Module):
     n_pressure_modes: int = eqx.field(static=True, default=200)
     n_panels: int | None = eqx.field(static=True, default=None)
     order: int = eqx.field(static=True, default=DEFAULT_ORDER)
+    beam: str = eqx.field(static=True, default="euler-bernoulli")
+    rotary_inertia: float = eqx.field(static=True, default=0.0, converter=_static_float)
+    shear_flexibility: float = eqx.field(static=True, default=0.0, converter=_static_float)
 
     def __check_init__(self):
+        if self.beam not in BEAM_THEORIES:
+            raise ValueError(f"Model.beam must be one of {BEAM_THEORIES}, got {self.beam!r}")
+        for name in ("rotary_inertia", "shear_flexibility"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f"Model.{name} must be finite and in [0, 1], got {value!r}")
+            if self.beam == "euler-bernoulli" and value != 0.0:
+                raise ValueError(
+                    f"Model.{name} = {value!r} needs beam='timoshenko' (the Euler–Bernoulli "
+                    "beam has no rotary inertia or shear flexibility)"
+                )
+        if self.beam == "timoshenko":
+            _check_count("Model.n_modes", self.n_modes, maximum=_TIMOSHENKO_MAX_MODES)
         check_range("Model.tau", self.tau, 0.0, np.inf, closed_low=False, closed_high=False)
         check_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
         check_range("Model.gain", self.gain)
@@ -135,7 +178,16 @@ class Model(eqx.Module):
                 )
 
     @classmethod
-    def from_actuator(cls, actuator, fluid, *, tau_source: str = "table", layout=None, **config):
+    def from_actuator(
+        cls,
+        actuator,
+        fluid,
+        *,
+        tau_source: str = "table",
+        layout=None,
+        beam: str = "euler-bernoulli",
+        **config,
+    ):
         """Build the model of a physical actuator filled with a fluid.
 
         Args:
@@ -144,17 +196,24 @@ class Model(eqx.Module):
             tau_source: ``"table"`` (τ from Table I through the definitions of §II-B) or
                 ``"paper"`` (the τ quoted in §IV-A, which reproduces the paper's figures).
             layout: a layout; default the actuator's uniform density ``Φ̄``.
+            beam: ``"euler-bernoulli"`` or ``"timoshenko"``; the latter takes ``r²`` and ``s²``
+                from :meth:`Actuator.beam_parameters` (Poisson ratio, shear coefficient).
             **config: static configuration (``n_modes``, ``n_pressure_modes``, ...).
         """
         params = actuator.model_parameters(fluid, tau_source=tau_source)
         if layout is None:
             layout = Uniform(params["phi_bar"])
+        if beam not in BEAM_THEORIES:
+            raise ValueError(f"beam must be one of {BEAM_THEORIES}, got {beam!r}")
+        if beam == "timoshenko":
+            config = {**actuator.beam_parameters(), **config}
         return cls(
             tau=params["tau"],
             zeta=params["zeta"],
             gain=params["gain"],
             layout=layout,
             length_ratio=params["length_ratio"],
+            beam=beam,
             **config,
         )
 
@@ -170,8 +229,10 @@ class Model(eqx.Module):
 
     # -- geometry ---------------------------------------------------------------------------
     @property
-    def basis(self) -> EulerBernoulliBasis:
+    def basis(self) -> BeamBasis:
         """The beam's modal basis (the only way solvers reach the mode shapes)."""
+        if self.beam == "timoshenko":
+            return TimoshenkoBasis(self.n_modes, self.rotary_inertia, self.shear_flexibility)
         return EulerBernoulliBasis(self.n_modes)
 
     @property
@@ -210,17 +271,18 @@ class Model(eqx.Module):
         """The modal coupling ``g``, ``j``, ``h`` and the rates (see :class:`Coupling`)."""
         rule = self.rule()
         dtype = jnp.result_type(self.tau, rule.nodes)
-        alpha = self.basis.eigenvalues(dtype)
+        omega = self.basis.frequencies(dtype)
         beta = self.pressure_wavenumbers().astype(dtype)
         phi = self.layout(rule.nodes)  # (K, Q)
-        curvature = self.basis.shape(rule.nodes, derivative=2) / alpha[None, None, :] ** 4
+        # ⟨mode n, I₂[f]⟩ = ω_n⁻² ∫ f Θ_n' dX (Ψ_n'' for Euler–Bernoulli; module docstring).
+        curvature = self.basis.curvature(rule.nodes) / omega[None, None, :] ** 2
         weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
         X_f = self._nodes_channel_coordinate(rule)
         sines = jnp.sin(X_f[..., None] * beta[None, None, :])  # (K, Q, M)
         j = jnp.einsum("kqn,kqm->nm", weighted, sines)
         c = 2.0 / beta
-        return Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
+        return Coupling(omega=omega, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
 
     def output_operators(self, X):
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).

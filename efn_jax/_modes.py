@@ -19,6 +19,7 @@ in which every term is bounded by a small constant for every ``n`` and ``X``.
 
 from __future__ import annotations
 
+import abc
 import functools
 
 import equinox as eqx
@@ -27,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 __all__ = [
+    "BeamBasis",
     "EulerBernoulliBasis",
     "cantilever_eigenvalues",
     "mode_shape",
@@ -175,12 +177,60 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
     return jnp.sin(X_f[..., None] * beta)
 
 
-class EulerBernoulliBasis(eqx.Module):
-    """The beam's modal basis: eigenvalues, frequencies and mode shapes.
+class BeamBasis(eqx.Module):
+    """The interface of a beam's modal basis: frequencies and mode shapes.
 
-    Solvers reach the beam only through this interface (``frequencies``, ``shape``), so a
-    different basis (e.g. Timoshenko, for thick beams) can replace it without touching them.
-    The basis must be orthonormal in ``L²(0, 1)`` and satisfy the clamped-free conditions.
+    Solvers reach the beam only through this interface, so the Euler–Bernoulli and the
+    Timoshenko bases are interchangeable. A mode is a pair ``(W_n, Θ_n)`` (deflection and
+    bending rotation), orthonormal under ``∫₀¹ (W_m W_n + r² Θ_m Θ_n) dX`` and clamped-free;
+    an eigen-curvature κ (the EFN pressure) drives mode n through ``∫ κ Θ_n' dX``, so the
+    coupling kernel is the bending curvature ``Θ_n'`` (``Ψ_n''`` for a slender beam).
+
+    ``shape(X, 0)`` is ``W_n`` and ``shape(X, k ≥ 1)`` is ``Θ_n^{(k−1)}`` (rotation, bending
+    curvature, ...); for an Euler–Bernoulli beam ``Θ = W'`` and both readings agree.
+    ``eigenvalues`` are ``√ω_n``, so that ``eigenvalues⁴ = ω_n²`` for every basis.
+    """
+
+    n_modes: eqx.AbstractVar[int]
+
+    @abc.abstractmethod
+    def frequencies(self, dtype=None) -> jax.Array:
+        """Natural frequencies ``ω_n`` in units of ``Ω``, shape ``(N,)``."""
+
+    @abc.abstractmethod
+    def deflection(self, X, derivative: int = 0) -> jax.Array:
+        """``W_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
+
+    @abc.abstractmethod
+    def rotation(self, X, derivative: int = 0) -> jax.Array:
+        """``Θ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
+
+    @property
+    def mass_rotary_weight(self) -> float:
+        """``r²``: the weight of ``Θ_mΘ_n`` in the mass inner product (0 for Euler–Bernoulli)."""
+        return 0.0
+
+    def eigenvalues(self, dtype=None) -> jax.Array:
+        """``√ω_n``, shape ``(N,)``."""
+        return jnp.sqrt(self.frequencies(dtype))
+
+    def shape(self, X, derivative: int = 0) -> jax.Array:
+        """``W_n(X)`` for ``derivative = 0``, else ``Θ_n^{(derivative − 1)}(X)``; ``X.shape + (N,)``."""
+        if derivative == 0:
+            return self.deflection(X)
+        return self.rotation(X, derivative - 1)
+
+    def curvature(self, X) -> jax.Array:
+        """Bending curvature ``Θ_n'(X)``, the kernel of the eigen-curvature coupling."""
+        return self.rotation(X, 1)
+
+
+class EulerBernoulliBasis(BeamBasis):
+    """The slender beam's modal basis: eigenvalues, frequencies and mode shapes.
+
+    Solvers reach the beam only through the :class:`BeamBasis` interface (``frequencies``,
+    ``shape``), so the Timoshenko basis (thick beams) replaces it without touching them.
+    Orthonormal in ``L²(0, 1)`` and clamped-free; ``Θ_n = Ψ_n'``.
 
     Attributes:
         n_modes: number of beam modes ``N`` (static).
@@ -198,6 +248,16 @@ class EulerBernoulliBasis(eqx.Module):
     def frequencies(self, dtype=None) -> jax.Array:
         """Natural frequencies ``ω_n = α_n²`` in units of ``Ω``, shape ``(N,)``."""
         return self.eigenvalues(dtype) ** 2
+
+    def deflection(self, X, derivative: int = 0) -> jax.Array:
+        """``Ψ_n^{(k)}(X)``, ``k ∈ {0, …, 4}``, shape ``X.shape + (N,)``."""
+        return mode_shape(X, self.n_modes, derivative)
+
+    def rotation(self, X, derivative: int = 0) -> jax.Array:
+        """``Θ_n^{(k)} = Ψ_n^{(k+1)}``, ``k ∈ {0, …, 3}``, shape ``X.shape + (N,)``."""
+        if derivative not in (0, 1, 2, 3):
+            raise ValueError(f"derivative must be one of 0, 1, 2, 3, got {derivative!r}")
+        return mode_shape(X, self.n_modes, derivative + 1)
 
     def shape(self, X, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""

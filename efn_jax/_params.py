@@ -262,6 +262,10 @@ class Actuator(eqx.Module):
         zeta: modal damping ratio ``ζ = c/(2ΩρA)`` (dimensionless), in ``[0, 1)``.
         channel_aspect: width/height of the channel cross-section (dimensionless), default 1
             (square).
+        poisson_ratio: ``ν`` of the elastomer (dimensionless), in ``(−1, 0.5]``; default 0.5
+            (incompressible). Sets ``G = E/(2(1 + ν))`` for the Timoshenko beam.
+        shear_coefficient: Timoshenko shear coefficient ``k`` in ``(0, 1]``; default ``None``:
+            Cowper's ``10(1 + ν)/(12 + 11ν)`` for a rectangle (0.857 at ν = 0.5).
 
     Example:
         >>> act = Actuator.gamus2018()
@@ -281,6 +285,13 @@ class Actuator(eqx.Module):
     phi: jax.Array = _real_field("Actuator.phi")
     zeta: jax.Array = _real_field("Actuator.zeta")
     channel_aspect: jax.Array = _real_field("Actuator.channel_aspect", default=1.0)
+    poisson_ratio: jax.Array = _real_field("Actuator.poisson_ratio", default=0.5)
+    shear_coefficient: jax.Array | None = eqx.field(
+        default=None,
+        converter=lambda v: (
+            None if v is None else _real_scalar_converter("Actuator.shear_coefficient")(v)
+        ),
+    )
 
     def __check_init__(self) -> None:
         pos = {
@@ -303,6 +314,15 @@ class Actuator(eqx.Module):
             raise ValueError(
                 f"Actuator.zeta must be a finite damping ratio in [0, 1), got {zeta!r}"
             )
+        nu = _scalar_value("Actuator.poisson_ratio", self.poisson_ratio)
+        if nu is not None and not (math.isfinite(nu) and -1.0 < nu <= 0.5):
+            raise ValueError(f"Actuator.poisson_ratio must be finite and in (-1, 0.5], got {nu!r}")
+        if self.shear_coefficient is not None:
+            k = _scalar_value("Actuator.shear_coefficient", self.shear_coefficient)
+            if k is not None and not (math.isfinite(k) and 0.0 < k <= 1.0):
+                raise ValueError(
+                    f"Actuator.shear_coefficient must be finite and in (0, 1], got {k!r}"
+                )
         if v["l"] is not None and v["L"] is not None and not v["l"] > v["L"]:
             raise ValueError(
                 f"Actuator.l must exceed Actuator.L = {v['L']!r} m (the channel runs at least "
@@ -343,6 +363,8 @@ class Actuator(eqx.Module):
             phi=25.0 / L,
             zeta=0.11,
             channel_aspect=1.0,
+            poisson_ratio=0.5,
+            shear_coefficient=None,
         )
         unknown = set(overrides) - set(params)
         if unknown:
@@ -374,6 +396,40 @@ class Actuator(eqx.Module):
         The n-th natural frequency is ``α_n² Ω``.
         """
         return jnp.sqrt(self.E * self.second_moment / (self.mass_per_length * self.L**4))
+
+    @property
+    def shear_modulus(self) -> jax.Array:
+        """``G = E/(2(1 + ν))``, Pa (E/3 for an incompressible elastomer)."""
+        return self.E / (2.0 * (1.0 + self.poisson_ratio))
+
+    @property
+    def timoshenko_shear_coefficient(self) -> jax.Array:
+        """``k``: the given ``shear_coefficient`` or Cowper's ``10(1 + ν)/(12 + 11ν)``."""
+        if self.shear_coefficient is not None:
+            return self.shear_coefficient
+        nu = self.poisson_ratio
+        return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
+
+    @property
+    def rotary_inertia(self) -> jax.Array:
+        """``r² = I/(AL²) = h²/(12L²)`` (dimensionless; Table I: 3.0e-4)."""
+        return self.second_moment / (self.area * self.L**2)
+
+    @property
+    def shear_flexibility(self) -> jax.Array:
+        """``s² = EI/(kGAL²)`` (dimensionless; Table I: 1.05e-3 with G = E/3, k = 0.857)."""
+        return (
+            self.E
+            * self.second_moment
+            / (self.timoshenko_shear_coefficient * self.shear_modulus * self.area * self.L**2)
+        )
+
+    def beam_parameters(self) -> dict[str, float]:
+        """``{"rotary_inertia": r², "shear_flexibility": s²}`` as python floats (Timoshenko)."""
+        return {
+            "rotary_inertia": float(self.rotary_inertia),
+            "shear_flexibility": float(self.shear_flexibility),
+        }
 
     def natural_frequency_hz(self, n: int = 1) -> jax.Array:
         """Undamped natural frequency of mode ``n`` (1-based), ``f_n = α_n² Ω/(2π)``, Hz."""
