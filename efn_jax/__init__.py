@@ -35,6 +35,7 @@ from ._layouts import Segments as Segments
 from ._layouts import Uniform as Uniform
 from ._model import Coupling as Coupling
 from ._model import Model as Model
+from ._modes import BeamBasis as BeamBasis
 from ._modes import EulerBernoulliBasis as EulerBernoulliBasis
 from ._modes import cantilever_eigenvalues as cantilever_eigenvalues
 from ._modes import mode_shape as mode_shape
@@ -56,5 +57,15 @@ from ._response import METHODS as METHODS
 from ._response import Response as Response
 from ._response import pressure as pressure
 from ._response import response as response
+from ._timoshenko import TimoshenkoBasis as TimoshenkoBasis
+from ._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
+from ._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
+from ._timoshenko import timoshenko_frequencies as timoshenko_frequencies
+from ._validity import LINEARITY_LIMITS as LINEARITY_LIMITS
+from ._validity import Elastica as Elastica
+from ._validity import LinearityReport as LinearityReport
+from ._validity import beam_theory_error_estimate as beam_theory_error_estimate
+from ._validity import elastica as elastica
+from ._validity import linearity_report as linearity_report
 
 __version__ = "0.1.0"

@@ -1,0 +1,126 @@
+"""Limits of the linear theory: references in tests/README.md ("Validity")."""
+
+import jax.numpy as jnp
+import mpmath as mp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import efn_jax as ej
+from efn_jax._validity import (
+    LINEARITY_LIMITS,
+    beam_theory_error_estimate,
+    elastica,
+    linearity_report,
+)
+
+
+def test_uniform_layout_is_a_circular_arc():
+    model = ej.Model(tau=1.0, zeta=0.1, gain=3.0, layout=ej.Uniform(0.8), n_pressure_modes=8)
+    X = np.linspace(0, 1, 11)
+    shape = elastica(model, 0.25, X, thickness_ratio=0.5)
+    theta1 = -0.5 * 3.0 * 0.8 * 0.25  # (h/L) κ: θ = θ₁ X
+    np.testing.assert_allclose(shape.theta, theta1 * X, atol=1e-14)
+    np.testing.assert_allclose(shape.x, np.sin(theta1 * X) / theta1, atol=1e-13)
+    np.testing.assert_allclose(shape.z, (1 - np.cos(theta1 * X)) / theta1, atol=1e-13)
+    R = 1 / theta1
+    np.testing.assert_allclose(np.hypot(shape.x, shape.z - R), abs(R), rtol=1e-13)
+    np.testing.assert_allclose(shape.z_linear, theta1 * X**2 / 2, atol=1e-13)
+    # Small-deflection limit: tip error Θ²/(2(1 − cos Θ)) − 1 = Θ²/12 + O(Θ⁴).
+    expected = theta1**2 / (2 * (1 - np.cos(theta1))) - 1
+    np.testing.assert_allclose(shape.tip_error, expected, rtol=1e-10)
+
+
+def test_general_layout_and_pressure_against_solve_ivp():
+    layout = ej.Chebyshev(jnp.array([0.5, -0.4, 0.3]))
+    model = ej.Model(tau=1.0, zeta=0.1, gain=2.0, layout=layout, n_pressure_modes=8)
+    pressure = lambda X: 0.3 * (1 - 0.5 * X**2)  # a quasi-static field P(X)
+    X = np.linspace(0, 1, 6)
+    shape = elastica(model, pressure, X, thickness_ratio=0.8)
+
+    def field(s, y):
+        kappa = -2.0 * float(layout(jnp.asarray(s))) * pressure(s)
+        return [0.8 * kappa, np.cos(y[0]), np.sin(y[0])]
+
+    sol = solve_ivp(field, (0, 1), [0, 0, 0], t_eval=X, rtol=1e-12, atol=1e-14, method="DOP853")
+    np.testing.assert_allclose(shape.theta, sol.y[0], atol=1e-10)
+    np.testing.assert_allclose(shape.x, sol.y[1], atol=1e-10)
+    np.testing.assert_allclose(shape.z, sol.y[2], atol=1e-10)
+
+
+def test_table_i_thresholds():
+    """d/L passes 0.1 at 1.0667 bar; the linear tip is within 1 % of the elastica to 1.842 bar.
+
+    Independent: uniform Φ̄ gives a tip angle Θ = (h/L) K Φ̄ p/E, linear tip Θ/2, exact
+    (1 − cos Θ)/Θ; solved with mpmath. The issue quotes 1.07 bar and "about 1.85" bar.
+    """
+    act = ej.Actuator.gamus2018()
+    model = ej.Model.from_actuator(act, "water", n_pressure_modes=8)
+    hL = float(act.h / act.L)
+    per_bar = hL * float(act.gain) * float(act.phi_bar) * 1e5 / float(act.E)  # Θ per bar
+    with mp.workdps(30):
+        p10 = 0.2 / per_bar
+        p1 = float(
+            mp.findroot(lambda p: (p * per_bar) ** 2 / (2 * (1 - mp.cos(p * per_bar))) - 1.01, 1.8)
+        )
+    assert p10 == pytest.approx(1.0667, abs=5e-4)
+    assert p1 == pytest.approx(1.842, abs=1e-3)
+    P = lambda bar: bar * 1e5 / float(act.E)
+    d_over_L = hL * abs(float(model.static_deflection(1.0, P(p10))))
+    assert d_over_L == pytest.approx(0.1, rel=1e-9)
+    err = lambda bar: float(elastica(model, P(bar), [1.0], thickness_ratio=hL).tip_error)
+    assert err(p1) == pytest.approx(0.01, rel=1e-8)
+    assert err(0.99 * p1) < 0.01 < err(1.01 * p1)
+
+
+def test_linearity_report_table_i():
+    act = ej.Actuator.gamus2018()
+    model = ej.Model.from_actuator(act, "water", n_modes=6, n_pressure_modes=20)
+    T = jnp.linspace(0, 20, 401)
+    bar = 1e5 / float(act.E)
+    big = linearity_report(model, ej.Step(10 * bar), T, act)
+    assert set(big.exceeded) == set(LINEARITY_LIMITS)
+    assert big.area_strain == pytest.approx(9.7 * 10 * bar, rel=1e-12)  # A_P·P: 0.485 per bar
+    # The peak exceeds the static |d|/L = 0.9375 at 10 bar (overshoot, ζ = 0.11).
+    assert 0.9375 < big.peak_deflection_over_length < 2 * 0.9375
+    line = big.warning()
+    assert "|d|/L" in line and "tip slope" in line and "area strain" in line
+    small = linearity_report(model, ej.Step(0.1 * bar), T, act)
+    assert small.exceeded == () and small.warning() is None
+    np.testing.assert_allclose(
+        small.peak_deflection_over_length, big.peak_deflection_over_length / 100, rtol=1e-12
+    )
+    summary = big.as_dict()
+    assert set(summary) >= {"peak_deflection_over_length", "peak_tip_slope_rad", "area_strain"}
+
+
+def test_tip_slope_quasi_static():
+    """A slow ramp settles to the static slope |D'(1)| = K Φ̄ P̄ (uniform layout)."""
+    model = ej.Model(tau=0.01, zeta=0.11, gain=2.0, n_modes=6, n_pressure_modes=20)
+    T = jnp.linspace(0, 1000, 201)
+    report = linearity_report(
+        model, ej.SmoothedStep(0.05, 50.0), T, thickness_ratio=0.1, area_compliance=1.0
+    )
+    # Quasi-static lag of a ramp with rate 1/δ: ~2ζ/(α₁⁴ δ) ≈ 4e-4 of the slope.
+    assert report.peak_tip_slope_rad == pytest.approx(0.1 * 2.0 * 0.05, rel=1e-3)
+    with pytest.raises(ValueError, match="thickness_ratio"):
+        linearity_report(model, ej.Step(1.0), T)
+
+
+def test_beam_theory_error_estimate_brackets_the_real_difference():
+    act = ej.Actuator.gamus2018(zeta=0.03)
+    groups = act.beam_parameters()
+    kw = {"n_modes": 6, "n_pressure_modes": 10, "tau_source": "paper"}
+    eb = ej.Model.from_actuator(act, "air", **kw)
+    th = ej.Model.from_actuator(act, "air", beam="timoshenko", **kw)
+    T = jnp.linspace(0, 20, 801)
+    diff = np.abs(
+        np.asarray(ej.response(eb, ej.Step(1.0), T).tip - ej.response(th, ej.Step(1.0), T).tip)
+    )
+    actual = diff.max() / abs(float(eb.static_deflection(1.0)))
+    est = beam_theory_error_estimate(eb, 20.0, **groups)
+    assert est["highest_mode"] == 6
+    assert actual / 3 < est["estimate"] < 3 * actual
+    short = beam_theory_error_estimate(eb, 20.0, nu_max=10.0, **groups)
+    assert short["highest_mode"] == 1 and short["estimate"] < est["estimate"]
+    assert short["frequency_shift"] == pytest.approx(0.00312, abs=1e-5)
