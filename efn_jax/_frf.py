@@ -115,7 +115,7 @@ def _frf(model, nu, X, pressure):
     model = model.checked()
     psi = model.basis.shape(X)
     K = model.gain
-    omega2 = model.basis.eigenvalues(nu.dtype) ** 4
+    omega2 = model.basis.frequencies(nu.dtype) ** 2
     from ._pressure import _harmonic_pressure
 
     # The exact harmonic field cosh(s(1 − X_f))/cosh(s) integrated over the layout: no
@@ -124,7 +124,7 @@ def _frf(model, nu, X, pressure):
     phi = model.layout(rule.nodes)
     X_f_nodes = model._nodes_channel_coordinate(rule)
     H = _harmonic_pressure(X_f_nodes[None], nu[:, None, None], model.tau)  # (F, K, Q)
-    curvature = model.basis.shape(rule.nodes, derivative=2) / omega2[None, None, :]
+    curvature = model.basis.curvature(rule.nodes) / omega2[None, None, :]
     weighted = (rule.weights * phi)[..., None] * curvature
     q = K * jnp.einsum("kqn,fkq->fn", weighted, H)
     values = jnp.moveaxis(phi[None] * H, 0, -1)  # (K, Q, F)
