@@ -271,18 +271,18 @@ class Model(eqx.Module):
         """The modal coupling ``g``, ``j``, ``h`` and the rates (see :class:`Coupling`)."""
         rule = self.rule()
         dtype = jnp.result_type(self.tau, rule.nodes)
-        omega = self.basis.frequencies(dtype)
+        alpha = self.basis.eigenvalues(dtype)  # √ω_n
         beta = self.pressure_wavenumbers().astype(dtype)
         phi = self.layout(rule.nodes)  # (K, Q)
         # ⟨mode n, I₂[f]⟩ = ω_n⁻² ∫ f Θ_n' dX (Ψ_n'' for Euler–Bernoulli; module docstring).
-        curvature = self.basis.curvature(rule.nodes) / omega[None, None, :] ** 2
+        curvature = self.basis.curvature(rule.nodes) / alpha[None, None, :] ** 4
         weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
         X_f = self._nodes_channel_coordinate(rule)
         sines = jnp.sin(X_f[..., None] * beta[None, None, :])  # (K, Q, M)
         j = jnp.einsum("kqn,kqm->nm", weighted, sines)
         c = 2.0 / beta
-        return Coupling(omega=omega, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
+        return Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
 
     def output_operators(self, X):
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).

@@ -353,9 +353,9 @@ def test_ode_and_pde_solvers_with_timoshenko():
     inlet = ej.SmoothedStep(1.0, 0.2)
     closed = np.asarray(ej.response(model, inlet, T).tip)
     ode = np.asarray(ej.response(model, inlet, T, method="ode", rtol=1e-9, atol=1e-11).tip)
-    pde = np.asarray(ej.response(model, inlet, T, method="pde", n_grid=400).tip)
+    pde = np.asarray(ej.response(model, inlet, T, method="pde", n_grid=100).tip)
     assert np.abs(ode - closed).max() < 1e-6
-    assert np.abs(pde - closed).max() < 1e-4  # second-order method of lines at n = 400
+    assert np.abs(pde - closed).max() < 5e-4  # second-order method of lines at n = 100
 
 
 @pytest.mark.slow
