@@ -48,6 +48,8 @@ STEP = {"taus": (1e-2, 1.0), "n_T": 2000, "T_end": 20.0, "N": 10, "M": 200}
 FRF = {"F": 1000, "N": 20, "M": 200, "nu_max": 100.0}
 SWEEP = {"B": 256, "F": 200, "N": 10, "M": 100}
 LAYOUT = (1.0, -0.6, 0.3, 0.15, -0.05)
+# --legacy: only the v0.1.0 API (no prepare, no fields), to measure the old core the same way.
+LEGACY = False
 
 
 def _numpy_projections(model):
@@ -137,11 +139,14 @@ def run_step(repeats, peak):
     T = jnp.asarray(T_np)
     for tau in STEP["taus"]:
         model = ej.Model(tau=tau, zeta=ZETA, n_modes=STEP["N"], n_pressure_modes=STEP["M"])
-        prepared = ej.prepare(model, 1.0, fields="deflection")
         step = ej.Step(1.0)
-        stats, tip = bench(
-            lambda: ej.response(prepared, step, T, fields="deflection").tip, repeats=repeats
-        )
+        if LEGACY:
+            stats, tip = bench(lambda: ej.response(model, step, T).tip, repeats=repeats)
+        else:
+            prepared = ej.prepare(model, 1.0, fields="deflection")
+            stats, tip = bench(
+                lambda: ej.response(prepared, step, T, fields="deflection").tip, repeats=repeats
+            )
         full, _ = bench(lambda: ej.response(model, step, T).tip, repeats=repeats)
         baseline = NumpyStep(_numpy_projections(model))
         numpy_s = _np_bench(lambda: baseline(T_np), repeats)
@@ -173,8 +178,13 @@ def run_frf(repeats, peak):
         model = ej.Model(
             tau=1e-2, zeta=ZETA, layout=layout, n_modes=FRF["N"], n_pressure_modes=FRF["M"]
         )
-        prepared = ej.prepare(model, 1.0, fields="deflection")
-        stats, tip = bench(lambda: ej.frf(prepared, nu, fields="deflection").tip, repeats=repeats)
+        if LEGACY:
+            stats, tip = bench(lambda: ej.frf(model, nu).tip, repeats=repeats)
+        else:
+            prepared = ej.prepare(model, 1.0, fields="deflection")
+            stats, tip = bench(
+                lambda: ej.frf(prepared, nu, fields="deflection").tip, repeats=repeats
+            )
         full, _ = bench(lambda: ej.frf(model, nu).tip, repeats=repeats)
         baseline = NumpyFRF(_numpy_projections(model))
         numpy_s = _np_bench(lambda: baseline(nu_np), repeats)
@@ -208,6 +218,8 @@ def _sweep_fn():
             n_modes=SWEEP["N"],
             n_pressure_modes=SWEEP["M"],
         )
+        if LEGACY:
+            return ej.frf(model, nu).tip
         return ej.frf(model, nu, fields="deflection").tip
 
     return tip
@@ -279,12 +291,95 @@ def run_memory():
     return {"wall_s": float(wall), "final_tip": float(final), "peak_rss_mb": int(rss_kb) / 1024}
 
 
+def _f(x, digits=3):
+    if x is None:
+        return "–"
+    if abs(x) >= 1e4 or (x != 0 and abs(x) < 1e-2):
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}"
+
+
+def markdown(results, before=None) -> str:
+    """The core section of benchmarks/RESULTS.md (``before``: the same table from the old core)."""
+    env = results["environment"]
+    lines = [
+        "## Fast core (issue 10): `python benchmarks/bench_core.py`",
+        "",
+        f"- mode: **{env['mode']}**; date: {env['date']}; device: {env['device']}; "
+        f"CPU count: {env['cpu_count']}; 1-min load at start/end: "
+        f"{_f(env['load_avg_1min_at_start'])}/{_f(env['load_avg_1min_at_end'])}",
+        f"- jax {env['jax']}, numpy {env['numpy']}, Python {env['python']}; float64; "
+        f"matmul peak {results.get('peak_flops', 0) / 1e9:.3g} GF/s",
+        "",
+    ]
+    if "step" in results:
+        lines += [
+            "| tip step response (2000 times, N=10, M=200) | efn_jax prepared (ms) | numpy (ms) |"
+            " × numpy | × bound | unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in results["step"]:
+            lines.append(
+                f"| τ = {r['tau']:g} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['numpy_s'] * 1e3)} | "
+                f"**{_f(r['speedup_vs_numpy'])}** | {_f(r['over_bound'])} | "
+                f"{_f(r['efn_jax_unprepared_all_fields_s'] * 1e3)} | {_f(r['compile_s'])} | "
+                f"{_f(r['max_abs_difference_vs_numpy'])} |"
+            )
+        lines += [
+            "",
+            "| tip FRF (1000 ν, N=20, M=200) | efn_jax prepared (ms) | numpy (30)–(31) (ms) |"
+            " × numpy | × bound | unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in results["frf"]:
+            lines.append(
+                f"| {r['layout']} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['numpy_s'] * 1e3)} | "
+                f"**{_f(r['speedup_vs_numpy'])}** | {_f(r['over_bound'])} | "
+                f"{_f(r['efn_jax_unprepared_all_fields_s'] * 1e3)} | {_f(r['compile_s'])} | "
+                f"{_f(r['max_abs_difference_vs_numpy'])} |"
+            )
+        lines += [
+            "",
+            "| FRF sweep over Chebyshev layouts (200 ν, N=10, M=100, coupling included) |"
+            " loop per layout (ms) | vmap per layout (ms) | × loop | vmap compile (s) | max |Δ| |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in results["sweep"]:
+            lines.append(
+                f"| batch {r['batch']} | {_f(r['loop_per_layout_s'] * 1e3)} | "
+                f"{_f(r['vmap_per_layout_s'] * 1e3)} | **{_f(r['speedup'])}** | "
+                f"{_f(r['vmap_compile_s'])} | {_f(r['max_abs_difference'])} |"
+            )
+        g = results["gradient"]
+        lines += [
+            "",
+            f"- design objective (mode-2 leakage of a Chebyshev layout, N=10, M=100): forward "
+            f"{_f(g['forward_s'] * 1e3)} ms, value_and_grad {_f(g['value_and_grad_s'] * 1e3)} ms:"
+            f" ratio **{_f(g['ratio'])}**",
+        ]
+    m = results.get("memory", {"peak_rss_mb": None, "wall_s": None})
+    lines += [
+        f"- memory: T = 1e4 horizon, 1e5 output times, M = 5000, N = 10, closed tip: peak RSS "
+        f"**{_f(m['peak_rss_mb'])} MB**, {_f(m['wall_s'])} s (incl. compile)",
+        "",
+    ]
+    if before:
+        lines += ["Before (the full-state core of v0.1.0, same script where it applies):", ""]
+        lines += [f"- {line}" for line in before]
+        lines.append("")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--memory-only", action="store_true")
+    parser.add_argument("--legacy", action="store_true", help="v0.1.0 API only; no memory run")
     parser.add_argument("--json", type=Path, default=HERE / "out" / "core.json")
+    parser.add_argument("--markdown", type=Path, default=HERE / "out" / "core.md")
     args = parser.parse_args(argv)
+    global LEGACY
+    LEGACY = args.legacy
     jax.config.update("jax_enable_x64", True)
     repeats = 5 if args.quick else 21
     results = {"environment": environment("quick" if args.quick else "full")}
@@ -295,14 +390,17 @@ def main(argv=None):
         results["frf"] = run_frf(repeats, peak)
         results["sweep"] = run_sweep(repeats)
         results["gradient"] = run_gradient(repeats)
-    results["memory"] = run_memory()
+    if not args.legacy:
+        results["memory"] = run_memory()
     results["environment"]["load_avg_1min_at_end"] = os.getloadavg()[0]
     results["environment"]["self_peak_rss_mb"] = (
         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     )
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(results, indent=2))
-    print(json.dumps(results, indent=2))
+    args.markdown.parent.mkdir(parents=True, exist_ok=True)
+    args.markdown.write_text(markdown(results))
+    print(markdown(results))
     return results
 
 

@@ -84,6 +84,28 @@ def _as_float(value):
     return array
 
 
+# Entries of one (quadrature nodes × pressure modes) block; 2²¹ float64 = 16 MiB. M = 5000
+# (31 416 nodes) would otherwise need 1.3 GB per array, several times over.
+_BLOCK_ENTRIES = 2**21
+
+
+def _over_pressure_modes(block, beta, n_nodes):
+    """``block(β)`` ``(..., M)`` evaluated over blocks of pressure modes (memory bound).
+
+    ``β`` is padded with zeros (``sin(0·X_f) = 0`` gives zero columns), mapped block by block
+    with :func:`jax.lax.map`, and the padding dropped.
+    """
+    M = beta.shape[0]
+    size = max(1, _BLOCK_ENTRIES // max(n_nodes, 1))
+    if M <= size:
+        return block(beta)
+    n_blocks = -(-M // size)
+    padded = jnp.concatenate([beta, jnp.zeros(n_blocks * size - M, beta.dtype)])
+    out = jax.lax.map(block, padded.reshape(n_blocks, size))  # (n_blocks, ..., size)
+    out = jnp.moveaxis(out, 0, -2)  # (..., n_blocks, size)
+    return out.reshape(out.shape[:-2] + (n_blocks * size,))[..., :M]
+
+
 class Coupling(eqx.Module):
     """Modal coupling of a model (all nondimensional).
 
@@ -289,9 +311,14 @@ class Model(eqx.Module):
         return pressure_wavenumbers(self.n_pressure_modes, dtype=self.tau.dtype)
 
     # -- coupling ---------------------------------------------------------------------------
-    def coupling(self) -> Coupling:
-        """The modal coupling ``g``, ``j``, ``h`` and the rates (see :class:`Coupling`)."""
-        rule = self.rule()
+    def coupling(self, rule=None) -> Coupling:
+        """The modal coupling ``g``, ``j``, ``h`` and the rates (see :class:`Coupling`).
+
+        Args:
+            rule: the quadrature rule (default :meth:`rule`; pass it to share one between
+                :meth:`coupling` and :meth:`output_operators`).
+        """
+        rule = rule or self.rule()
         dtype = jnp.result_type(self.tau, rule.nodes)
         alpha = self.basis.eigenvalues(dtype)  # √ω_n
         beta = self.pressure_wavenumbers().astype(dtype)
@@ -301,31 +328,41 @@ class Model(eqx.Module):
         weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
         X_f = self._nodes_channel_coordinate(rule)
-        sines = jnp.sin(X_f[..., None] * beta[None, None, :])  # (K, Q, M)
-        j = jnp.einsum("kqn,kqm->nm", weighted, sines)
+
+        def block(wavenumbers):
+            sines = jnp.sin(X_f[..., None] * wavenumbers[None, None, :])  # (K, Q, block)
+            return jnp.einsum("kqn,kqm->nm", weighted, sines)
+
+        j = _over_pressure_modes(block, beta, X_f.size)
         c = 2.0 / beta
         return Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
 
-    def output_operators(self, X):
+    def output_operators(self, X, rule=None):
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).
+
+        Args:
+            X: output points, shape ``(P,)``.
+            rule: the quadrature rule (default :meth:`rule`).
 
         Returns:
             ``(psi, i2phi, d, sines)``: ``Ψ_n(X)`` ``(P, N)``; ``I₂[Φ](X)`` ``(P,)``;
             ``d_m(X) = I₂[Φ sin(β_m X_f)](X)`` ``(P, M)``; ``sin(β_m X_f(X))`` ``(P, M)``.
         """
-        rule = self.rule()
+        rule = rule or self.rule()
         X = _as_float(X)
         beta = self.pressure_wavenumbers().astype(X.dtype)
         phi = self.layout(rule.nodes)
         X_f_nodes = self._nodes_channel_coordinate(rule)
-        modes = jnp.sin(X_f_nodes[..., None] * beta[None, None, :])
-        values = jnp.concatenate([phi[..., None], phi[..., None] * modes], -1)
-        integrals = double_integral_from_nodes(rule, values, X)  # (P, 1 + M)
+
+        def block(wavenumbers):
+            modes = phi[..., None] * jnp.sin(X_f_nodes[..., None] * wavenumbers[None, None, :])
+            return double_integral_from_nodes(rule, modes, X)  # (P, block)
+
         X_f = self.channel_coordinate(X, rule)
         return (
             self.basis.shape(X),
-            integrals[..., 0],
-            integrals[..., 1:],
+            double_integral_from_nodes(rule, phi, X),
+            _over_pressure_modes(block, beta, X_f_nodes.size),
             jnp.sin(X_f[:, None] * beta[None, :]),
         )
 

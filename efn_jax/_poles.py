@@ -191,8 +191,9 @@ def _prepare(model, X, fields):
 def build_prepared(model, X, fields) -> PreparedModel:
     """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array)."""
     model = model.checked()
-    coupling = model.coupling()
-    psi, i2phi, d, sines = model.output_operators(X)
+    rule = model.rule()
+    coupling = model.coupling(rule)
+    psi, i2phi, d, sines = model.output_operators(X, rule)
     K, zeta = model.gain, model.zeta
     omega, lam, c, h, j = coupling.omega, coupling.lam, coupling.c, coupling.h, coupling.j
     omega2 = omega**2
