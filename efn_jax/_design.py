@@ -53,10 +53,7 @@ the uniform layout Φ ≡ 1 (same normalisation: both have ∫Φ² = 1 under ``"
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import json
-import math
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -68,6 +65,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from . import _files
 from ._inlets import Bump
 from ._layouts import Chebyshev, Layout, Segments
 from ._model import Model
@@ -604,31 +602,94 @@ def _model_for(base, parametrisation, budget, theta, layout=None):
     return eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, tau))
 
 
-def _save_atomic(path: Path, write):
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+def _save_checkpoint(out_dir, theta, state, step, history, status, fingerprint=None):
+    import io
+
+    target = _files.store(out_dir)
+    buffer = io.BytesIO()
+    eqx.tree_serialise_leaves(buffer, (theta, state, jnp.asarray(step)))
+    target.write_live("checkpoint.eqx", buffer.getvalue())
+    record = {"step": step, "history": history, "status": status, "scene_hash": fingerprint}
+    target.write_live("history.json", _files.json_text(record))
 
 
-def _save_checkpoint(out_dir, theta, state, step, history, status):
-    out_dir = Path(out_dir)
-    _save_atomic(
-        out_dir / "checkpoint.eqx",
-        lambda f: eqx.tree_serialise_leaves(f, (theta, state, jnp.asarray(step))),
-    )
-    text = json.dumps({"step": step, "history": history, "status": status}).encode()
-    _save_atomic(out_dir / "history.json", lambda f: f.write(text))
+#: Statuses of a run that is over: ``--resume`` returns it unchanged instead of stepping on.
+_FINISHED = ("converged", "target", "nonfinite", "stopped by callback")
 
 
-def _load_checkpoint(out_dir, theta, state):
-    out_dir = Path(out_dir)
+def _load_checkpoint(out_dir, theta, state, fingerprint=None):
+    """``(theta, state, step, history, status)`` from a checkpoint folder.
+
+    Raises:
+        CheckpointError: a missing or unreadable file (one line naming it), or a checkpoint
+            written for another scene (``fingerprint`` differs from the stored one).
+    """
+    folder = _files.store(out_dir).folder
+    checkpoint, record_file = folder / "checkpoint.eqx", folder / "history.json"
+    redo = "delete it, or start again without --resume (with --force)"
+    for path in (checkpoint, record_file):
+        if not path.is_file():
+            raise _files.CheckpointError(f"{path}: not found, cannot resume; {redo}")
+    try:
+        record = json.loads(record_file.read_text("utf-8"))
+        history = [float(v) for v in record["history"]]
+        recorded_step = int(record["step"])
+        status = str(record.get("status", "running"))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        raise _files.CheckpointError(
+            f"{record_file}: unreadable (truncated, empty or not written by efn-jax); {redo}"
+        ) from None
+    stored = record.get("scene_hash")
+    if fingerprint is not None and stored is not None and stored != fingerprint:
+        raise _files.CheckpointError(
+            f"{checkpoint}: written for a different scene (scene hash {str(stored)[:12]}, "
+            f"now {fingerprint[:12]}); a changed [design] or model cannot continue this run: "
+            "start again without --resume (with --force), or restore the scene"
+        )
     like = (theta, state, jnp.asarray(0))
-    theta, state, step = eqx.tree_deserialise_leaves(out_dir / "checkpoint.eqx", like)
-    history = json.loads((out_dir / "history.json").read_text())["history"]
-    return theta, state, int(step), history
+    try:
+        theta, state, step = eqx.tree_deserialise_leaves(checkpoint, like)
+    except Exception:
+        raise _files.CheckpointError(
+            f"{checkpoint}: unreadable (truncated, empty, corrupt or from another design); {redo}"
+        ) from None
+    if int(step) != recorded_step or len(history) != recorded_step:
+        raise _files.CheckpointError(
+            f"{checkpoint}: step {int(step)} disagrees with {record_file.name} (step "
+            f"{recorded_step}, {len(history)} values): the run was killed while saving; {redo}"
+        )
+    return theta, state, int(step), history, status
+
+
+class _StopOnSigint:
+    """Turn Ctrl-C into a request to stop after the current step (a second Ctrl-C aborts).
+
+    Only the main thread can own signal handlers; elsewhere Ctrl-C keeps its default effect.
+    """
+
+    def __init__(self):
+        self.requested = False
+        self._previous = None
+
+    def _handler(self, signum, frame):
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+        return False
 
 
 def _progress(step, steps, value, start, enabled, end=False):
@@ -664,6 +725,7 @@ def optimise(
     resume: bool = False,
     progress: bool = True,
     callback: Callable | None = None,
+    fingerprint: str | None = None,
 ) -> DesignResult:
     """Minimise ``objective(model(constrain(θ)))`` over θ with optax.
 
@@ -684,6 +746,12 @@ def optimise(
         resume: continue from the checkpoint in ``out_dir``.
         progress: write a one-line progress bar to stderr.
         callback: ``callback(step, value)`` after each step; raise StopIteration to stop.
+        fingerprint: a hash of the problem (the scene) stored in the checkpoint; a resume
+            with another fingerprint is refused (:class:`efn_jax._files.CheckpointError`).
+
+    Ctrl-C (SIGINT) stops the loop after the current step with status ``"interrupted"``; the
+    checkpoint is saved first. Resuming a finished run (converged, target, non-finite)
+    returns it unchanged, without another step.
 
     Returns:
         A :class:`DesignResult` (the last finite iterate; ``status`` says why it stopped).
@@ -733,64 +801,72 @@ def optimise(
 
     history: list[float] = []
     done = 0
-    if out_dir is not None:
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
-        if resume:
-            if not (Path(out_dir) / "checkpoint.eqx").exists():
-                raise FileNotFoundError(f"no checkpoint to resume from in {out_dir}")
-            theta, state, done, history = _load_checkpoint(out_dir, theta, state)
-
     status = "max_steps"
+    if out_dir is not None and resume:
+        theta, state, done, history, stored = _load_checkpoint(out_dir, theta, state, fingerprint)
+        if stored.startswith(_FINISHED):
+            status = stored
+
     start_time = time.perf_counter()
     compile_time = 0.0
     good = (theta, state)
+    sigint = _StopOnSigint()
     try:
-        while done < steps:
-            weight = jnp.asarray(rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)), dtype=float)
-            t0 = time.perf_counter()
-            new_theta, new_state, value = step_fn(theta, state, weight)
-            value = float(value)
-            if done == 0 or compile_time == 0.0:
-                compile_time = time.perf_counter() - t0
-            finite = np.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))
-            if not finite:
-                # The objective is evaluated at the incoming iterate, so the iterate that made
-                # it non-finite is the current θ: fall back to the one before it.
-                theta, state = good
-                done = max(done - 1, 0)
-                history = history[:done]
-                status = (
-                    f"nonfinite: step {done + 2} gave objective {value!r} (or non-finite "
-                    f"parameters); kept the last good iterate (step {done})"
-                )
-                break
-            good = (theta, state)
-            theta, state = new_theta, new_state
-            history.append(value)
-            done += 1
-            _progress(done, steps, value, start_time, progress)
-            if callback is not None:
-                callback(done, value)
-            if out_dir is not None and done % checkpoint_every == 0:
-                _save_checkpoint(out_dir, theta, state, done, history, "running")
-            if target is not None and value <= target:
-                status = "target"
-                break
-            if len(history) >= 2 and abs(history[-1] - history[-2]) <= tol * max(1.0, abs(value)):
-                if rounding == 0.0 or weight >= rounding:
-                    status = "converged"
+        with sigint:
+            while done < steps and not status.startswith(_FINISHED):
+                if sigint.requested:
                     break
+                weight = jnp.asarray(
+                    rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)), dtype=float
+                )
+                t0 = time.perf_counter()
+                new_theta, new_state, value = step_fn(theta, state, weight)
+                value = float(value)
+                if done == 0 or compile_time == 0.0:
+                    compile_time = time.perf_counter() - t0
+                finite = np.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))
+                if not finite:
+                    # The objective is evaluated at the incoming iterate, so the iterate that made
+                    # it non-finite is the current θ: fall back to the one before it.
+                    theta, state = good
+                    done = max(done - 1, 0)
+                    history = history[:done]
+                    status = (
+                        f"nonfinite: step {done + 2} gave objective {value!r} (or non-finite "
+                        f"parameters); kept the last good iterate (step {done})"
+                    )
+                    break
+                good = (theta, state)
+                theta, state = new_theta, new_state
+                history.append(value)
+                done += 1
+                _progress(done, steps, value, start_time, progress)
+                if callback is not None:
+                    callback(done, value)
+                if out_dir is not None and done % checkpoint_every == 0:
+                    _save_checkpoint(out_dir, theta, state, done, history, "running", fingerprint)
+                if target is not None and value <= target:
+                    status = "target"
+                    break
+                if len(history) >= 2 and abs(history[-1] - history[-2]) <= tol * max(
+                    1.0, abs(value)
+                ):
+                    if rounding == 0.0 or weight >= rounding:
+                        status = "converged"
+                        break
     except KeyboardInterrupt:
         status = "interrupted"
     except StopIteration:
         status = "stopped by callback"
+    if sigint.requested:
+        status = "interrupted"
     _progress(done, steps, history[-1] if history else value0, start_time, progress, end=True)
     if status.startswith("nonfinite"):
         # The iterate of the failed step is discarded; the checkpoint on disk stays the last good.
         if out_dir is not None:
-            _save_checkpoint(out_dir, theta, state, done, history, status)
+            _save_checkpoint(out_dir, theta, state, done, history, status, fingerprint)
     elif out_dir is not None:
-        _save_checkpoint(out_dir, theta, state, done, history, status)
+        _save_checkpoint(out_dir, theta, state, done, history, status, fingerprint)
     wall = time.perf_counter() - start_time
     layout = parametrisation.constrain(theta)
     return DesignResult(
@@ -863,6 +939,10 @@ def design(
     result = optimise(
         objective, model, parametrisation, start, out_dir=out_dir, resume=resume, **options
     )
+    if result.status == "interrupted":
+        # Ctrl-C: the checkpoint is saved; a report now would look like a finished result.
+        result.summary = {"status": result.status, "steps": result.steps}
+        return result
     summary = {
         "status": result.status,
         "steps": result.steps,
@@ -905,38 +985,51 @@ def design(
         )
     result.summary = summary
     if out_dir is not None:
-        write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures)
+        files = design_files(result, parametrisation, model0, evaluated, objective, figures)
+        if isinstance(out_dir, _files.RunFolder):
+            for name, data in files.items():
+                out_dir.write(name, data)
+        else:
+            write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures)
     return result
 
 
-def write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures=True):
-    """Write layout.csv/json, summary.json and (optionally) the figures into ``out_dir``."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+def design_files(result, parametrisation, model0, evaluated, objective, figures=True):
+    """The files of a design run, ``{name: bytes or text}``: layout.csv/json, summary.json
+    and (optionally) the figures (:func:`design_figures`)."""
     X = np.linspace(0.0, 1.0, 501)
     phi = np.asarray(evaluated.layout(jnp.asarray(X)))
-    rows = "X,Phi\n" + "".join(f"{x:.6f},{p:.12g}\n" for x, p in zip(X, phi))
-    _save_atomic(out / "layout.csv", lambda f: f.write(rows.encode()))
-    desc = json.dumps(parametrisation.describe(result.params), indent=2).encode()
-    _save_atomic(out / "layout.json", lambda f: f.write(desc))
-    text = json.dumps(result.summary, indent=2, default=float).encode()
-    _save_atomic(out / "summary.json", lambda f: f.write(text))
+    files = {
+        "layout.csv": "X,Phi\n" + "".join(f"{x:.6f},{p:.12g}\n" for x, p in zip(X, phi)),
+        "layout.json": _files.json_text(parametrisation.describe(result.params)),
+        "summary.json": _files.json_text(result.summary),
+    }
     if figures:
-        write_figures(out, model0, evaluated, objective)
+        files.update(design_figures(model0, evaluated, objective))
+    return files
 
 
-def write_figures(out: Path, model0, model1, objective) -> list[Path]:
-    """Φ and the channel sketch, FRF before/after, modal participation bars (Agg, PNG)."""
+def write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures=True):
+    """Write :func:`design_files` into ``out_dir`` (each file atomically)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, data in design_files(
+        result, parametrisation, model0, evaluated, objective, figures
+    ).items():
+        _files.write_atomic(out / name, data)
+
+
+def design_figures(model0, model1, objective) -> dict[str, bytes]:
+    """Φ and the channel sketch, FRF before/after, modal participation bars (PNG bytes)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     from . import _plot
     from ._frf import frf
 
-    paths = []
+    files = {}
     fig = _plot.plot_layout(model1.layout, title="optimised layout")
-    _plot.save(fig, out / "layout.png")
-    paths.append(out / "layout.png")
+    files["layout.png"] = _plot.png_bytes(fig)
     top = float(cantilever_eigenvalues(model1.n_modes)[-1]) ** 2
     nu = np.geomspace(0.3, min(300.0, 0.9 * top), 400)
     curves = {
@@ -944,8 +1037,7 @@ def write_figures(out: Path, model0, model1, objective) -> list[Path]:
         "optimised": np.asarray(frf(model1, nu).tip),
     }
     fig = _plot.plot_frf(nu, curves, title="tip FRF before/after")
-    _plot.save(fig, out / "frf.png")
-    paths.append(out / "frf.png")
+    files["frf.png"] = _plot.png_bytes(fig)
     if hasattr(objective, "energies"):
         fig, axes = _plot.figure(1, 1)
         ax = axes[0, 0]
@@ -957,94 +1049,12 @@ def write_figures(out: Path, model0, model1, objective) -> list[Path]:
         ax.set_xlabel("mode n")
         ax.set_ylabel("participation $E_n/\\Sigma E$")
         ax.legend()
-        _plot.save(fig, out / "participation.png")
-        paths.append(out / "participation.png")
-    return paths
+        files["participation.png"] = _plot.png_bytes(fig)
+    return files
 
 
 # --------------------------------------------------------------------------------------------
-# scenes: the [design] table
-
-#: ``[design]`` keys → (type, default, doc). Types: str/int/float/bool/band/choice tuples.
-DESIGN_KEYS: dict[str, tuple] = {
-    "objective": (("isolate", "eliminate"), "isolate", "what to do with `mode`"),
-    "mode": (int, 2, "the mode k to isolate or eliminate"),
-    "regime": (("inviscid", "viscous"), "inviscid", "q_n = K g_n (τ → 0) or the model's τ"),
-    "band": ("band", None, "[ν_lo, ν_hi] (default: the bump inlet's spectrum)"),
-    "bump_width": (float, 0.1, "width of the impulse-like Bump inlet (when no band)"),
-    "parametrisation": (("chebyshev", "segments"), "chebyshev", "smooth or manufacturable"),
-    "degree": (int, 12, "chebyshev: polynomial degree"),
-    "normalise": (("rms", "arc", "none"), "rms", "chebyshev: ∫Φ² = 1, ∫|Φ| = 1 or none"),
-    "n_segments": (int, 25, "segments: S"),
-    "c_max": (int, 3, "segments: most channels per segment on either side"),
-    "c_ref": (float, 1.0, "segments: channels per segment of the reference Φ ≡ 1"),
-    "rounding": (float, 0.0, "segments: final weight of the rounding penalty"),
-    "budget": (("fixed", "follow"), "fixed", "τ fixed, or τ = τ_ref (S(1)/S_ref)²"),
-    "start": (str, "uniform", "'uniform' or 'mode:K'"),
-    "keep_stroke": (float, None, "eliminate: at least this stroke fraction"),
-    "penalty": (float, 1e4, "eliminate: penalty weight"),
-    "log": (bool, True, "isolate: minimise log10 of the leakage"),
-    "optimizer": (("lbfgs", "adam"), "lbfgs", "optax optimiser"),
-    "learning_rate": (float, 0.05, "adam: step size"),
-    "steps": (int, 200, "maximum steps"),
-    "tol": (float, 1e-10, "stop when the objective changes less than this (relative)"),
-    "target": (float, None, "stop when the objective falls below this"),
-    "checkpoint_every": (int, 10, "steps between checkpoints"),
-    "verify": (bool, True, "recompute the leakage from a time response"),
-    "figures": (bool, True, "write PNG figures"),
-}
-
-
-def parse_design_table(table, source: str = "<scene>") -> dict:
-    """Validate a ``[design]`` table; one-line :class:`ValueError` naming file and key."""
-
-    def fail(key, message):
-        from ._scene import SceneError
-
-        raise SceneError(f"{source}: [design] {key}: {message}")
-
-    if not isinstance(table, dict):
-        fail("", "must be a table")
-    out = {}
-    for key, value in table.items():
-        if key not in DESIGN_KEYS:
-            close = difflib.get_close_matches(key, list(DESIGN_KEYS), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            fail(key, f"unknown key{hint}")
-        kind = DESIGN_KEYS[key][0]
-        if isinstance(kind, tuple):
-            if value not in kind:
-                close = difflib.get_close_matches(str(value), kind, n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
-                fail(key, f"unknown value {value!r}{hint}; choose one of {', '.join(kind)}")
-        elif kind == "band":
-            ok = isinstance(value, list) and len(value) == 2
-            ok = ok and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
-            if not ok:
-                fail(key, f"must be [lo, hi] (two numbers), got {value!r}")
-            value = (float(value[0]), float(value[1]))
-        elif kind is bool:
-            if not isinstance(value, bool):
-                fail(key, f"must be true or false, got {value!r}")
-        elif kind is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                fail(key, f"must be an integer, got {value!r}")
-        elif kind is float:
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                fail(key, f"must be a number, got {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                fail(key, f"must be finite, got {value!r}")
-        elif kind is str and not isinstance(value, str):
-            fail(key, f"must be a string, got {value!r}")
-        out[key] = value
-    for key, (_, default, _) in DESIGN_KEYS.items():
-        out.setdefault(key, default)
-    if out["c_max"] < 1:
-        fail("c_max", f"must be >= 1 (whole channels per segment), got {out['c_max']}")
-    if out["steps"] < 1:
-        fail("steps", f"must be >= 1, got {out['steps']}")
-    return out
+# scenes: the [design] table (its keys: efn_jax._schema.SCHEMA["design"])
 
 
 def _objects_from_spec(spec, model):
@@ -1071,6 +1081,23 @@ def _objects_from_spec(spec, model):
     return objective, parametrisation
 
 
+#: ``[design]`` keys that may change between a run and its ``--resume`` (not in the hash).
+RESUMABLE_KEYS = ("steps", "checkpoint_every", "verify", "figures", "tol", "target")
+
+
+def scene_hash(tables: dict, spec: dict) -> str:
+    """SHA-256 of what defines a design problem: the validated tables and ``[design]`` less
+    :data:`RESUMABLE_KEYS` (a checkpoint of one problem cannot continue another)."""
+    import hashlib
+
+    problem = {
+        "tables": tables,
+        "design": {k: v for k, v in spec.items() if k not in RESUMABLE_KEYS + ("scene_hash",)},
+    }
+    text = json.dumps(problem, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def load_design_scene(path, overrides: Sequence[str] = ()):
     """Read a design scene: ``(model, objective, parametrisation, spec, source)``.
 
@@ -1078,51 +1105,74 @@ def load_design_scene(path, overrides: Sequence[str] = ()):
     by :mod:`efn_jax._scene`; an absent ``[inlet]`` defaults to the design's bump.
     """
     from . import _scene
+    from ._schema import SCHEMA
 
     data, source, base = _scene.read_scene(path, overrides)
-    table = data.pop("design", None)
-    if table is None:
+    if "design" not in data:
         raise _scene.SceneError(f"{source}: [design]: missing table (a design scene needs one)")
-    spec = parse_design_table(table, source)
-    data.setdefault("inlet", {"kind": "bump", "amplitude": 1.0, "width": spec["bump_width"]})
+    width = data["design"].get("bump_width", 0.1) if isinstance(data["design"], dict) else 0.1
+    data.setdefault("inlet", {"kind": "bump", "amplitude": 1.0, "width": width})
     tables = _scene.validate(data, source, base)
+    spec = tables.pop("design")
+    for key, entry in SCHEMA["design"].items():
+        spec.setdefault(key, entry.default)
     plan = _scene.build(tables, source, name=Path(source).stem)
+    spec["scene_hash"] = scene_hash(tables, spec)
     try:
         objective, parametrisation = _objects_from_spec(spec, plan.model)
     except ValueError as e:
-        raise _scene.SceneError(f"{source}: [design]: {str(e).splitlines()[0]}") from None
+        raise _scene._prefix(source, "[design]", e) from None
     return plan.model, objective, parametrisation, spec, source
 
 
-def run_design_scene(path, out_dir=None, resume: bool = False, overrides: Sequence[str] = ()):
+def run_design_scene(
+    path, out_dir=None, resume: bool = False, overrides: Sequence[str] = (), force: bool = False
+):
     """Run a design scene (what ``efn-jax design SCENE [--out DIR] [--resume]`` calls).
+
+    The run is written through a :class:`efn_jax._files.RunFolder`: checkpoints in place,
+    the results when the run is complete.
 
     Returns:
         The summary dict (also written to ``out_dir/summary.json``; default out dir:
         ``design_out/<scene stem>``).
+
+    Raises:
+        KeyboardInterrupt: after Ctrl-C, once the checkpoint is saved.
     """
-    model, objective, parametrisation, spec, source = load_design_scene(path, overrides)
     out_dir = Path(out_dir) if out_dir is not None else Path("design_out") / Path(path).stem
-    result = design(
-        objective,
-        model,
-        parametrisation,
-        spec["start"],
-        out_dir=out_dir,
-        resume=resume,
-        verify=spec["verify"],
-        figures=spec["figures"],
-        optimizer=spec["optimizer"],
-        learning_rate=spec["learning_rate"],
-        steps=spec["steps"],
-        tol=spec["tol"],
-        target=spec["target"],
-        budget=spec["budget"],
-        rounding=spec["rounding"],
-        checkpoint_every=spec["checkpoint_every"],
-    )
-    result.summary["scene"] = str(source)
-    result.summary["out_dir"] = str(out_dir)
-    text = json.dumps(result.summary, indent=2, default=float).encode()
-    _save_atomic(out_dir / "summary.json", lambda f: f.write(text))
+    _files.check_out(out_dir, force=force, resume=resume)
+    if resume and not (out_dir / "checkpoint.eqx").is_file():
+        raise _files.CheckpointError(
+            f"--resume: no checkpoint in {out_dir} (checkpoint.eqx not found); run without "
+            "--resume to start the design"
+        )
+    model, objective, parametrisation, spec, source = load_design_scene(path, overrides)
+    with _files.RunFolder(
+        out_dir, command="design", force=force, resume=resume, inputs=[path]
+    ) as run:
+        result = design(
+            objective,
+            model,
+            parametrisation,
+            spec["start"],
+            out_dir=run,
+            resume=resume,
+            verify=spec["verify"],
+            figures=spec["figures"],
+            optimizer=spec["optimizer"],
+            learning_rate=spec["learning_rate"],
+            steps=spec["steps"],
+            tol=spec["tol"],
+            target=spec["target"],
+            budget=spec["budget"],
+            rounding=spec["rounding"],
+            checkpoint_every=spec["checkpoint_every"],
+            fingerprint=spec["scene_hash"],
+        )
+        if result.status == "interrupted":
+            raise KeyboardInterrupt
+        result.summary["scene"] = str(source)
+        result.summary["out_dir"] = str(out_dir)
+        run.write_json("summary.json", result.summary)
     return result.summary

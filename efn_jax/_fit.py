@@ -34,12 +34,8 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import difflib
 import io
-import json
 import math
-import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -49,10 +45,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import _files
 from ._frf import _frf
 from ._inlets import Inlet, Release, Samples, SmoothedRelease, SmoothedStep
 from ._model import Model
 from ._response import _closed, _hold_grid, _lti
+from ._validate import suggest
 
 __all__ = [
     "PARAMETERS",
@@ -60,8 +58,8 @@ __all__ = [
     "FitResult",
     "FrequencyData",
     "TimeSeries",
+    "diagnose",
     "fit",
-    "parse_fit_table",
     "read_data",
     "run_fit_scene",
     "write_data",
@@ -193,13 +191,6 @@ def _check_columns(source, names, cols, time_like, lines=None):
             )
 
 
-def _suggest(word, options):
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
-    if not close:
-        close = [o for o in options if o.lower() == word.lower()]
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
 def read_data(path, actuator=None, X: float = 1.0):
     """Read a measured-response CSV (layout in ``docs/fit.md``) into nondimensional data.
 
@@ -230,7 +221,12 @@ def read_data(path, actuator=None, X: float = 1.0):
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text()
+        text = path.read_text("utf-8")
+    except UnicodeDecodeError as err:
+        raise DataError(
+            f"{source}: not a UTF-8 text file (byte 0x{err.object[err.start]:02x} at offset "
+            f"{err.start}); save the data as UTF-8 CSV"
+        ) from None
     except OSError as err:
         raise DataError(f"{source}: cannot read data file ({err.strerror})") from None
     meta: dict[str, str] = {}
@@ -262,7 +258,7 @@ def read_data(path, actuator=None, X: float = 1.0):
     units = units.lower()
     if units not in UNITS:
         raise DataError(
-            f"{source}: units {units!r} unknown; use one of {UNITS}{_suggest(units, UNITS)}"
+            f"{source}: units {units!r} unknown; use one of {UNITS}{suggest(units, UNITS, cutoff=0.5)}"
         )
     if header is None:
         raise DataError(f"{source}: no header row (column names) after the comment lines")
@@ -271,7 +267,7 @@ def read_data(path, actuator=None, X: float = 1.0):
     for name in header:
         if name not in allowed:
             other = "nondimensional" if units == "si" else "si"
-            hint = _suggest(name, allowed)
+            hint = suggest(name, allowed, cutoff=0.5)
             if name in TIME_COLUMNS[other] + FRF_COLUMNS[other]:
                 near = hint.replace(" (did you mean ", "; did you mean ")[:-1]
                 hint = f" ({name!r} is a column of '# units: {other}' files{near})"
@@ -361,23 +357,7 @@ def write_data(path, data, actuator=None, units="nondimensional", comments=()):
         lines.append(",".join(names))
         cols = [T, D] + ([] if P is None else [P])
     lines += [",".join(f"{v:.10g}" for v in row) for row in zip(*cols)]
-    _atomic_write(Path(path), "\n".join(lines) + "\n")
-
-
-def _atomic_write(path: Path, text: str | bytes):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(text.encode() if isinstance(text, str) else text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    _files.write_atomic(Path(path), "\n".join(lines) + "\n")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -551,31 +531,34 @@ class FitResult:
             },
         }
 
+    def files(self) -> dict[str, bytes | str]:
+        """``{"summary.json": text, "fit.png": bytes, "residuals.png": bytes}``."""
+        import matplotlib.pyplot as plt
+
+        out: dict[str, bytes | str] = {}
+        fig_fit, fig_res = self.figures()
+        for name, fig in (("fit.png", fig_fit), ("residuals.png", fig_res)):
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format="png", dpi=110)
+            out[name] = buffer.getvalue()
+            plt.close(fig)
+        out["summary.json"] = _files.json_text(self.summary())
+        return out
+
     def write(self, out_dir) -> dict[str, str]:
         """Write ``summary.json``, ``fit.png`` (fitted vs measured) and ``residuals.png``.
 
-        Every file is written atomically (temporary file, then ``os.replace``).
+        Every file is written atomically (:func:`efn_jax._files.write_atomic`).
 
         Returns:
             ``{"summary": path, "fit": path, "residuals": path}``.
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {
-            "summary": out / "summary.json",
-            "fit": out / "fit.png",
-            "residuals": out / "residuals.png",
-        }
-        fig_fit, fig_res = self.figures()
-        for key, fig in (("fit", fig_fit), ("residuals", fig_res)):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format="png", dpi=110)
-            _atomic_write(paths[key], buffer.getvalue())
-            import matplotlib.pyplot as plt
-
-            plt.close(fig)
-        _atomic_write(paths["summary"], json.dumps(self.summary(), indent=2) + "\n")
-        return {k: str(v) for k, v in paths.items()}
+        paths = {}
+        for name, data in self.files().items():
+            paths[name.split(".")[0]] = str(_files.write_atomic(out / name, data))
+        return paths
 
     def figures(self):
         """``(fit_figure, residual_figure)`` (matplotlib, Agg-safe)."""
@@ -630,6 +613,78 @@ class FitResult:
         fig.tight_layout()
         fig2.tight_layout()
         return fig, fig2
+
+
+#: A parameter this close to the edge of its range is "on a bound" (:func:`diagnose`).
+BOUNDS = {"zeta": (1e-4, 0.999), "gain": (1e-9, 1e9), "tau": (1e-9, 1e9), "delta": (1e-9, 1e9)}
+
+
+def noise_level(D) -> float:
+    """Robust noise estimate of a sampled signal from its second differences.
+
+    For white noise of deviation σ on a smooth signal, ``Δ²D_i = D_{i+1} − 2D_i + D_{i−1}`` has
+    deviation ``√6 σ`` (the smooth part contributes ``h² D''``, negligible on a fine grid);
+    the median absolute deviation makes the estimate insensitive to a few kinks (1.4826 MAD
+    is σ for a normal distribution).
+    """
+    D = np.asarray(D, float)
+    if D.size < 5:
+        return 0.0
+    d2 = D[2:] - 2.0 * D[1:-1] + D[:-2]
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+def diagnose(result: FitResult, actuator=None) -> list[str]:
+    """Warnings about a fit that converged to something the data do not support.
+
+    * a parameter on the bound of its range (:data:`BOUNDS`): the data cannot fix it, or the
+      model cannot produce the data;
+    * a time-series residual σ more than 10× the noise level of the data
+      (:func:`noise_level`) and above 0.1 % of the signal: the model does not describe them;
+    * data that are zero everywhere, or (with an ``actuator``) deflections larger than the
+      beam length, which no small-deflection beam makes: units mislabelled (millimetres in a
+      ``# units: si`` file)?
+    * the solver did not converge.
+
+    Returns:
+        One line per warning (empty when the fit looks sound).
+    """
+    warnings = []
+    if not result.converged:
+        warnings.append(f"the solver stopped after {result.steps} steps without converging")
+    for name, value in result.estimates.items():
+        if name in BOUNDS:
+            lo, hi = BOUNDS[name]
+            if not lo < value < hi:
+                warnings.append(
+                    f"{name} = {value:.6g} ± {result.stderr[name]:.2g} sits on the bound of its "
+                    f"range ({lo:g}, {hi:g}): the data do not determine it, or the model cannot "
+                    "produce them"
+                )
+    data = result.data
+    if isinstance(data, TimeSeries):
+        scale = float(np.max(np.abs(data.D)))
+        if scale == 0.0:
+            warnings.append("the measured deflection is zero everywhere: there is nothing to fit")
+        else:
+            noise = noise_level(data.D)
+            if result.sigma > 10.0 * noise and result.sigma > 1e-3 * scale:
+                warnings.append(
+                    f"the residual σ = {result.sigma:.3g} is {result.sigma / max(noise, 1e-300):.3g}"
+                    f"× the noise level of the data ({noise:.3g}): the model does not describe "
+                    "the data"
+                )
+            if actuator is not None:
+                h, L = float(actuator.h), float(actuator.L)
+                if scale * h > L:
+                    warnings.append(
+                        f"the measured deflection reaches {scale * h:.3g} m, {scale * h / L:.3g}× "
+                        f"the beam length L = {L:g} m: implausible for '# units: {data.units}' "
+                        "(millimetres labelled as metres?)"
+                    )
+    elif float(np.max(np.abs(data.magnitude))) == 0.0:
+        warnings.append("the measured magnitude is zero everywhere: there is nothing to fit")
+    return warnings
 
 
 def implied_physical(estimates, stderr, actuator, fluid=None) -> dict[str, dict[str, Any]]:
@@ -747,7 +802,7 @@ def fit(
     for name in names:
         if name not in PARAMETERS:
             raise ValueError(
-                f"unknown fit parameter {name!r}{_suggest(name, PARAMETERS)}; valid: "
+                f"unknown fit parameter {name!r}{suggest(name, PARAMETERS, cutoff=0.5)}; valid: "
                 f"{tuple(PARAMETERS)}"
             )
     if len(set(names)) != len(names):
@@ -858,114 +913,16 @@ def fit(
 # ---------------------------------------------------------------------------------------------
 # scenes: the [fit] table and `efn-jax fit SCENE --data FILE.csv`
 
-#: The ``[fit]`` table of a scene: key → (type, default, description).
-FIT_TABLE: dict[str, tuple[str, Any, str]] = {
-    "params": ("strings", ["zeta", "gain", "tau"], "parameters to fit (zeta gain tau delta t0)"),
-    "initial": ("table", {}, "starting values {name = value} (default: the scene's model)"),
-    "data": ("path", None, "measured CSV (relative to the scene; --data overrides)"),
-    "release": ("choice", "sharp", "release inlet: 'sharp' (paper) or 'smoothed' (P̄e^{−T/δ})"),
-    "delta": ("positive", None, "initial δ of a smoothed_step or smoothed release"),
-    "X": ("unit", 1.0, "the measured point X = x/L"),
-    "n_modes": ("integer", 10, "beam modes N of the fitted model"),
-    "n_pressure_modes": ("integer", 64, "pressure modes M of the fitted model"),
-    "max_steps": ("integer", 200, "Levenberg–Marquardt step limit"),
-    "rtol": ("positive", 1e-8, "Levenberg–Marquardt relative tolerance"),
-    "atol": ("positive", 1e-12, "Levenberg–Marquardt absolute tolerance"),
-    "max_step": ("positive", None, "lti (sampled inlet): largest hold interval in T"),
-}
 
-
-def parse_fit_table(table, source: str, base: Path | None = None) -> dict[str, Any]:
-    """Check a scene's ``[fit]`` table; return it with defaults filled in.
-
-    Raises:
-        SceneError: one line per problem, naming the file and the key, with the nearest valid
-            key or value.
-    """
-    from ._scene import SceneError
-
-    problems: list[str] = []
-
-    def err(key, message):
-        problems.append(f"{source}: [fit] {key}: {message}")
-
-    if not isinstance(table, dict):
-        raise SceneError(f"{source}: [fit]: expected a table, got {table!r}")
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        if key not in FIT_TABLE:
-            err(key, f"unknown key{_suggest(key, FIT_TABLE)}; valid keys: {', '.join(FIT_TABLE)}")
-            continue
-        kind = FIT_TABLE[key][0]
-        number = isinstance(value, int | float) and not isinstance(value, bool)
-        if kind == "strings":
-            if isinstance(value, str):
-                value = [value]
-            if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
-                err(key, f"expected a list of names, got {value!r}")
-                continue
-            for v in value:
-                if v not in PARAMETERS:
-                    err(
-                        key,
-                        f"unknown parameter {v!r}{_suggest(v, PARAMETERS)}; valid: "
-                        f"{', '.join(PARAMETERS)}",
-                    )
-            if len(set(value)) != len(value):
-                err(key, f"lists a parameter twice: {value}")
-        elif kind == "table":
-            if not isinstance(value, dict):
-                err(key, f"expected a table {{name = value}}, got {value!r}")
-                continue
-            for k, v in value.items():
-                if k not in PARAMETERS:
-                    err(f"initial.{k}", f"unknown parameter{_suggest(k, PARAMETERS)}")
-                elif isinstance(v, bool) or not isinstance(v, int | float):
-                    err(f"initial.{k}", f"expected a number, got {v!r}")
-        elif kind == "path":
-            if not isinstance(value, str):
-                err(key, f"expected a file name, got {value!r}")
-                continue
-            path = Path(value)
-            if not path.is_absolute() and base is not None:
-                path = base / path
-            value = str(path)
-        elif kind == "choice":
-            if value not in ("sharp", "smoothed"):
-                err(
-                    key,
-                    f"unknown value {value!r}{_suggest(str(value), ('sharp', 'smoothed'))};"
-                    " valid: 'sharp', 'smoothed'",
-                )
-        elif kind == "integer":
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                err(key, f"expected an integer >= 1, got {value!r}")
-        elif kind == "positive":
-            if not number or not (math.isfinite(value) and value > 0):
-                err(key, f"expected a finite number > 0, got {value!r}")
-        elif kind == "unit" and (not number or not 0 <= value <= 1):
-            err(key, f"expected a number in [0, 1], got {value!r}")
-        out[key] = value
-    if not problems and "initial" in out:
-        params = out.get("params", FIT_TABLE["params"][1])
-        for k in out["initial"]:
-            if k not in params:
-                err(f"initial.{k}", f"{k!r} is not fitted (params = {params})")
-    if problems:
-        raise SceneError(problems)
-    for key, (_, default, _) in FIT_TABLE.items():
-        if key not in out and default is not None:
-            out[key] = default
-    return out
-
-
-def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str, Any]:
+def run_fit_scene(
+    path, data_path=None, out_dir=None, overrides=(), force: bool = False, strict: bool = False
+) -> dict[str, Any]:
     """``efn-jax fit SCENE --data FILE.csv [--out DIR]``: fit a scene's model to data.
 
     The scene's ``[actuator]``/``[fluid]`` or ``[model]``, ``[layout]`` and ``[inlet]`` tables
     (read by :mod:`efn_jax._scene`) give the starting model, the geometry for SI data and the
-    implied physical parameters, and the inlet of a time series; ``[fit]`` (:data:`FIT_TABLE`)
-    says what to fit. ``[output]`` and ``[solver]`` are accepted and ignored (the fitted
+    implied physical parameters, and the inlet of a time series; ``[fit]``
+    says what to fit (:data:`efn_jax._schema.SCHEMA` ``["fit"]``). ``[output]`` and ``[solver]`` are accepted and ignored (the fitted
     model's N and M are ``[fit] n_modes`` and ``n_pressure_modes``).
 
     Args:
@@ -974,6 +931,8 @@ def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str,
         out_dir: where ``summary.json``, ``fit.png``, ``residuals.png`` go (default
             ``efn_out/<scene name>_fit``).
         overrides: ``--set KEY=VALUE`` strings (``fit.params=["zeta","gain"]`` works too).
+        force: reuse a non-empty ``out_dir`` (only efn_jax's files in it are replaced).
+        strict: a fit with warnings (:func:`diagnose`) is an error, and nothing is written.
 
     Returns:
         ``{"summary": dict, "files": {name: path}, "result": FitResult, "out": path}``.
@@ -987,9 +946,21 @@ def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str,
     from ._scene import SceneError, build, read_scene, validate
 
     data, source, base = read_scene(path, overrides)
-    spec = parse_fit_table(data.pop("fit", {}), source, base)
+    data.setdefault("fit", {})
     tables = validate(data, source, base)
-    plan = build(tables, source, name=tables.get("scene", {}).get("name") or Path(source).stem)
+    spec = tables.pop("fit")
+    name = tables.get("scene", {}).get("name") or Path(source).stem
+    out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{name}_fit"
+    _files.check_out(out, force=force)
+    if data_path is None:
+        data_path = spec.get("data")
+    if data_path is None:
+        raise SceneError(
+            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
+        )
+    if not Path(data_path).is_file():
+        raise SceneError(f"{source}: data file not found: {data_path}")
+    plan = build(tables, source, name=name)
     model = dc.replace(
         plan.model, n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"]
     )
@@ -1009,14 +980,6 @@ def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str,
                 "[fit] release = 'smoothed'"
             )
         inlet = SmoothedStep(inlet.amplitude, spec["delta"])
-    if data_path is None:
-        data_path = spec.get("data")
-    if data_path is None:
-        raise SceneError(
-            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
-        )
-    if not Path(data_path).is_file():
-        raise SceneError(f"{source}: data file not found: {data_path}")
     try:
         measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
         if isinstance(measured, TimeSeries) and measured.P_in is not None:
@@ -1038,9 +1001,13 @@ def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str,
         raise SceneError(str(error).splitlines()[0]) from None
     except ValueError as error:
         raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
-    out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{plan.name}_fit"
-    files = result.write(out)
     summary = result.summary()
     summary["scene"] = {"source": source, "name": plan.name}
-    _atomic_write(Path(files["summary"]), json.dumps(summary, indent=2) + "\n")
+    summary["warnings"] = diagnose(result, plan.actuator)
+    if strict and summary["warnings"]:
+        raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(summary['warnings'])}")
+    contents = result.files()
+    contents["summary.json"] = _files.json_text(summary)
+    with _files.RunFolder(out, command="fit", force=force, inputs=[path, data_path]) as run:
+        files = {name.split(".")[0]: str(run.write(name, data)) for name, data in contents.items()}
     return {"summary": summary, "files": files, "result": result, "out": str(out)}

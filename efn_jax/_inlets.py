@@ -12,12 +12,14 @@ release experiment, in which the actuator starts at rest in its pressurised stea
 
 from __future__ import annotations
 
+import abc
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._validate import check_positive, check_real, is_concrete
+from ._validate import check_final, check_positive, check_real, is_concrete, real_array
 
 __all__ = [
     "Bump",
@@ -32,10 +34,20 @@ __all__ = [
 
 
 class Inlet(eqx.Module):
-    """Base class of inlet pressures ``P_in(T)``."""
+    """Abstract base of inlet pressures ``P_in(T)``.
 
+    A subclass implements :meth:`__call__` and may override :attr:`initial_level`,
+    :meth:`exponential_terms` and :meth:`breakpoints`. The concrete inlets below are final
+    (equinox's abstract/final pattern): subclass :class:`Inlet`, not them.
+    """
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        check_final(cls, Inlet)
+
+    @abc.abstractmethod
     def __call__(self, T) -> jax.Array:
-        raise NotImplementedError
+        """``P_in(T)`` (nondimensional ``p/E``), the shape of ``T``."""
 
     @property
     def initial_level(self):
@@ -66,7 +78,7 @@ class Step(Inlet):
         0.05
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Step.amplitude"))
 
     def __check_init__(self):
         check_real("Step.amplitude", self.amplitude)
@@ -87,8 +99,8 @@ class SmoothedStep(Inlet):
         delta: rise time ``δ > 0`` in units of ``1/Ω``.
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    delta: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("SmoothedStep.amplitude"))
+    delta: jax.Array = eqx.field(default=0.1, converter=real_array("SmoothedStep.delta"))
 
     def __check_init__(self):
         check_real("SmoothedStep.amplitude", self.amplitude)
@@ -114,7 +126,7 @@ class Release(Inlet):
         amplitude: ``P̄`` held before the release (dimensionless).
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Release.amplitude"))
 
     def __check_init__(self):
         check_real("Release.amplitude", self.amplitude)
@@ -143,8 +155,8 @@ class SmoothedRelease(Inlet):
         delta: decay time ``δ > 0`` in units of ``1/Ω``.
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    delta: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("SmoothedRelease.amplitude"))
+    delta: jax.Array = eqx.field(default=0.1, converter=real_array("SmoothedRelease.delta"))
 
     def __check_init__(self):
         check_real("SmoothedRelease.amplitude", self.amplitude)
@@ -172,9 +184,9 @@ class Sine(Inlet):
         phase: ``θ`` in radians (a cosine is ``θ = π/2``, which starts with a jump).
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    frequency: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    phase: jax.Array = eqx.field(default=0.0, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Sine.amplitude"))
+    frequency: jax.Array = eqx.field(default=1.0, converter=real_array("Sine.frequency"))
+    phase: jax.Array = eqx.field(default=0.0, converter=real_array("Sine.phase"))
 
     def __check_init__(self):
         check_real("Sine.amplitude", self.amplitude)
@@ -208,8 +220,8 @@ class Bump(Inlet):
         width: duration ``w > 0`` in units of ``1/Ω``.
     """
 
-    amplitude: jax.Array = eqx.field(default=1.0, converter=jnp.asarray)
-    width: jax.Array = eqx.field(default=0.1, converter=jnp.asarray)
+    amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Bump.amplitude"))
+    width: jax.Array = eqx.field(default=0.1, converter=real_array("Bump.width"))
 
     def __check_init__(self):
         check_real("Bump.amplitude", self.amplitude)
@@ -238,8 +250,8 @@ class Samples(Inlet):
         values: sampled ``P_in``, shape ``(S,)``.
     """
 
-    times: jax.Array = eqx.field(converter=jnp.asarray)
-    values: jax.Array = eqx.field(converter=jnp.asarray)
+    times: jax.Array = eqx.field(converter=real_array("Samples.times"))
+    values: jax.Array = eqx.field(converter=real_array("Samples.values"))
 
     def __check_init__(self):
         if not is_concrete(self.times, self.values):

@@ -19,6 +19,8 @@ integrated differentiably; the double integral ``I₂[f](X) = ∫₀^X ∫₀^η
 
 from __future__ import annotations
 
+import abc
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -26,7 +28,7 @@ import numpy as np
 
 from ._modes import _check_count, cantilever_eigenvalues, mode_shape
 from ._quadrature import PanelRule, panel_rule
-from ._validate import check_range, check_real, is_concrete
+from ._validate import check_final, check_range, check_real, is_concrete
 
 __all__ = [
     "Chebyshev",
@@ -42,10 +44,20 @@ DEFAULT_ORDER = 12
 
 
 class Layout(eqx.Module):
-    """Base class: a channel density ``Φ(X)`` on ``0 ≤ X ≤ 1``."""
+    """Abstract base: a channel density ``Φ(X)`` on ``0 ≤ X ≤ 1``.
 
+    A subclass implements :meth:`__call__` (and :meth:`breakpoints` where Φ is not smooth);
+    the quadrature, arc length and double integrals below follow from them. The concrete
+    layouts are final (equinox's abstract/final pattern): subclass :class:`Layout`.
+    """
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        check_final(cls, Layout)
+
+    @abc.abstractmethod
     def __call__(self, X) -> jax.Array:
-        raise NotImplementedError
+        """``Φ(X)``, the shape of ``X``."""
 
     def breakpoints(self) -> np.ndarray:
         """Static interior points where Φ may be discontinuous or non-smooth."""

@@ -20,7 +20,6 @@ Two things in the paper's numbers are worth knowing (DESIGN §6):
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Callable
 from typing import Any
@@ -31,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._modes import cantilever_eigenvalues
-from ._validate import is_concrete
+from ._validate import is_concrete, suggest
 
 __all__ = [
     "FLUID_PRESETS",
@@ -202,10 +201,9 @@ class Fluid(eqx.Module):
             raise TypeError(f"fluid preset name must be a string, got {name!r}")
         key = name.strip().lower()
         if key not in FLUID_PRESETS:
-            close = difflib.get_close_matches(key, list(FLUID_PRESETS), n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
             raise ValueError(
-                f"unknown fluid {name!r}; valid names are {sorted(FLUID_PRESETS)}.{hint}"
+                f"unknown fluid {name!r}{suggest(key, FLUID_PRESETS)}; valid names are "
+                f"{sorted(FLUID_PRESETS)}"
             )
         return cls(name=key, viscosity=FLUID_PRESETS[key])
 

@@ -27,6 +27,7 @@ __all__ = [
     "plot_step_responses",
     "plot_stepped_sine",
     "plot_time_response",
+    "png_bytes",
     "save",
 ]
 
@@ -71,14 +72,19 @@ def _style_axes(ax):
     ax.tick_params(labelsize=8)
 
 
-def save(fig: Figure, path, dpi: int = 150) -> None:
-    """Save ``fig`` as PNG at ``path`` atomically (temporary file + ``os.replace``)."""
-    from ._scene import write_atomic
-
+def png_bytes(fig: Figure, dpi: int = 150) -> bytes:
+    """The PNG encoding of ``fig`` at ``dpi`` (pixel size ``figsize × dpi``)."""
     buffer = io.BytesIO()
     with plt.rc_context(STYLE):
         fig.savefig(buffer, format="png", dpi=dpi)
-    write_atomic(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save(fig: Figure, path, dpi: int = 150) -> None:
+    """Save ``fig`` as PNG at ``path`` with :func:`efn_jax._files.write_atomic`."""
+    from ._files import write_atomic
+
+    write_atomic(path, png_bytes(fig, dpi))
 
 
 def _resonance_lines(ax, nu_min, nu_max, n=8):

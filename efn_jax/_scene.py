@@ -9,20 +9,17 @@ the file and the key path (``scene.toml: [inlet] kind: unknown value 'stpe' (did
    nearest valid name, types, ranges, mutually exclusive keys, missing files) and fills in the
    defaults;
 3. :func:`build` turns the validated tables into library objects — the :class:`Model`, the
-   inlet, the output grids and the solver choice — in a :class:`Plan`, which :func:`execute`
+   inlet, the output grids and the solver choice — in a :class:`Scene`, which :func:`execute`
    runs.
 
-The table list is :data:`SCHEMA`; a later table (``[design]``, ``[fit]``) is one more entry.
+The schema (every table, ``[design]`` and ``[fit]`` included) is :mod:`efn_jax._schema`.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
-import difflib
 import math
-import os
-import tempfile
 import time
 import tomllib
 from importlib import resources
@@ -31,9 +28,15 @@ from typing import Any
 
 import numpy as np
 
+from ._files import write_atomic as write_atomic
+from ._schema import SCHEMA as SCHEMA
+from ._schema import SceneError as SceneError
+from ._schema import prefixed as _prefix_error
+from ._schema import validate as validate
+
 __all__ = [
     "SCHEMA",
-    "Plan",
+    "Scene",
     "SceneError",
     "build",
     "default_scene_text",
@@ -44,267 +47,6 @@ __all__ = [
     "validate",
     "write_atomic",
 ]
-
-
-class SceneError(ValueError):
-    """A problem with a scene file (bad TOML, unknown key, wrong type or value, missing file).
-
-    ``problems`` lists one line per problem; ``str(error)`` joins them with newlines.
-    """
-
-    def __init__(self, problems):
-        if isinstance(problems, str):
-            problems = [problems]
-        self.problems = list(problems)
-        super().__init__("\n".join(self.problems))
-
-
-class _Invalid(Exception):
-    """Raised by a key spec; the loader adds the file and key path."""
-
-
-# --------------------------------------------------------------------------------------------
-# key specifications
-
-
-@dataclasses.dataclass(frozen=True)
-class _Spec:
-    """One key: its type, allowed values, default and a one-line description (for the docs)."""
-
-    type: (
-        str  # "number" | "integer" | "bool" | "string" | "numbers" | "choice" | "path" | "auto_int"
-    )
-    doc: str = ""
-    default: Any = None
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    choices: tuple = ()
-
-    def check(self, value):
-        t = self.type
-        if t == "bool":
-            if not isinstance(value, bool):
-                raise _Invalid(f"expected true or false, got {_show(value)}")
-            return value
-        if t in ("string", "path"):
-            if not isinstance(value, str):
-                raise _Invalid(f"expected a string, got {_show(value)}")
-            return value
-        if t == "choice":
-            if not isinstance(value, str):
-                raise _Invalid(f"expected one of {_quoted(self.choices)}, got {_show(value)}")
-            if value not in self.choices:
-                close = difflib.get_close_matches(value, self.choices, n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise _Invalid(
-                    f"unknown value {value!r}{hint}; expected one of {_quoted(self.choices)}"
-                )
-            return value
-        if t == "auto_int":
-            if value == "auto":
-                return value
-            return self._number(value, integer=True)
-        if t == "numbers":
-            if isinstance(value, list):
-                if not value:
-                    raise _Invalid("expected a non-empty list of numbers, got []")
-                return [self._number(v, index=i) for i, v in enumerate(value)]
-            return [self._number(value)]
-        return self._number(value, integer=(t == "integer"))
-
-    def _number(self, value, integer=False, index=None):
-        where = f"entry {index}: " if index is not None else ""
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            kind = "an integer" if integer else "a number"
-            raise _Invalid(f"{where}expected {kind}, got {_show(value)}")
-        if integer and not isinstance(value, int):
-            raise _Invalid(f"{where}expected an integer, got {_show(value)}")
-        if not math.isfinite(value):
-            raise _Invalid(f"{where}must be finite, got {value!r}")
-        if self.low is not None and (value <= self.low if self.low_open else value < self.low):
-            op = ">" if self.low_open else ">="
-            raise _Invalid(f"{where}must be {op} {_fmt(self.low)}, got {value!r}")
-        if self.high is not None and value > self.high:
-            raise _Invalid(f"{where}must be <= {_fmt(self.high)}, got {value!r}")
-        return value
-
-
-def _show(value):
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return "a list"
-    return repr(value)
-
-
-def _fmt(x):
-    return repr(int(x)) if float(x).is_integer() else repr(x)
-
-
-def _quoted(choices):
-    return ", ".join(repr(c) for c in choices)
-
-
-def _positive(doc, default=None):
-    return _Spec("number", doc, default, low=0.0, low_open=True)
-
-
-def _number(doc, default=None, **kw):
-    return _Spec("number", doc, default, **kw)
-
-
-INLET_KINDS = ("step", "smoothed_step", "release", "sine", "bump", "samples")
-LAYOUT_KINDS = ("uniform", "segments", "mode_isolating", "chebyshev", "sampled")
-SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
-FLUID_NAMES = ("air", "water", "glycerol", "air_paper", "water_paper", "glycerol_paper")
-
-#: The scene schema: table → key → spec. Unknown tables and keys are errors.
-SCHEMA: dict[str, dict[str, _Spec]] = {
-    "scene": {
-        "name": _Spec("string", "a label for the scene (default: the file stem)"),
-        "description": _Spec("string", "free text, copied into summary.json"),
-    },
-    "actuator": {
-        "preset": _Spec("choice", "the base actuator", "gamus2018", choices=("gamus2018",)),
-        "E": _positive("Young's modulus, Pa"),
-        "rho": _positive("density, kg/m³"),
-        "h": _positive("beam height, m"),
-        "w": _positive("beam width, m"),
-        "L": _positive("beam length, m"),
-        "l": _positive("total channel length, m (> L)"),
-        "h_f": _positive("channel height, m (< h)"),
-        "A_P": _positive("channel area compliance (dimensionless)"),
-        "lam": _positive("slope change per segment per unit p/E (dimensionless)"),
-        "phi": _positive("uniform channel density, segments per metre"),
-        "zeta": _number("damping ratio, [0, 1)", low=0.0, high=1.0),
-        "channel_aspect": _positive("channel width/height"),
-    },
-    "fluid": {
-        "name": _Spec("choice", "a preset fluid", choices=FLUID_NAMES),
-        "viscosity": _positive("dynamic viscosity, Pa·s (instead of name)"),
-        "tau_source": _Spec(
-            "choice",
-            "'table': τ from Table I; 'paper': τ quoted in §IV-A",
-            "table",
-            choices=("table", "paper"),
-        ),
-    },
-    "model": {
-        "tau": _positive("τ = Ω t_f* (fluid time over beam time)"),
-        "zeta": _number("damping ratio ζ, [0, 1)", 0.11, low=0.0, high=1.0),
-        "gain": _number("gain K = λφ*L²/h", 1.0),
-        "length_ratio": _number("L/l in the channel coordinate", 0.0, low=0.0),
-    },
-    "layout": {
-        "kind": _Spec("choice", "the family of Φ(X)", "uniform", choices=LAYOUT_KINDS),
-        "value": _number("uniform: Φ̄ (default: the actuator's Φ̄, or 1)"),
-        "values": _Spec("numbers", "segments / sampled: Φ on each segment / at each X"),
-        "edges": _Spec("numbers", "segments: S + 1 edges from 0 to 1 (default: equal)"),
-        "mode": _Spec("integer", "mode_isolating: k in Φ = s Ψ_k''", low=1, high=2000),
-        "scale": _number("mode_isolating: s (default 1/α_k², max |Φ| = 2)"),
-        "coefficients": _Spec("numbers", "chebyshev: c_j in Σ c_j T_j(2X − 1)"),
-        "X": _Spec("numbers", "sampled: positions in [0, 1]", low=0.0, high=1.0),
-    },
-    "inlet": {
-        "kind": _Spec("choice", "the waveform P_in(T)", "step", choices=INLET_KINDS),
-        "amplitude": _number("P̄ = p/E (nondimensional)"),
-        "pressure_pa": _number("P̄ as a gauge pressure in Pa (needs [actuator])"),
-        "delta": _positive("smoothed_step: rise time δ (units of 1/Ω)"),
-        "delta_s": _positive("smoothed_step: rise time in s (needs [actuator])"),
-        "frequency": _number("sine: ν = ω/Ω", low=0.0),
-        "frequency_hz": _number("sine: frequency in Hz (needs [actuator])", low=0.0),
-        "phase": _number("sine: phase θ in radians", 0.0),
-        "width": _positive("bump: duration w (units of 1/Ω)"),
-        "width_s": _positive("bump: duration in s (needs [actuator])"),
-        "file": _Spec("path", "samples: CSV file (relative to the scene file)"),
-        "times": _Spec("numbers", "samples: sample times (inline, instead of file)", low=0.0),
-        "values": _Spec("numbers", "samples: sample values (inline, instead of file)"),
-        "time_unit": _Spec("choice", "samples: unit of the time column", "T", choices=("T", "s")),
-        "value_unit": _Spec(
-            "choice", "samples: unit of the value column", "P", choices=("P", "Pa")
-        ),
-    },
-    "output": {
-        "time_response": _Spec("bool", "compute D(X, T)", True),
-        "frf": _Spec("bool", "compute D(X, ν)/P̄", True),
-        "pressure": _Spec("bool", "compute P(X, T)", False),
-        "snapshots": _Spec("bool", "compute D over the whole beam at snapshot_times", False),
-        "X": _Spec("numbers", "output points X = x/L", [1.0], low=0.0, high=1.0),
-        "t_end": _positive("end of the T grid (beam time Ωt)"),
-        "t_end_s": _positive("end of the time grid in s (needs [actuator])"),
-        "n_times": _Spec("integer", "points of the T grid", 501, low=2, high=1_000_000),
-        "times": _Spec("numbers", "explicit T grid (instead of t_end, n_times)", low=0.0),
-        "nu_min": _positive("lowest ν of the FRF", 0.1),
-        "nu_max": _positive("highest ν of the FRF", 200.0),
-        "n_nu": _Spec("integer", "points of the ν grid", 400, low=1, high=1_000_000),
-        "nu_log": _Spec("bool", "log-spaced ν grid", True),
-        "frequencies": _Spec("numbers", "explicit ν grid (instead of nu_min..n_nu)", low=0.0),
-        "snapshot_times": _Spec("numbers", "T of the spatial snapshots", None, low=0.0),
-        "n_snapshot_points": _Spec("integer", "X points of a snapshot", 41, low=2, high=100_000),
-        "plots": _Spec("bool", "write PNG figures", True),
-        "dpi": _Spec("integer", "PNG resolution", 150, low=30, high=1200),
-    },
-    "solver": {
-        "method": _Spec("choice", "time-response method", "auto", choices=SOLVER_METHODS),
-        "n_modes": _Spec("auto_int", "beam modes N", "auto", low=1, high=5000),
-        "n_pressure_modes": _Spec("auto_int", "pressure modes M", "auto", low=1, high=100_000),
-        "accuracy": _Spec(
-            "number", "relative accuracy target", 1e-3, low=0.0, low_open=True, high=0.5
-        ),
-        "max_step": _positive("lti/ode: largest internal step in T (default: from the inlet)"),
-        "frf_pressure": _Spec("choice", "FRF pressure model", "modal", choices=("modal", "exact")),
-        "error_estimate": _Spec(
-            "bool",
-            "rerun with N/2, M/2 (and exact pressure) to estimate the truncation error",
-            True,
-        ),
-    },
-}
-
-# Keys of which at most one may be given (per table).
-_EXCLUSIVE = {
-    "fluid": [("name", "viscosity")],
-    "inlet": [
-        ("amplitude", "pressure_pa"),
-        ("delta", "delta_s"),
-        ("frequency", "frequency_hz"),
-        ("width", "width_s"),
-        ("file", "times"),
-    ],
-    "output": [
-        ("t_end", "t_end_s", "times"),
-        ("frequencies", "nu_min"),
-        ("frequencies", "nu_max"),
-        ("frequencies", "n_nu"),
-    ],
-}
-# Keys that need the physical [actuator] (SI conversions).
-_NEEDS_ACTUATOR = {
-    "inlet": ("pressure_pa", "delta_s", "frequency_hz", "width_s"),
-    "output": ("t_end_s",),
-}
-# Keys that only make sense for one kind.
-_KIND_KEYS = {
-    "layout": {
-        "uniform": ("value",),
-        "segments": ("values", "edges"),
-        "mode_isolating": ("mode", "scale"),
-        "chebyshev": ("coefficients",),
-        "sampled": ("X", "values"),
-    },
-    "inlet": {
-        "step": (),
-        "release": (),
-        "smoothed_step": ("delta", "delta_s"),
-        "sine": ("frequency", "frequency_hz", "phase"),
-        "bump": ("width", "width_s"),
-        "samples": ("file", "times", "values", "time_unit", "value_unit"),
-    },
-}
-_INLET_COMMON = ("kind", "amplitude", "pressure_pa")
 
 
 # --------------------------------------------------------------------------------------------
@@ -365,6 +107,13 @@ def read_scene(path=None, overrides=(), *, text=None, name=None):
             text = path.read_text("utf-8")
         except FileNotFoundError:
             raise SceneError(f"{source}: scene file not found") from None
+        except UnicodeDecodeError as err:
+            raise SceneError(
+                f"{source}: not a UTF-8 text file (byte 0x{err.object[err.start]:02x} at "
+                f"offset {err.start}); save the scene as UTF-8"
+            ) from None
+        except IsADirectoryError:
+            raise SceneError(f"{source}: is a folder, not a scene file") from None
         except OSError as err:
             raise SceneError(f"{source}: cannot read scene file ({err.strerror})") from None
         base = path.resolve().parent
@@ -387,159 +136,11 @@ def read_scene(path=None, overrides=(), *, text=None, name=None):
 
 
 # --------------------------------------------------------------------------------------------
-# validation
-
-
-def validate(data: dict, source: str, base: Path) -> dict:
-    """Check raw tables against :data:`SCHEMA`; return them with defaults filled in.
-
-    Raises:
-        SceneError: with one line per problem.
-    """
-    problems = []
-
-    def err(where, message):
-        problems.append(f"{source}: {where}: {message}")
-
-    out = {}
-    for table, content in data.items():
-        if table not in SCHEMA:
-            close = difflib.get_close_matches(table, list(SCHEMA), n=1)
-            hint = f" (did you mean [{close[0]}]?)" if close else ""
-            err(f"[{table}]", f"unknown table{hint}; valid tables: {', '.join(SCHEMA)}")
-            continue
-        if not isinstance(content, dict):
-            err(f"[{table}]", f"expected a table, got {_show(content)}")
-            continue
-        specs = SCHEMA[table]
-        checked = {}
-        for key, value in content.items():
-            if key not in specs:
-                close = difflib.get_close_matches(key, list(specs), n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                err(f"[{table}] {key}", f"unknown key{hint}")
-                continue
-            try:
-                checked[key] = specs[key].check(value)
-            except _Invalid as e:
-                err(f"[{table}] {key}", str(e))
-        out[table] = checked
-
-    for table, groups in _EXCLUSIVE.items():
-        given = out.get(table, {})
-        for group in groups:
-            present = [k for k in group if k in given]
-            if len(present) > 1:
-                err(f"[{table}] {present[1]}", f"give only one of {', '.join(present)}")
-
-    if "model" in out and ("actuator" in out or "fluid" in out):
-        other = "actuator" if "actuator" in out else "fluid"
-        err("[model]", f"give either [model] (nondimensional) or [actuator]/[fluid], not [{other}]")
-    if "model" in out and "tau" not in out["model"]:
-        err("[model] tau", "missing (τ has no default)")
-    physical = "model" not in out
-    if not physical:
-        for table, keys in _NEEDS_ACTUATOR.items():
-            for key in keys:
-                if key in out.get(table, {}):
-                    err(f"[{table}] {key}", "needs a physical [actuator] (this scene uses [model])")
-
-    for table, kinds in _KIND_KEYS.items():
-        given = out.get(table, {})
-        kind = given.get("kind", SCHEMA[table]["kind"].default)
-        if kind not in kinds:
-            continue
-        allowed = set(kinds[kind]) | (
-            {"kind"} | (set(_INLET_COMMON) if table == "inlet" else set())
-        )
-        for key in given:
-            if key not in allowed:
-                owners = [k for k, ks in kinds.items() if key in ks]
-                used = f" (used by kind {_quoted(owners)})" if owners else ""
-                err(f"[{table}] {key}", f"not used by kind {kind!r}{used}")
-
-    layout = out.get("layout", {})
-    lkind = layout.get("kind", "uniform")
-    required = {
-        "segments": ("values",),
-        "mode_isolating": ("mode",),
-        "chebyshev": ("coefficients",),
-        "sampled": ("X", "values"),
-    }
-    for key in required.get(lkind, ()):
-        if key not in layout:
-            err(f"[layout] {key}", f"missing (needed by kind {lkind!r})")
-
-    inlet = out.setdefault("inlet", {})
-    ikind = inlet.get("kind", "step")
-    if ikind == "sine" and not ({"frequency", "frequency_hz"} & set(inlet)):
-        err("[inlet] frequency", "missing (needed by kind 'sine')")
-    if ikind == "samples":
-        if "file" in inlet:
-            file = (
-                (base / inlet["file"])
-                if not Path(inlet["file"]).is_absolute()
-                else Path(inlet["file"])
-            )
-            if not file.is_file():
-                err("[inlet] file", f"file not found: {inlet['file']!r} (looked at {file})")
-            else:
-                inlet["file"] = str(file)
-        elif "times" in inlet or "values" in inlet:
-            if "times" not in inlet or "values" not in inlet:
-                err("[inlet] times", "give both times and values (or a file)")
-            elif len(inlet["times"]) != len(inlet["values"]):
-                err(
-                    "[inlet] values",
-                    f"has {len(inlet['values'])} entries but times has {len(inlet['times'])}",
-                )
-        else:
-            err("[inlet] file", "missing (kind 'samples' needs a file, or times and values)")
-        if physical is False and (inlet.get("time_unit") == "s" or inlet.get("value_unit") == "Pa"):
-            err("[inlet] time_unit", "SI units need a physical [actuator]")
-    if "amplitude" not in inlet and "pressure_pa" not in inlet and ikind != "samples":
-        inlet.setdefault("amplitude", 1.0)
-
-    output = out.get("output", {})
-    if output.get("snapshots") and "snapshot_times" not in output:
-        err("[output] snapshot_times", "missing (needed when snapshots = true)")
-    if "times" in output and any(np.diff(output["times"]) < 0):
-        err("[output] times", "must be non-decreasing")
-    if output.get("nu_min", 0.1) >= output.get("nu_max", 200.0):
-        err("[output] nu_max", f"must exceed nu_min = {output.get('nu_min', 0.1)!r}")
-
-    if problems:
-        raise SceneError(problems)
-
-    # defaults
-    for table, specs in SCHEMA.items():
-        if table in ("model",) and "model" not in out:
-            continue
-        section = out.setdefault(table, {})
-        for key, spec in specs.items():
-            if key not in section and spec.default is not None:
-                if (
-                    table == "inlet"
-                    and key not in _INLET_COMMON
-                    and key not in _KIND_KEYS["inlet"].get(ikind, ())
-                ):
-                    continue
-                if table == "layout" and key != "kind":
-                    continue
-                section[key] = spec.default
-    if "model" not in out:
-        out["actuator"].setdefault("preset", "gamus2018")
-        if "name" not in out["fluid"] and "viscosity" not in out["fluid"]:
-            out["fluid"]["name"] = "water"
-    return out
-
-
-# --------------------------------------------------------------------------------------------
 # building
 
 
 @dataclasses.dataclass
-class Plan:
+class Scene:
     """What a validated scene computes: the library objects and grids.
 
     Attributes:
@@ -620,8 +221,7 @@ class Plan:
 
 
 def _prefix(source, where, error):
-    message = str(error).splitlines()[0] if str(error) else type(error).__name__
-    return SceneError(f"{source}: {where}: {message}")
+    return _prefix_error(source, where, error)
 
 
 def _alpha_sq(n):
@@ -633,30 +233,36 @@ def _alpha_sq(n):
 def _read_samples(source, path, columns=2):
     """Two numeric columns of a CSV file; header and comment lines (#) are skipped."""
     rows = []
-    with open(path, newline="", encoding="utf-8") as handle:
-        for lineno, row in enumerate(csv.reader(handle), 1):
-            if not row or row[0].lstrip().startswith("#"):
-                continue
-            try:
-                values = [float(c) for c in row[:columns]]
-            except ValueError:
-                if rows:
-                    raise SceneError(
-                        f"{source}: [inlet] file: {path}: line {lineno}: not a number"
-                    ) from None
-                continue  # a header line
-            if len(values) < columns:
+    try:
+        text = Path(path).read_text("utf-8")
+    except UnicodeDecodeError as err:
+        raise SceneError(
+            f"{source}: [inlet] file: {path}: not a UTF-8 text file (byte "
+            f"0x{err.object[err.start]:02x} at offset {err.start})"
+        ) from None
+    for lineno, row in enumerate(csv.reader(text.splitlines()), 1):
+        if not row or row[0].lstrip().startswith("#"):
+            continue
+        try:
+            values = [float(c) for c in row[:columns]]
+        except ValueError:
+            if rows:
                 raise SceneError(
-                    f"{source}: [inlet] file: {path}: line {lineno}: expected {columns} columns"
-                )
-            rows.append(values)
+                    f"{source}: [inlet] file: {path}: line {lineno}: not a number"
+                ) from None
+            continue  # a header line
+        if len(values) < columns:
+            raise SceneError(
+                f"{source}: [inlet] file: {path}: line {lineno}: expected {columns} columns"
+            )
+        rows.append(values)
     if len(rows) < 2:
         raise SceneError(f"{source}: [inlet] file: {path}: needs at least 2 samples")
     array = np.asarray(rows)
     return array[:, 0], array[:, 1]
 
 
-def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Plan:
+def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Scene:
     """Library objects and grids for validated tables (see :func:`validate`).
 
     Raises:
@@ -823,6 +429,9 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
     layout_spec = tables["layout"]
     try:
         layout = _layout(ej, layout_spec, actuator)
+    except (ValueError, TypeError) as e:
+        raise _prefix(source, f"[layout] ({layout_spec['kind']})", e) from None
+    try:
         if actuator is not None:
             model = ej.Model.from_actuator(
                 actuator,
@@ -854,11 +463,15 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Pla
         raise _prefix(source, where, e) from None
 
     if "auto" in (solver["n_modes"], solver["n_pressure_modes"]):
-        model, n_modes, n_pm = _planned_model(
-            model, inlet, T, nu, X, accuracy, solver, method, choices
-        )
+        try:
+            model, n_modes, n_pm = _planned_model(
+                model, inlet, T, nu, X, accuracy, solver, method, choices
+            )
+        except (ValueError, TypeError) as e:
+            # The planner could not meet the accuracy within the limits of N and M.
+            raise _prefix(source, "[solver]", e) from None
 
-    return Plan(
+    return Scene(
         source=source,
         name=name or tables.get("scene", {}).get("name") or Path(source).stem,
         tables=tables,
@@ -942,7 +555,7 @@ def _layout(ej, spec, actuator):
     return ej.Sampled(spec["X"], spec["values"])
 
 
-def load_scene(path=None, overrides=(), *, text=None, name=None) -> Plan:
+def load_scene(path=None, overrides=(), *, text=None, name=None) -> Scene:
     """Read, validate and build a scene: ``path`` (``None``: the embedded default).
 
     Example:
@@ -966,7 +579,7 @@ def _rel_error(a, b):
     return float(np.max(np.abs(a - b)) / scale)
 
 
-def execute(plan: Plan) -> dict:
+def execute(plan: Scene) -> dict:
     """Compute what the plan asks for.
 
     Returns:
@@ -1031,26 +644,3 @@ def execute(plan: Plan) -> dict:
         res["snapshots"] = np.asarray(r.deflection)
         res["wall_s"]["snapshots"] = time.perf_counter() - t0
     return res
-
-
-# --------------------------------------------------------------------------------------------
-# atomic files
-
-
-def write_atomic(path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, then
-    ``os.replace`` — a reader never sees a half-written file."""
-    path = Path(path)
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(payload)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path

@@ -6,10 +6,21 @@ values are unknown, and the public entry points have already checked them before
 
 from __future__ import annotations
 
+import difflib
+
 import jax
 import numpy as np
 
-__all__ = ["check_positive", "check_range", "check_real", "check_time_grid", "is_concrete"]
+__all__ = [
+    "check_final",
+    "check_positive",
+    "check_range",
+    "check_real",
+    "check_time_grid",
+    "is_concrete",
+    "real_array",
+    "suggest",
+]
 
 
 def is_concrete(*values) -> bool:
@@ -82,3 +93,62 @@ def check_time_grid(name: str, T) -> np.ndarray:
     if np.any(np.diff(array) < 0):
         raise ValueError(f"{name} must be non-decreasing")
     return array
+
+
+def suggest(word, options, cutoff: float = 0.6, form: str = "{!r}") -> str:
+    """`` (did you mean 'x'?)`` for the option nearest to ``word`` (or a case variant), else ``""``.
+
+    Example:
+        >>> suggest("stpe", ["step", "sine"])
+        " (did you mean 'step'?)"
+    """
+    options = [str(o) for o in options]
+    word = str(word)
+    close = difflib.get_close_matches(word, options, n=1, cutoff=cutoff)
+    if not close:
+        close = [o for o in options if o.lower() == word.lower()]
+    return f" (did you mean {form.format(close[0])}?)" if close else ""
+
+
+def real_array(qualified_name: str):
+    """An ``eqx.field`` converter to a floating JAX array that names the field on bad input.
+
+    ``Step("a")`` then raises ``TypeError: Step.amplitude must be a real number, got 'a'``
+    instead of JAX's anonymous conversion error. Tracers pass through unchanged.
+    """
+
+    def convert(value):
+        if not is_concrete(value):
+            return value
+        if isinstance(value, str | bytes | bool | np.bool_) or value is None:
+            raise TypeError(f"{qualified_name} must be a real number, got {value!r}")
+        try:
+            array = jax.numpy.asarray(value)
+        except (TypeError, ValueError):
+            raise TypeError(f"{qualified_name} must be a real number, got {value!r}") from None
+        if not (
+            jax.numpy.issubdtype(array.dtype, jax.numpy.floating)
+            or jax.numpy.issubdtype(array.dtype, jax.numpy.integer)
+        ):
+            raise TypeError(f"{qualified_name} must be real, got dtype {array.dtype}")
+        if not jax.numpy.issubdtype(array.dtype, jax.numpy.floating):
+            array = array.astype(jax.numpy.result_type(float))
+        return array
+
+    return convert
+
+
+def check_final(cls, root) -> None:
+    """Refuse a subclass of a concrete (final) subclass of ``root`` (equinox's abstract/final
+    pattern: only abstract classes are subclassed; concrete ones are final).
+
+    Called from ``root.__init_subclass__``.
+    """
+    for base in cls.__mro__[1:]:
+        if base is root or not (isinstance(base, type) and issubclass(base, root)):
+            continue
+        if not getattr(base, "__abstractmethods__", None):
+            raise TypeError(
+                f"{base.__name__} is final (a concrete {root.__name__}); subclass "
+                f"{root.__name__} instead and implement its abstract methods"
+            )

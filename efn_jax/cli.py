@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import fnmatch
 import io
-import json
 import sys
 import time
 import traceback
@@ -24,33 +22,13 @@ from pathlib import Path
 
 __all__ = ["main"]
 
-#: Files the command owns in an output folder (``--force`` deletes these, nothing else).
-OWNED_PATTERNS = ("*.csv", "*.png", "summary.json", "fig*.json")
-
 
 class InputError(Exception):
-    """Bad input that is not a scene problem (e.g. an occupied output folder): exit 2."""
+    """Bad input that is not a scene problem (e.g. a result that is not finite): exit 2."""
 
 
 # --------------------------------------------------------------------------------------------
-# output folder and files
-
-
-def _prepare_out(out: Path, force: bool) -> Path:
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    if out.is_dir():
-        entries = [p for p in out.iterdir()]
-        if entries and not force:
-            raise InputError(
-                f"--out {out}: folder exists and is not empty; use --force to replace the "
-                "efn-jax files in it, or choose another --out"
-            )
-        for p in entries:
-            if p.is_file() and any(fnmatch.fnmatch(p.name, pat) for pat in OWNED_PATTERNS):
-                p.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+# output files
 
 
 def _csv_text(header, columns) -> str:
@@ -62,36 +40,6 @@ def _csv_text(header, columns) -> str:
     return buffer.getvalue()
 
 
-def _write_csv(path, header, columns, written):
-    from ._scene import write_atomic
-
-    write_atomic(path, _csv_text(header, columns))
-    written.append(path.name)
-
-
-def _write_json(path, data, written):
-    from ._scene import write_atomic
-
-    write_atomic(path, json.dumps(_jsonable(data), indent=2, ensure_ascii=False) + "\n")
-    written.append(path.name)
-
-
-def _jsonable(value):
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if hasattr(value, "shape") and getattr(value, "shape", None) == ():
-        return float(value)
-    return value
-
-
 def _label(x: float) -> str:
     return f"{float(x):g}"
 
@@ -100,41 +48,119 @@ def _label(x: float) -> str:
 # run
 
 
+def _out_path(args, default: Path) -> Path:
+    return Path(args.out) if args.out else default
+
+
+def _require_finite(plan, results) -> None:
+    """Refuse to write a result that is not finite (an input beyond what the solvers handle)."""
+    import numpy as np
+
+    for key in ("response", "pressure", "frf", "snapshots"):
+        if key in results and not np.all(np.isfinite(results[key])):
+            bad = int(np.size(results[key]) - np.count_nonzero(np.isfinite(results[key])))
+            raise InputError(
+                f"{plan.source}: the {key} has {bad} non-finite values (NaN or inf): an input "
+                f"is outside the range the {plan.method} solver can represent (e.g. [model] "
+                f"gain = {float(plan.model.gain):.3g}, τ = {plan.tau:.3g}); nothing was written"
+            )
+
+
 def _cmd_run(args) -> int:
+
+    from ._files import RunFolder, check_out
+    from ._scene import SceneError, execute, load_scene
+
+    t_start = time.perf_counter()
+    if args.out:
+        check_out(args.out, force=args.force)
+    plan = load_scene(args.scene, args.set)
+    out = check_out(_out_path(args, Path("efn_out") / plan.name), force=args.force)
+    t_built = time.perf_counter()
+    try:
+        results = execute(plan)
+    except (ValueError, TypeError) as err:
+        raise SceneError(f"{plan.source}: [solver]: {str(err).splitlines()[0]}") from None
+    _require_finite(plan, results)
+    inputs = [args.scene, plan.tables["inlet"].get("file")]
+    with RunFolder(out, command="run", force=args.force, inputs=inputs) as run:
+        written = _write_run(run, plan, results)
+        from . import __version__
+
+        wall = dict(results["wall_s"])
+        wall["load"] = t_built - t_start
+        wall["total"] = time.perf_counter() - t_start
+        tables = plan.tables
+        summary = {
+            "efn_jax_version": __version__,
+            "scene": plan.name,
+            "source": plan.source,
+            "inputs": plan.tables,
+            "derived": plan.derived(),
+            "model": {
+                "method": plan.method,
+                "n_modes": plan.n_modes,
+                "n_pressure_modes": plan.n_pressure_modes,
+                "frf_pressure": tables["solver"]["frf_pressure"],
+                "options": plan.options,
+                "choices": plan.choices,
+            },
+            "grids": {
+                "X": plan.X,
+                "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
+                "nu": None
+                if plan.nu is None
+                else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
+            },
+            "error_estimate": results["errors"],
+            "wall_s": wall,
+            "files": sorted(written + ["summary.json"]),
+        }
+        run.write_json("summary.json", summary)
+        written.append("summary.json")
+    print(
+        f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
+        f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
+        f"{wall['total']:.1f} s]"
+    )
+    return 0
+
+
+def _write_run(run, plan, results) -> list[str]:
+    """Stage the CSV tables and figures of a run; returns the file names."""
     import numpy as np
 
     from . import _plot
-    from ._scene import execute, load_scene
 
-    t_start = time.perf_counter()
-    plan = load_scene(args.scene, args.set)
-    out = _prepare_out(Path(args.out) if args.out else Path("efn_out") / plan.name, args.force)
-    t_built = time.perf_counter()
-    results = execute(plan)
     written: list[str] = []
+
+    def put(name, data):
+        run.write(name, data)
+        written.append(name)
+
     X = plan.X
-    tables = plan.tables
-    dpi = tables["output"]["dpi"]
-    plots = tables["output"]["plots"]
+    dpi = plan.tables["output"]["dpi"]
+    plots = plan.tables["output"]["plots"]
     act = plan.actuator
     cols_x = [_label(x) for x in X]
 
     if "response" in results:
         D = results["response"]
-        _write_csv(
-            out / "response.csv",
-            ["T"] + [f"D(X={c})" for c in cols_x],
-            [plan.T] + [D[:, k] for k in range(len(X))],
-            written,
+        put(
+            "response.csv",
+            _csv_text(
+                ["T"] + [f"D(X={c})" for c in cols_x], [plan.T] + [D[:, k] for k in range(len(X))]
+            ),
         )
         if act is not None:
             t_s = np.asarray(act.to_time(plan.T))
             d_mm = np.asarray(act.to_deflection(D)) * 1e3
-            _write_csv(
-                out / "response_si.csv",
-                ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
-                [t_s] + [d_mm[:, k] for k in range(len(X))],
-                written,
+            put(
+                "response_si.csv",
+                _csv_text(
+                    ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
+                    [t_s] + [d_mm[:, k] for k in range(len(X))],
+                ),
             )
         if plots:
             if act is not None:
@@ -151,26 +177,24 @@ def _cmd_run(args) -> int:
                     {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
                     title=f"{plan.name}: deflection",
                 )
-            _plot.save(fig, out / "response.png", dpi)
-            written.append("response.png")
+            put("response.png", _plot.png_bytes(fig, dpi))
     if "pressure" in results:
         P = results["pressure"]
-        _write_csv(
-            out / "pressure.csv",
-            ["T"] + [f"P(X={c})" for c in cols_x],
-            [plan.T] + [P[:, k] for k in range(len(X))],
-            written,
+        put(
+            "pressure.csv",
+            _csv_text(
+                ["T"] + [f"P(X={c})" for c in cols_x], [plan.T] + [P[:, k] for k in range(len(X))]
+            ),
         )
         if plots:
-            _plot.save(_plot.plot_pressure(plan.T, X, P), out / "pressure.png", dpi)
-            written.append("pressure.png")
+            put("pressure.png", _plot.png_bytes(_plot.plot_pressure(plan.T, X, P), dpi))
     if "frf" in results:
         F = results["frf"]
         header, columns = ["nu"], [plan.nu]
         for k, c in enumerate(cols_x):
             header += [f"|D|(X={c})", f"arg D(X={c})"]
             columns += [np.abs(F[:, k]), np.angle(F[:, k])]
-        _write_csv(out / "frf.csv", header, columns, written)
+        put("frf.csv", _csv_text(header, columns))
         if act is not None:
             f_hz = plan.nu * float(act.omega) / (2 * np.pi)
             mm_per_bar = float(act.h) * 1e3 * 1e5 / float(act.E)
@@ -178,7 +202,7 @@ def _cmd_run(args) -> int:
             for k, c in enumerate(cols_x):
                 header += [f"|d|/p_mm_per_bar(X={c})", f"arg d(X={c})"]
                 columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
-            _write_csv(out / "frf_si.csv", header, columns, written)
+            put("frf_si.csv", _csv_text(header, columns))
         if plots:
             fig = _plot.plot_frf(
                 plan.nu,
@@ -186,68 +210,26 @@ def _cmd_run(args) -> int:
                 title=f"{plan.name}: frequency response",
                 phase=True,
             )
-            _plot.save(fig, out / "frf.png", dpi)
-            written.append("frf.png")
+            put("frf.png", _plot.png_bytes(fig, dpi))
     if "snapshots" in results:
         S = results["snapshots"]
         Xs = results["snapshot_X"]
-        _write_csv(
-            out / "snapshots.csv",
-            ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
-            [Xs] + [S[k] for k in range(S.shape[0])],
-            written,
+        put(
+            "snapshots.csv",
+            _csv_text(
+                ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
+                [Xs] + [S[k] for k in range(S.shape[0])],
+            ),
         )
         if plots:
             fig = _plot.plot_snapshots(
                 Xs, plan.snapshot_times, S, title=f"{plan.name}: snapshots D(X, T)"
             )
-            _plot.save(fig, out / "snapshots.png", dpi)
-            written.append("snapshots.png")
+            put("snapshots.png", _plot.png_bytes(fig, dpi))
     if plots:
-        _plot.save(
-            _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout"),
-            out / "layout.png",
-            dpi,
-        )
-        written.append("layout.png")
-
-    from . import __version__
-
-    wall = dict(results["wall_s"])
-    wall["load"] = t_built - t_start
-    wall["total"] = time.perf_counter() - t_start
-    summary = {
-        "efn_jax_version": __version__,
-        "scene": plan.name,
-        "source": plan.source,
-        "inputs": plan.tables,
-        "derived": plan.derived(),
-        "model": {
-            "method": plan.method,
-            "n_modes": plan.n_modes,
-            "n_pressure_modes": plan.n_pressure_modes,
-            "frf_pressure": tables["solver"]["frf_pressure"],
-            "options": plan.options,
-            "choices": plan.choices,
-        },
-        "grids": {
-            "X": X,
-            "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
-            "nu": None
-            if plan.nu is None
-            else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
-        },
-        "error_estimate": results["errors"],
-        "wall_s": wall,
-        "files": sorted(written + ["summary.json"]),
-    }
-    _write_json(out / "summary.json", summary, written)
-    print(
-        f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
-        f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
-        f"{wall['total']:.1f} s]"
-    )
-    return 0
+        fig = _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout")
+        put("layout.png", _plot.png_bytes(fig, dpi))
+    return written
 
 
 # --------------------------------------------------------------------------------------------
@@ -255,6 +237,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_info(args) -> int:
+    from ._files import json_text
     from ._scene import load_scene
 
     plan = load_scene(args.scene, args.set)
@@ -273,7 +256,7 @@ def _cmd_info(args) -> int:
         },
     }
     if args.json:
-        print(json.dumps(_jsonable(info), indent=2, ensure_ascii=False))
+        print(json_text(info), end="")
         return 0
     lines = [f"scene: {plan.name} ({plan.source})"]
     if plan.actuator is not None:
@@ -311,10 +294,10 @@ def _cmd_info(args) -> int:
 
 def _cmd_reproduce(args) -> int:
     from . import _plot
+    from ._files import RunFolder, check_out
 
-    out = _prepare_out(Path(args.out) if args.out else Path("efn_out") / "reproduce", args.force)
+    out = check_out(_out_path(args, Path("efn_out") / "reproduce"), force=args.force)
     t0 = time.perf_counter()
-    written: list[str] = []
     makers = [
         ("fig2_step_response", _plot.paper_figure_2),
         ("fig3_frf", _plot.paper_figure_3),
@@ -323,14 +306,14 @@ def _cmd_reproduce(args) -> int:
         ("fig4_layout", _plot.paper_figure_4_layout),
         ("fig6_stepped_sine", _plot.paper_figure_6),
     ]
-    for name, maker in makers:
-        t = time.perf_counter()
-        fig, note = maker()
-        _plot.save(fig, out / f"{name}.png")
-        written.append(f"{name}.png")
-        note["wall_s"] = time.perf_counter() - t
-        _write_json(out / f"{name}.json", note, written)
-        print(f"  {name}.png  ({note['wall_s']:.1f} s)")
+    with RunFolder(out, command="reproduce", force=args.force) as run:
+        for name, maker in makers:
+            t = time.perf_counter()
+            fig, note = maker()
+            run.write(f"{name}.png", _plot.png_bytes(fig))
+            note["wall_s"] = time.perf_counter() - t
+            run.write_json(f"{name}.json", note)
+            print(f"  {name}.png  ({note['wall_s']:.1f} s)")
     print(f"efn-jax reproduce: {len(makers)} figures → {out} [{time.perf_counter() - t0:.1f} s]")
     return 0
 
@@ -342,10 +325,10 @@ def _cmd_reproduce(args) -> int:
 def _cmd_design(args) -> int:
     from ._design import run_design_scene
 
-    out = Path(args.out) if args.out else Path("design_out") / Path(args.scene).stem
-    if not args.resume:
-        out = _prepare_out(out, args.force)
-    result = run_design_scene(args.scene, out, resume=args.resume, overrides=args.set)
+    out = _out_path(args, Path("design_out") / Path(args.scene).stem)
+    result = run_design_scene(
+        args.scene, out, resume=args.resume, overrides=args.set, force=args.force
+    )
     print(f"efn-jax design: {args.scene} → {out}")
     print(
         f"  status {result['status']} after {result['steps']} steps "
@@ -370,12 +353,13 @@ def _cmd_design(args) -> int:
 def _cmd_fit(args) -> int:
     from ._fit import run_fit_scene
 
-    out = _prepare_out(
-        Path(args.out) if args.out else Path("efn_out") / f"{Path(args.scene).stem}_fit",
-        args.force,
+    out = _out_path(args, Path("efn_out") / f"{Path(args.scene).stem}_fit")
+    result = run_fit_scene(
+        args.scene, args.data, out, args.set, force=args.force, strict=args.strict
     )
-    result = run_fit_scene(args.scene, args.data, out, args.set)
     summary = result["summary"]
+    for warning in summary["warnings"]:
+        print(f"efn-jax fit: warning: {warning}", file=sys.stderr)
     print(f"efn-jax fit: {args.scene} with {args.data} → {out}")
     for name, value in summary["estimates"].items():
         print(f"  {name} = {value:.6g} ± {summary['stderr'][name]:.2g}")
@@ -409,8 +393,8 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument(
             "--force",
             action="store_true",
-            help="reuse a non-empty output folder, deleting the efn-jax files in it "
-            f"({', '.join(OWNED_PATTERNS)})",
+            help="reuse a non-empty output folder: replace the files efn-jax wrote there "
+            "(listed in its .efn_jax_manifest.json); no other file is touched",
         )
 
     def set_arg(p):
@@ -494,6 +478,12 @@ def _parser() -> argparse.ArgumentParser:
     fit.add_argument("--data", required=True, metavar="FILE.csv", help="measured data (CSV)")
     set_arg(fit)
     output_args(fit, "efn_out/<scene name>_fit")
+    fit.add_argument(
+        "--strict",
+        action="store_true",
+        help="fail (exit 2, nothing written) when the fit has warnings: a parameter on its "
+        "bound, a residual far above the noise, implausible data for the stated units",
+    )
     fit.set_defaults(func=_cmd_fit)
     return parser
 
@@ -509,11 +499,12 @@ def main(argv=None) -> int:
     import jax
 
     jax.config.update("jax_enable_x64", True)
+    from ._files import CheckpointError, OutputError
     from ._scene import SceneError
 
     try:
         return args.func(args)
-    except (SceneError, InputError) as err:
+    except (SceneError, InputError, OutputError, CheckpointError) as err:
         print(str(err), file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -15,6 +15,7 @@ References and tolerances:
 """
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,7 +27,6 @@ from efn_jax._fit import (
     SmoothedRelease,
     TimeSeries,
     fit,
-    parse_fit_table,
     read_data,
     run_fit_scene,
     write_data,
@@ -271,11 +271,13 @@ def test_coverage_50_seeds(tau):
 
 
 def test_fit_table_errors():
-    from efn_jax._scene import SceneError
+    from efn_jax._schema import SceneError, validate
 
     with pytest.raises(SceneError) as info:
-        parse_fit_table(
-            {"parms": ["zeta"], "params": ["zeta", "gian"], "release": "smooth"}, "s.toml"
+        validate(
+            {"fit": {"parms": ["zeta"], "params": ["zeta", "gian"], "release": "smooth"}},
+            "s.toml",
+            Path("."),
         )
     lines = str(info.value).splitlines()
     assert "s.toml: [fit] parms: unknown key (did you mean 'params'?)" in lines[0]

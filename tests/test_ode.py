@@ -158,12 +158,17 @@ def test_ode_max_steps_errors():
 _TRACES = []
 
 
-class _CountingStep(ej.Step):
-    """A step whose evaluation records a Python side effect: it runs only while tracing."""
+class _CountingStep(ej.Inlet):
+    """A step whose evaluation records a Python side effect: it runs only while tracing.
+
+    It subclasses the abstract ``Inlet`` (``Step`` is final) and delegates to ``Step``.
+    """
+
+    amplitude: jax.Array
 
     def __call__(self, T):
         _TRACES.append(1)
-        return super().__call__(T)
+        return ej.Step(self.amplitude)(T)
 
 
 def test_ode_no_recompilation():
