@@ -1,20 +1,14 @@
 """efn_jax: a differentiable JAX model of a soft beam actuator with an embedded fluidic network."""
 
-from ._design import ChannelCounts as ChannelCounts
-from ._design import Eliminate as Eliminate
-from ._design import Isolate as Isolate
-from ._design import SmoothChebyshev as SmoothChebyshev
+from ._data import DataError as DataError
+from ._data import FrequencyData as FrequencyData
+from ._data import TimeSeries as TimeSeries
+from ._data import read_data as read_data
+from ._data import write_data as write_data
 from ._design import design as design
-from ._design import leakage as leakage
 from ._design import optimise as optimise
-from ._design import verify_leakage as verify_leakage
-from ._fit import DataError as DataError
 from ._fit import FitResult as FitResult
-from ._fit import FrequencyData as FrequencyData
-from ._fit import TimeSeries as TimeSeries
 from ._fit import fit as fit
-from ._fit import read_data as read_data
-from ._fit import write_data as write_data
 from ._frf import FrequencyResponse as FrequencyResponse
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
@@ -40,6 +34,12 @@ from ._modes import cantilever_eigenvalues as cantilever_eigenvalues
 from ._modes import mode_shape as mode_shape
 from ._modes import pressure_mode as pressure_mode
 from ._modes import pressure_wavenumbers as pressure_wavenumbers
+from ._objectives import Eliminate as Eliminate
+from ._objectives import Isolate as Isolate
+from ._objectives import leakage as leakage
+from ._objectives import verify_leakage as verify_leakage
+from ._parametrisations import ChannelCounts as ChannelCounts
+from ._parametrisations import SmoothChebyshev as SmoothChebyshev
 from ._params import FLUID_PRESETS as FLUID_PRESETS
 from ._params import PAPER_QUOTED_TAU as PAPER_QUOTED_TAU
 from ._params import Actuator as Actuator

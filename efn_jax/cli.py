@@ -13,8 +13,6 @@ error (a short message; the traceback with ``--debug``). See ``docs/scenes.md``.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import sys
 import time
 import traceback
@@ -25,23 +23,6 @@ __all__ = ["main"]
 
 class InputError(Exception):
     """Bad input that is not a scene problem (e.g. a result that is not finite): exit 2."""
-
-
-# --------------------------------------------------------------------------------------------
-# output files
-
-
-def _csv_text(header, columns) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    for row in zip(*columns):
-        writer.writerow([f"{float(v):.12g}" for v in row])
-    return buffer.getvalue()
-
-
-def _label(x: float) -> str:
-    return f"{float(x):g}"
 
 
 # --------------------------------------------------------------------------------------------
@@ -67,169 +48,16 @@ def _require_finite(plan, results) -> None:
 
 
 def _cmd_run(args) -> int:
+    from ._app import run_scene
 
-    from ._files import RunFolder, check_out
-    from ._scene import SceneError, execute, load_scene
-
-    t_start = time.perf_counter()
-    if args.out:
-        check_out(args.out, force=args.force)
-    plan = load_scene(args.scene, args.set)
-    out = check_out(_out_path(args, Path("efn_out") / plan.name), force=args.force)
-    t_built = time.perf_counter()
-    try:
-        results = execute(plan)
-    except (ValueError, TypeError) as err:
-        raise SceneError(f"{plan.source}: [solver]: {str(err).splitlines()[0]}") from None
-    _require_finite(plan, results)
-    inputs = [args.scene, plan.tables["inlet"].get("file")]
-    with RunFolder(out, command="run", force=args.force, inputs=inputs) as run:
-        written = _write_run(run, plan, results)
-        from . import __version__
-
-        wall = dict(results["wall_s"])
-        wall["load"] = t_built - t_start
-        wall["total"] = time.perf_counter() - t_start
-        tables = plan.tables
-        summary = {
-            "efn_jax_version": __version__,
-            "scene": plan.name,
-            "source": plan.source,
-            "inputs": plan.tables,
-            "derived": plan.derived(),
-            "model": {
-                "method": plan.method,
-                "n_modes": plan.n_modes,
-                "n_pressure_modes": plan.n_pressure_modes,
-                "frf_pressure": tables["solver"]["frf_pressure"],
-                "options": plan.options,
-                "choices": plan.choices,
-            },
-            "grids": {
-                "X": plan.X,
-                "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
-                "nu": None
-                if plan.nu is None
-                else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
-            },
-            "error_estimate": results["errors"],
-            "wall_s": wall,
-            "files": sorted(written + ["summary.json"]),
-        }
-        run.write_json("summary.json", summary)
-        written.append("summary.json")
+    summary = run_scene(args.scene, args.out, args.set, force=args.force)
+    model = summary["model"]
     print(
-        f"efn-jax run: {plan.name} ({plan.method}, N={plan.n_modes}, "
-        f"M={plan.n_pressure_modes}, {plan.regime()}) → {out} [{len(written)} files, "
-        f"{wall['total']:.1f} s]"
+        f"efn-jax run: {summary['scene']} ({model['method']}, N={model['n_modes']}, "
+        f"M={model['n_pressure_modes']}, {summary['regime']}) → {summary['out']} "
+        f"[{len(summary['files'])} files, {summary['wall_s']['total']:.1f} s]"
     )
     return 0
-
-
-def _write_run(run, plan, results) -> list[str]:
-    """Stage the CSV tables and figures of a run; returns the file names."""
-    import numpy as np
-
-    from . import _plot
-
-    written: list[str] = []
-
-    def put(name, data):
-        run.write(name, data)
-        written.append(name)
-
-    X = plan.X
-    dpi = plan.tables["output"]["dpi"]
-    plots = plan.tables["output"]["plots"]
-    act = plan.actuator
-    cols_x = [_label(x) for x in X]
-
-    if "response" in results:
-        D = results["response"]
-        put(
-            "response.csv",
-            _csv_text(
-                ["T"] + [f"D(X={c})" for c in cols_x], [plan.T] + [D[:, k] for k in range(len(X))]
-            ),
-        )
-        if act is not None:
-            t_s = np.asarray(act.to_time(plan.T))
-            d_mm = np.asarray(act.to_deflection(D)) * 1e3
-            put(
-                "response_si.csv",
-                _csv_text(
-                    ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
-                    [t_s] + [d_mm[:, k] for k in range(len(X))],
-                ),
-            )
-        if plots:
-            if act is not None:
-                fig = _plot.plot_time_response(
-                    t_s,
-                    {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
-                    xlabel="$t$ [s]",
-                    ylabel="$d$ [mm]",
-                    title=f"{plan.name}: deflection",
-                )
-            else:
-                fig = _plot.plot_time_response(
-                    plan.T,
-                    {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
-                    title=f"{plan.name}: deflection",
-                )
-            put("response.png", _plot.png_bytes(fig, dpi))
-    if "pressure" in results:
-        P = results["pressure"]
-        put(
-            "pressure.csv",
-            _csv_text(
-                ["T"] + [f"P(X={c})" for c in cols_x], [plan.T] + [P[:, k] for k in range(len(X))]
-            ),
-        )
-        if plots:
-            put("pressure.png", _plot.png_bytes(_plot.plot_pressure(plan.T, X, P), dpi))
-    if "frf" in results:
-        F = results["frf"]
-        header, columns = ["nu"], [plan.nu]
-        for k, c in enumerate(cols_x):
-            header += [f"|D|(X={c})", f"arg D(X={c})"]
-            columns += [np.abs(F[:, k]), np.angle(F[:, k])]
-        put("frf.csv", _csv_text(header, columns))
-        if act is not None:
-            f_hz = plan.nu * float(act.omega) / (2 * np.pi)
-            mm_per_bar = float(act.h) * 1e3 * 1e5 / float(act.E)
-            header, columns = ["f_hz"], [f_hz]
-            for k, c in enumerate(cols_x):
-                header += [f"|d|/p_mm_per_bar(X={c})", f"arg d(X={c})"]
-                columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
-            put("frf_si.csv", _csv_text(header, columns))
-        if plots:
-            fig = _plot.plot_frf(
-                plan.nu,
-                {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
-                title=f"{plan.name}: frequency response",
-                phase=True,
-            )
-            put("frf.png", _plot.png_bytes(fig, dpi))
-    if "snapshots" in results:
-        S = results["snapshots"]
-        Xs = results["snapshot_X"]
-        put(
-            "snapshots.csv",
-            _csv_text(
-                ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
-                [Xs] + [S[k] for k in range(S.shape[0])],
-            ),
-        )
-        if plots:
-            fig = _plot.plot_snapshots(
-                Xs, plan.snapshot_times, S, title=f"{plan.name}: snapshots D(X, T)"
-            )
-            put("snapshots.png", _plot.png_bytes(fig, dpi))
-    if plots:
-        fig = _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout")
-        put("layout.png", _plot.png_bytes(fig, dpi))
-    return written
 
 
 # --------------------------------------------------------------------------------------------
@@ -293,18 +121,19 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
+    from . import _paper_figures as figures
     from . import _plot
     from ._files import RunFolder, check_out
 
     out = check_out(_out_path(args, Path("efn_out") / "reproduce"), force=args.force)
     t0 = time.perf_counter()
     makers = [
-        ("fig2_step_response", _plot.paper_figure_2),
-        ("fig3_frf", _plot.paper_figure_3),
-        ("fig4a_snapshots", _plot.paper_figure_4a),
-        ("fig4b_frf", _plot.paper_figure_4b),
-        ("fig4_layout", _plot.paper_figure_4_layout),
-        ("fig6_stepped_sine", _plot.paper_figure_6),
+        ("fig2_step_response", figures.paper_figure_2),
+        ("fig3_frf", figures.paper_figure_3),
+        ("fig4a_snapshots", figures.paper_figure_4a),
+        ("fig4b_frf", figures.paper_figure_4b),
+        ("fig4_layout", figures.paper_figure_4_layout),
+        ("fig6_stepped_sine", figures.paper_figure_6),
     ]
     with RunFolder(out, command="reproduce", force=args.force) as run:
         for name, maker in makers:
@@ -323,7 +152,7 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from ._design import run_design_scene
+    from ._app import run_design_scene
 
     out = _out_path(args, Path("design_out") / Path(args.scene).stem)
     result = run_design_scene(
@@ -351,7 +180,7 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_fit(args) -> int:
-    from ._fit import run_fit_scene
+    from ._app import run_fit_scene
 
     out = _out_path(args, Path("efn_out") / f"{Path(args.scene).stem}_fit")
     result = run_fit_scene(

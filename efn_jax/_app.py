@@ -1,0 +1,463 @@
+"""The application layer: run, design and fit scenes into output folders.
+
+:func:`run_scene`, :func:`run_design_scene` and :func:`run_fit_scene` are what ``efn-jax
+run``, ``design`` and ``fit`` call. Each reads its scene (:mod:`efn_jax._scene`, validated by
+:mod:`efn_jax._schema`), checks the output folder (and data file) before any work, computes
+with the library (:func:`efn_jax._scene.execute`, :mod:`efn_jax._design`, :mod:`efn_jax._fit`)
+and writes every output the same way, through one :class:`efn_jax._files.RunFolder`: atomic
+files, moved into place when the run is complete, listed in the folder's manifest.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import _files, _scene
+from ._data import DataError, TimeSeries, read_data
+from ._design import design
+from ._fit import diagnose, fit
+from ._inlets import Bump, Release, SmoothedRelease, SmoothedStep
+from ._objectives import Eliminate, Isolate
+from ._parametrisations import ChannelCounts, SmoothChebyshev
+from ._schema import SCHEMA, SceneError
+
+__all__ = ["load_design_scene", "run_design_scene", "run_fit_scene", "run_scene", "scene_hash"]
+
+
+# --------------------------------------------------------------------------------------------
+# run scenes
+
+
+def _csv_text(header, columns) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in zip(*columns):
+        writer.writerow([f"{float(v):.12g}" for v in row])
+    return buffer.getvalue()
+
+
+def _label(x: float) -> str:
+    return f"{float(x):g}"
+
+
+def _require_finite(plan, results) -> None:
+    """Refuse to write a result that is not finite (an input beyond what the solvers handle)."""
+    import numpy as np
+
+    for key in ("response", "pressure", "frf", "snapshots"):
+        if key in results and not np.all(np.isfinite(results[key])):
+            bad = int(np.size(results[key]) - np.count_nonzero(np.isfinite(results[key])))
+            raise SceneError(
+                f"{plan.source}: the {key} has {bad} non-finite values (NaN or inf): an input "
+                f"is outside the range the {plan.method} solver can represent (e.g. [model] "
+                f"gain = {float(plan.model.gain):.3g}, τ = {plan.tau:.3g}); nothing was written"
+            )
+
+
+def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dict:
+    """Run a scene (``efn-jax run``): compute it and write its CSV tables, figures and
+    ``summary.json`` into ``out_dir`` through a :class:`efn_jax._files.RunFolder`.
+
+    Args:
+        path: the scene file (``None``: the embedded default scene).
+        out_dir: the output folder (default ``efn_out/<scene name>``).
+        overrides: ``--set KEY=VALUE`` strings.
+        force: reuse a non-empty folder (only efn_jax's files in it are replaced).
+
+    Returns:
+        The summary (what ``summary.json`` holds) with ``"out"``, the folder written.
+
+    Raises:
+        SceneError: a bad scene, a fault the solver reports, or a result that is not finite
+            (nothing is written).
+        OutputError: an unusable output folder (checked before the scene is built).
+    """
+    t_start = time.perf_counter()
+    if out_dir is not None:
+        _files.check_out(out_dir, force=force)
+    plan = _scene.load_scene(path, overrides)
+    out = _files.check_out(
+        Path(out_dir) if out_dir is not None else Path("efn_out") / plan.name, force=force
+    )
+    t_built = time.perf_counter()
+    try:
+        results = _scene.execute(plan)
+    except (ValueError, TypeError) as err:
+        raise _scene._prefix(plan.source, "[solver]", err) from None
+    _require_finite(plan, results)
+    inputs = [path, plan.tables["inlet"].get("file")]
+    with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
+        written = _write_run(run, plan, results)
+        from . import __version__
+
+        wall = dict(results["wall_s"])
+        wall["load"] = t_built - t_start
+        wall["total"] = time.perf_counter() - t_start
+        tables = plan.tables
+        summary = {
+            "efn_jax_version": __version__,
+            "scene": plan.name,
+            "source": plan.source,
+            "inputs": plan.tables,
+            "derived": plan.derived(),
+            "model": {
+                "method": plan.method,
+                "n_modes": plan.n_modes,
+                "n_pressure_modes": plan.n_pressure_modes,
+                "frf_pressure": tables["solver"]["frf_pressure"],
+                "options": plan.options,
+                "choices": plan.choices,
+            },
+            "grids": {
+                "X": plan.X,
+                "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
+                "nu": None
+                if plan.nu is None
+                else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
+            },
+            "error_estimate": results["errors"],
+            "wall_s": wall,
+            "files": sorted(written + ["summary.json"]),
+        }
+        run.write_json("summary.json", summary)
+    summary["out"] = str(out)
+    summary["regime"] = plan.regime()
+    return summary
+
+
+def _write_run(run, plan, results) -> list[str]:
+    """Stage the CSV tables and figures of a run; returns the file names."""
+    import numpy as np
+
+    from . import _plot
+
+    written: list[str] = []
+
+    def put(name, data):
+        run.write(name, data)
+        written.append(name)
+
+    X = plan.X
+    dpi = plan.tables["output"]["dpi"]
+    plots = plan.tables["output"]["plots"]
+    act = plan.actuator
+    cols_x = [_label(x) for x in X]
+
+    if "response" in results:
+        D = results["response"]
+        put(
+            "response.csv",
+            _csv_text(
+                ["T"] + [f"D(X={c})" for c in cols_x], [plan.T] + [D[:, k] for k in range(len(X))]
+            ),
+        )
+        if act is not None:
+            t_s = np.asarray(act.to_time(plan.T))
+            d_mm = np.asarray(act.to_deflection(D)) * 1e3
+            put(
+                "response_si.csv",
+                _csv_text(
+                    ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
+                    [t_s] + [d_mm[:, k] for k in range(len(X))],
+                ),
+            )
+        if plots:
+            if act is not None:
+                fig = _plot.plot_time_response(
+                    t_s,
+                    {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
+                    xlabel="$t$ [s]",
+                    ylabel="$d$ [mm]",
+                    title=f"{plan.name}: deflection",
+                )
+            else:
+                fig = _plot.plot_time_response(
+                    plan.T,
+                    {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
+                    title=f"{plan.name}: deflection",
+                )
+            put("response.png", _plot.png_bytes(fig, dpi))
+    if "pressure" in results:
+        P = results["pressure"]
+        put(
+            "pressure.csv",
+            _csv_text(
+                ["T"] + [f"P(X={c})" for c in cols_x], [plan.T] + [P[:, k] for k in range(len(X))]
+            ),
+        )
+        if plots:
+            put("pressure.png", _plot.png_bytes(_plot.plot_pressure(plan.T, X, P), dpi))
+    if "frf" in results:
+        F = results["frf"]
+        header, columns = ["nu"], [plan.nu]
+        for k, c in enumerate(cols_x):
+            header += [f"|D|(X={c})", f"arg D(X={c})"]
+            columns += [np.abs(F[:, k]), np.angle(F[:, k])]
+        put("frf.csv", _csv_text(header, columns))
+        if act is not None:
+            f_hz = plan.nu * float(act.omega) / (2 * np.pi)
+            mm_per_bar = float(act.h) * 1e3 * 1e5 / float(act.E)
+            header, columns = ["f_hz"], [f_hz]
+            for k, c in enumerate(cols_x):
+                header += [f"|d|/p_mm_per_bar(X={c})", f"arg d(X={c})"]
+                columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
+            put("frf_si.csv", _csv_text(header, columns))
+        if plots:
+            fig = _plot.plot_frf(
+                plan.nu,
+                {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
+                title=f"{plan.name}: frequency response",
+                phase=True,
+            )
+            put("frf.png", _plot.png_bytes(fig, dpi))
+    if "snapshots" in results:
+        S = results["snapshots"]
+        Xs = results["snapshot_X"]
+        put(
+            "snapshots.csv",
+            _csv_text(
+                ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
+                [Xs] + [S[k] for k in range(S.shape[0])],
+            ),
+        )
+        if plots:
+            fig = _plot.plot_snapshots(
+                Xs, plan.snapshot_times, S, title=f"{plan.name}: snapshots D(X, T)"
+            )
+            put("snapshots.png", _plot.png_bytes(fig, dpi))
+    if plots:
+        fig = _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout")
+        put("layout.png", _plot.png_bytes(fig, dpi))
+    return written
+
+
+# --------------------------------------------------------------------------------------------
+# design scenes: the [design] table (its keys: efn_jax._schema.SCHEMA["design"])
+
+
+def _objects_from_spec(spec, model):
+    bump = None if spec["band"] is not None else Bump(1.0, spec["bump_width"])
+    inviscid = spec["regime"] == "inviscid"
+    if spec["objective"] == "isolate":
+        objective = Isolate(
+            spec["mode"], band=spec["band"], bump=bump, inviscid=inviscid, log=spec["log"]
+        )
+    else:
+        objective = Eliminate(
+            spec["mode"],
+            keep_stroke=spec["keep_stroke"],
+            penalty=spec["penalty"],
+            band=spec["band"],
+            bump=bump,
+            inviscid=inviscid,
+        )
+    if spec["parametrisation"] == "chebyshev":
+        parametrisation = SmoothChebyshev(spec["degree"], spec["normalise"])
+    else:
+        parametrisation = ChannelCounts(spec["n_segments"], spec["c_max"], spec["c_ref"])
+    objective.check(model)
+    return objective, parametrisation
+
+
+#: ``[design]`` keys that may change between a run and its ``--resume`` (not in the hash).
+RESUMABLE_KEYS = ("steps", "checkpoint_every", "verify", "figures", "tol", "target")
+
+
+def scene_hash(tables: dict, spec: dict) -> str:
+    """SHA-256 of what defines a design problem: the validated tables and ``[design]`` less
+    :data:`RESUMABLE_KEYS` (a checkpoint of one problem cannot continue another)."""
+    import hashlib
+
+    problem = {
+        "tables": tables,
+        "design": {k: v for k, v in spec.items() if k not in RESUMABLE_KEYS + ("scene_hash",)},
+    }
+    text = json.dumps(problem, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_design_scene(path, overrides: Sequence[str] = ()):
+    """Read a design scene: ``(model, objective, parametrisation, spec, source)``.
+
+    The non-design tables (``[model]``/``[actuator]``+``[fluid]``, ``[solver]``, …) are read
+    by :mod:`efn_jax._scene`; an absent ``[inlet]`` defaults to the design's bump.
+    """
+    data, source, base = _scene.read_scene(path, overrides)
+    if "design" not in data:
+        raise _scene.SceneError(f"{source}: [design]: missing table (a design scene needs one)")
+    width = data["design"].get("bump_width", 0.1) if isinstance(data["design"], dict) else 0.1
+    data.setdefault("inlet", {"kind": "bump", "amplitude": 1.0, "width": width})
+    tables = _scene.validate(data, source, base)
+    spec = tables.pop("design")
+    for key, entry in SCHEMA["design"].items():
+        spec.setdefault(key, entry.default)
+    plan = _scene.build(tables, source, name=Path(source).stem)
+    spec["scene_hash"] = scene_hash(tables, spec)
+    try:
+        objective, parametrisation = _objects_from_spec(spec, plan.model)
+    except ValueError as e:
+        raise _scene._prefix(source, "[design]", e) from None
+    return plan.model, objective, parametrisation, spec, source
+
+
+def run_design_scene(
+    path, out_dir=None, resume: bool = False, overrides: Sequence[str] = (), force: bool = False
+):
+    """Run a design scene (what ``efn-jax design SCENE [--out DIR] [--resume]`` calls).
+
+    The run is written through a :class:`efn_jax._files.RunFolder`: checkpoints in place,
+    the results when the run is complete.
+
+    Returns:
+        The summary dict (also written to ``out_dir/summary.json``; default out dir:
+        ``design_out/<scene stem>``).
+
+    Raises:
+        KeyboardInterrupt: after Ctrl-C, once the checkpoint is saved.
+    """
+    out_dir = Path(out_dir) if out_dir is not None else Path("design_out") / Path(path).stem
+    _files.check_out(out_dir, force=force, resume=resume)
+    if resume and not (out_dir / "checkpoint.eqx").is_file():
+        raise _files.CheckpointError(
+            f"--resume: no checkpoint in {out_dir} (checkpoint.eqx not found); run without "
+            "--resume to start the design"
+        )
+    model, objective, parametrisation, spec, source = load_design_scene(path, overrides)
+    with _files.RunFolder(
+        out_dir, command="design", force=force, resume=resume, inputs=[path]
+    ) as run:
+        result = design(
+            objective,
+            model,
+            parametrisation,
+            spec["start"],
+            out_dir=run,
+            resume=resume,
+            verify=spec["verify"],
+            figures=spec["figures"],
+            optimizer=spec["optimizer"],
+            learning_rate=spec["learning_rate"],
+            steps=spec["steps"],
+            tol=spec["tol"],
+            target=spec["target"],
+            budget=spec["budget"],
+            rounding=spec["rounding"],
+            checkpoint_every=spec["checkpoint_every"],
+            fingerprint=spec["scene_hash"],
+        )
+        if result.status == "interrupted":
+            raise KeyboardInterrupt
+        result.summary["scene"] = str(source)
+        result.summary["out_dir"] = str(out_dir)
+        run.write_json("summary.json", result.summary)
+    return result.summary
+
+
+# --------------------------------------------------------------------------------------------
+# fit scenes
+
+
+def run_fit_scene(
+    path, data_path=None, out_dir=None, overrides=(), force: bool = False, strict: bool = False
+) -> dict[str, Any]:
+    """``efn-jax fit SCENE --data FILE.csv [--out DIR]``: fit a scene's model to data.
+
+    The scene's ``[actuator]``/``[fluid]`` or ``[model]``, ``[layout]`` and ``[inlet]`` tables
+    (read by :mod:`efn_jax._scene`) give the starting model, the geometry for SI data and the
+    implied physical parameters, and the inlet of a time series; ``[fit]``
+    says what to fit (:data:`efn_jax._schema.SCHEMA` ``["fit"]``). ``[output]`` and ``[solver]`` are accepted and ignored (the fitted
+    model's N and M are ``[fit] n_modes`` and ``n_pressure_modes``).
+
+    Args:
+        path: the scene file.
+        data_path: the measured CSV (default ``[fit] data``).
+        out_dir: where ``summary.json``, ``fit.png``, ``residuals.png`` go (default
+            ``efn_out/<scene name>_fit``).
+        overrides: ``--set KEY=VALUE`` strings (``fit.params=["zeta","gain"]`` works too).
+        force: reuse a non-empty ``out_dir`` (only efn_jax's files in it are replaced).
+        strict: a fit with warnings (:func:`diagnose`) is an error, and nothing is written.
+
+    Returns:
+        ``{"summary": dict, "files": {name: path}, "result": FitResult, "out": path}``.
+
+    Raises:
+        SceneError: bad scene or ``[fit]`` table, bad or missing data file (one line each,
+            naming the file and the key, row or column).
+    """
+    data, source, base = _scene.read_scene(path, overrides)
+    data.setdefault("fit", {})
+    tables = _scene.validate(data, source, base)
+    spec = tables.pop("fit")
+    name = tables.get("scene", {}).get("name") or Path(source).stem
+    out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{name}_fit"
+    _files.check_out(out, force=force)
+    if data_path is None:
+        data_path = spec.get("data")
+    if data_path is None:
+        raise SceneError(
+            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
+        )
+    if not Path(data_path).is_file():
+        raise SceneError(f"{source}: data file not found: {data_path}")
+    # The fitted model has its own N and M: give them to the scene so that it is not planned.
+    tables["solver"]["n_modes"] = spec["n_modes"]
+    tables["solver"]["n_pressure_modes"] = spec["n_pressure_modes"]
+    plan = _scene.build(tables, source, name=name)
+    model = dataclasses.replace(
+        plan.model, n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"]
+    )
+    inlet = plan.inlet
+    params = tuple(spec["params"])
+    if spec["release"] == "smoothed":
+        if not isinstance(inlet, Release):
+            raise SceneError(
+                f"{source}: [fit] release: 'smoothed' needs [inlet] kind = "
+                f"'release', not {type(inlet).__name__}"
+            )
+        inlet = SmoothedRelease(inlet.amplitude, spec.get("delta", 0.1))
+    elif "delta" in spec:
+        if not isinstance(inlet, SmoothedStep):
+            raise SceneError(
+                f"{source}: [fit] delta: needs [inlet] kind = 'smoothed_step' or "
+                "[fit] release = 'smoothed'"
+            )
+        inlet = SmoothedStep(inlet.amplitude, spec["delta"])
+    try:
+        measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
+        if isinstance(measured, TimeSeries) and measured.P_in is not None:
+            inlet = None  # the file's own inlet samples
+        result = fit(
+            measured,
+            model,
+            inlet,
+            params,
+            initial=spec["initial"],
+            actuator=plan.actuator,
+            fluid=plan.fluid,
+            max_step=spec.get("max_step"),
+            rtol=spec["rtol"],
+            atol=spec["atol"],
+            max_steps=spec["max_steps"],
+        )
+    except DataError as error:
+        raise SceneError(str(error).splitlines()[0]) from None
+    except ValueError as error:
+        raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
+    summary = result.summary()
+    summary["scene"] = {"source": source, "name": plan.name}
+    summary["warnings"] = diagnose(result, plan.actuator)
+    if strict and summary["warnings"]:
+        raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(summary['warnings'])}")
+    contents = result.files()
+    contents["summary.json"] = _files.json_text(summary)
+    with _files.RunFolder(out, command="fit", force=force, inputs=[path, data_path]) as run:
+        files = {name.split(".")[0]: str(run.write(name, data)) for name, data in contents.items()}
+    return {"summary": summary, "files": files, "result": result, "out": str(out)}
