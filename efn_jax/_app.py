@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from . import _files, _scene
 from ._data import DataError, TimeSeries, read_data
 from ._design import design
@@ -453,6 +455,12 @@ def run_fit_scene(
         raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
     summary = result.summary()
     summary["scene"] = {"source": source, "name": plan.name}
+    bad = [n for n, v in result.estimates.items() if not np.isfinite(v)]
+    if bad:
+        raise SceneError(
+            f"{source}: the fit gave non-finite {', '.join(bad)} (the data cannot be fitted "
+            "by this model from the initial values in [fit] initial); nothing was written"
+        )
     summary["warnings"] = diagnose(result, plan.actuator)
     if strict and summary["warnings"]:
         raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(summary['warnings'])}")

@@ -431,8 +431,9 @@ class RunFolder:
             self._guard(name)
         files = sorted(new | self.live)
         empty = not self.out.exists() or not any(self.out.iterdir())
-        if empty and not self.live:
-            # One rename puts the complete run in place.
+        if empty and not self.live and Path.cwd() != self.out:
+            # One rename puts the complete run in place (not onto the working folder, which
+            # would leave this process in a deleted folder).
             from . import __version__
 
             manifest = {

@@ -330,6 +330,8 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
             if amplitude is not None:
                 values = values * amplitude
             inlet = ej.Samples(times, values)
+    except SceneError:
+        raise  # already names the file and the key
     except (ValueError, TypeError) as e:
         raise _prefix(source, f"[inlet] ({kind})", e) from None
 

@@ -404,6 +404,7 @@ def test_bad_input_exits_2_with_one_line(make, expected, tmp_path):
     assert len(lines) == 1, lines
     assert expected in lines[0], lines[0]
     assert "Traceback" not in lines[0] and "np.float64" not in lines[0]
+    assert lines[0].count("s.toml:") <= 1, lines[0]  # no double file prefix
     assert left in ([], ["mine.txt"]), left  # no result of a refused run was written
 
 

@@ -5,6 +5,7 @@ References are independent of the code under test: ``closed`` (exact modal super
 relative to the steady tip deflection ``|K|/2`` of the uniform layout (``SCALE``).
 """
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -164,7 +165,7 @@ class _CountingStep(ej.Inlet):
     It subclasses the abstract ``Inlet`` (``Step`` is final) and delegates to ``Step``.
     """
 
-    amplitude: jax.Array
+    amplitude: jax.Array = eqx.field(converter=jnp.asarray)
 
     def __call__(self, T):
         _TRACES.append(1)
