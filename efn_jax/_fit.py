@@ -27,19 +27,14 @@ Residuals:
   error) and imaginary part (the phase error, wrapped into (−π, π]), one common σ: a relative
   magnitude error ε and a phase error of ε rad weigh the same.
 
-Data files: see :func:`read_data` and ``docs/fit.md``.
+Data files: see :func:`efn_jax._data.read_data` and ``docs/fit.md``.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import difflib
 import io
-import json
 import math
-import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -49,336 +44,27 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import _files
+from ._data import DataError as DataError
+from ._data import FrequencyData as FrequencyData
+from ._data import TimeSeries as TimeSeries
+from ._data import read_data as read_data
+from ._data import write_data as write_data
 from ._frf import _frf
-from ._inlets import Inlet, Release, Samples, SmoothedRelease, SmoothedStep
+from ._inlets import Inlet, Samples, SmoothedRelease, SmoothedStep
 from ._model import Model
 from ._response import _closed, _hold_grid, _lti
+from ._validate import suggest
 
 __all__ = [
     "PARAMETERS",
-    "DataError",
     "FitResult",
-    "FrequencyData",
-    "TimeSeries",
+    "diagnose",
     "fit",
-    "parse_fit_table",
-    "read_data",
-    "run_fit_scene",
-    "write_data",
 ]
 
 #: Fittable parameters and their unconstrained coordinates.
 PARAMETERS = {"zeta": "logit", "gain": "log", "tau": "log", "delta": "log", "t0": "identity"}
-
-UNITS = ("si", "nondimensional")
-TIME_COLUMNS = {"si": ("t", "d", "p_in"), "nondimensional": ("T", "D", "P_in")}
-FRF_COLUMNS = {"si": ("f", "magnitude", "phase"), "nondimensional": ("nu", "magnitude", "phase")}
-
-
-class DataError(ValueError):
-    """A measured-data file or array that cannot be fitted; the message names file, row, column."""
-
-
-# ---------------------------------------------------------------------------------------------
-# a smoothed release inlet
-
-
-# ---------------------------------------------------------------------------------------------
-# data
-
-
-@dataclasses.dataclass(frozen=True)
-class TimeSeries:
-    """A measured tip time series, nondimensional.
-
-    Attributes:
-        T: beam times ``Ωt``, shape ``(n,)``, strictly increasing, ≥ 0.
-        D: deflection ``d/h`` at X, shape ``(n,)``.
-        P_in: sampled inlet ``p/E`` at T (shape ``(n,)``) or None.
-        X: the measured point (default the tip).
-        source: where it came from (file name), for messages.
-        units: the file's units (``"si"`` or ``"nondimensional"``).
-    """
-
-    T: np.ndarray
-    D: np.ndarray
-    P_in: np.ndarray | None = None
-    X: float = 1.0
-    source: str = "<array>"
-    units: str = "nondimensional"
-
-    def __post_init__(self):
-        T = np.asarray(self.T, float)
-        D = np.asarray(self.D, float)
-        object.__setattr__(self, "T", T)
-        object.__setattr__(self, "D", D)
-        names = ("T", "D") if self.P_in is None else ("T", "D", "P_in")
-        cols = [T, D] if self.P_in is None else [T, D, np.asarray(self.P_in, float)]
-        if self.P_in is not None:
-            object.__setattr__(self, "P_in", cols[2])
-        _check_columns(self.source, names, cols, time_like=True)
-
-    @property
-    def n(self) -> int:
-        return int(self.T.size)
-
-
-@dataclasses.dataclass(frozen=True)
-class FrequencyData:
-    """Stepped-sine frequency response of the tip per unit inlet amplitude, nondimensional.
-
-    Attributes:
-        nu: angular frequencies ``ν = ω/Ω``, strictly increasing, ≥ 0.
-        magnitude: ``|D/P̄|`` (> 0).
-        phase: ``arg(D/P̄)`` in radians, in the paper's sign convention (the static response is
-            ``−KΦ̄/2``: phase π at ν → 0); compared modulo 2π.
-    """
-
-    nu: np.ndarray
-    magnitude: np.ndarray
-    phase: np.ndarray
-    X: float = 1.0
-    source: str = "<array>"
-    units: str = "nondimensional"
-
-    def __post_init__(self):
-        cols = [np.asarray(c, float) for c in (self.nu, self.magnitude, self.phase)]
-        for name, col in zip(("nu", "magnitude", "phase"), cols):
-            object.__setattr__(self, name, col)
-        _check_columns(self.source, ("nu", "magnitude", "phase"), cols, time_like=True)
-        bad = np.flatnonzero(cols[1] <= 0)
-        if bad.size:
-            raise DataError(
-                f"{self.source}: data row {bad[0] + 1}: magnitude must be > 0, got {cols[1][bad[0]]!r}"
-            )
-
-    @property
-    def n(self) -> int:
-        return int(self.nu.size)
-
-    @property
-    def response(self) -> np.ndarray:
-        return self.magnitude * np.exp(1j * self.phase)
-
-
-def _check_columns(source, names, cols, time_like, lines=None):
-    """Shapes, finiteness (row named) and a strictly increasing, non-negative first column."""
-    n = cols[0].shape
-    for name, col in zip(names, cols):
-        if col.ndim != 1 or col.shape != n:
-            raise DataError(f"{source}: column {name!r} must be 1-D of length {n}, got {col.shape}")
-    if n[0] == 0:
-        raise DataError(f"{source}: no data rows")
-
-    def where(i):
-        return f"line {lines[i]}" if lines is not None else f"data row {i + 1}"
-
-    for name, col in zip(names, cols):
-        bad = np.flatnonzero(~np.isfinite(col))
-        if bad.size:
-            raise DataError(
-                f"{source}: {where(bad[0])}: column {name!r} is not finite ({float(col[bad[0]])!r})"
-            )
-    x = cols[0]
-    if time_like:
-        if np.any(x < 0):
-            i = int(np.flatnonzero(x < 0)[0])
-            raise DataError(f"{source}: {where(i)}: {names[0]} = {float(x[i])!r} is negative")
-        steps = np.diff(x)
-        if np.any(steps <= 0):
-            i = int(np.flatnonzero(steps <= 0)[0]) + 1
-            raise DataError(
-                f"{source}: {where(i)}: {names[0]} = {float(x[i])!r} does not exceed the previous "
-                f"row's {float(x[i - 1])!r} ({names[0]} must be strictly increasing)"
-            )
-
-
-def _suggest(word, options):
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
-    if not close:
-        close = [o for o in options if o.lower() == word.lower()]
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def read_data(path, actuator=None, X: float = 1.0):
-    """Read a measured-response CSV (layout in ``docs/fit.md``) into nondimensional data.
-
-    The file starts with comment lines ``# key: value``; ``# units: si`` or
-    ``# units: nondimensional`` is required. Then a header row and numeric rows:
-
-    * time series — si: ``t`` (s), ``d`` (m), optional ``p_in`` (Pa);
-      nondimensional: ``T``, ``D``, optional ``P_in``;
-    * stepped-sine FRF — si: ``f`` (Hz), ``magnitude`` (m/Pa), ``phase`` (rad);
-      nondimensional: ``nu``, ``magnitude`` (``|D/P̄|``), ``phase`` (rad).
-
-    SI files are converted with the actuator: ``T = Ωt``, ``D = d/h``, ``P = p/E``,
-    ``ν = 2πf/Ω``, ``|D/P̄| = |d/p|·E/h``.
-
-    Args:
-        path: the CSV file.
-        actuator: an :class:`efn_jax.Actuator`; required for ``units: si``.
-        X: the measured beam point (default the tip).
-
-    Returns:
-        :class:`TimeSeries` or :class:`FrequencyData`.
-
-    Raises:
-        DataError: naming the file and the line or column: missing units, unknown or missing
-            columns (with the nearest valid name), wrong field counts, non-numeric or NaN
-            entries, negative or non-increasing time/frequency.
-    """
-    path = Path(path)
-    source = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise DataError(f"{source}: cannot read data file ({err.strerror})") from None
-    meta: dict[str, str] = {}
-    header = None
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
-        if not row or all(not c.strip() for c in row):
-            continue
-        first = row[0].strip()
-        if first.startswith("#"):
-            comment = ",".join(row).lstrip("#").strip()
-            if ":" in comment:
-                key, value = comment.split(":", 1)
-                meta[key.strip().lower()] = value.strip()
-            continue
-        if header is None:
-            header = [c.strip() for c in row]
-            header_line = number
-            continue
-        rows.append(row)
-        lines.append(number)
-    units = meta.get("units")
-    if units is None:
-        raise DataError(
-            f"{source}: missing the units line: start the file with '# units: si' or "
-            "'# units: nondimensional'"
-        )
-    units = units.lower()
-    if units not in UNITS:
-        raise DataError(
-            f"{source}: units {units!r} unknown; use one of {UNITS}{_suggest(units, UNITS)}"
-        )
-    if header is None:
-        raise DataError(f"{source}: no header row (column names) after the comment lines")
-    time_cols, frf_cols = TIME_COLUMNS[units], FRF_COLUMNS[units]
-    allowed = time_cols + frf_cols
-    for name in header:
-        if name not in allowed:
-            other = "nondimensional" if units == "si" else "si"
-            hint = _suggest(name, allowed)
-            if name in TIME_COLUMNS[other] + FRF_COLUMNS[other]:
-                near = hint.replace(" (did you mean ", "; did you mean ")[:-1]
-                hint = f" ({name!r} is a column of '# units: {other}' files{near})"
-            raise DataError(
-                f"{source}: line {header_line}: unknown column {name!r}{hint}; columns for "
-                f"'# units: {units}' are {list(time_cols)} (time series) or {list(frf_cols)} "
-                "(frequency response)"
-            )
-    if len(set(header)) != len(header):
-        dup = next(c for c in header if header.count(c) > 1)
-        raise DataError(f"{source}: line {header_line}: column {dup!r} appears twice")
-    is_frf = any(c in frf_cols for c in header)
-    need = frf_cols if is_frf else time_cols[:2]
-    if is_frf and any(c in time_cols for c in header):
-        raise DataError(
-            f"{source}: line {header_line}: mixes time-series columns {list(time_cols)} with "
-            f"frequency-response columns {list(frf_cols)}; a file holds one kind"
-        )
-    missing = [c for c in need if c not in header]
-    if missing:
-        raise DataError(f"{source}: line {header_line}: missing column(s) {missing}")
-    values = np.full((len(rows), len(header)), np.nan)
-    for i, (row, number) in enumerate(zip(rows, lines)):
-        if len(row) != len(header):
-            raise DataError(
-                f"{source}: line {number}: {len(row)} fields, the header has {len(header)}"
-            )
-        for k, cell in enumerate(row):
-            try:
-                values[i, k] = float(cell)
-            except ValueError:
-                raise DataError(
-                    f"{source}: line {number}: column {header[k]!r}: {cell.strip()!r} is not a "
-                    "number"
-                ) from None
-    if not rows:
-        raise DataError(f"{source}: no data rows")
-    cols = {name: values[:, k] for k, name in enumerate(header)}
-    names = list(need) + ([time_cols[2]] if time_cols[2] in cols and not is_frf else [])
-    _check_columns(source, names, [cols[c] for c in names], time_like=True, lines=lines)
-    if units == "si" and actuator is None:
-        raise DataError(
-            f"{source}: '# units: si' data need an actuator (geometry, E, Ω) to convert to the "
-            "nondimensional variables; pass actuator= or give the scene an [actuator] table"
-        )
-    if is_frf:
-        x, mag, ph = (cols[c] for c in frf_cols)
-        bad = np.flatnonzero(mag <= 0)
-        if bad.size:
-            raise DataError(
-                f"{source}: line {lines[bad[0]]}: magnitude must be > 0, got {mag[bad[0]]!r}"
-            )
-        if units == "si":
-            omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
-            x, mag = 2.0 * np.pi * x / omega, mag * E / h
-        return FrequencyData(x, mag, ph, X=X, source=source, units=units)
-    T, D = cols[time_cols[0]], cols[time_cols[1]]
-    P = cols.get(time_cols[2])
-    if units == "si":
-        omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
-        T, D = T * omega, D / h
-        P = None if P is None else P / E
-    return TimeSeries(T, D, P, X=X, source=source, units=units)
-
-
-def write_data(path, data, actuator=None, units="nondimensional", comments=()):
-    """Write data in the layout :func:`read_data` reads (SI needs the actuator)."""
-    if units not in UNITS:
-        raise ValueError(f"units must be one of {UNITS}, got {units!r}")
-    lines = [f"# units: {units}", *(f"# {c}" for c in comments)]
-    if units == "si":
-        if actuator is None:
-            raise ValueError("units='si' needs the actuator")
-        omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
-    if isinstance(data, FrequencyData):
-        x, mag = data.nu, data.magnitude
-        if units == "si":
-            x, mag = x * omega / (2 * np.pi), mag * h / E
-        lines.append(",".join(FRF_COLUMNS[units]))
-        cols = [x, mag, data.phase]
-    else:
-        T, D, P = data.T, data.D, data.P_in
-        if units == "si":
-            T, D = T / omega, D * h
-            P = None if P is None else P * E
-        names = TIME_COLUMNS[units][: 2 if P is None else 3]
-        lines.append(",".join(names))
-        cols = [T, D] + ([] if P is None else [P])
-    lines += [",".join(f"{v:.10g}" for v in row) for row in zip(*cols)]
-    _atomic_write(Path(path), "\n".join(lines) + "\n")
-
-
-def _atomic_write(path: Path, text: str | bytes):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(text.encode() if isinstance(text, str) else text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
 
 # ---------------------------------------------------------------------------------------------
 # the problem
@@ -551,31 +237,34 @@ class FitResult:
             },
         }
 
+    def files(self) -> dict[str, bytes | str]:
+        """``{"summary.json": text, "fit.png": bytes, "residuals.png": bytes}``."""
+        import matplotlib.pyplot as plt
+
+        out: dict[str, bytes | str] = {}
+        fig_fit, fig_res = self.figures()
+        for name, fig in (("fit.png", fig_fit), ("residuals.png", fig_res)):
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format="png", dpi=110)
+            out[name] = buffer.getvalue()
+            plt.close(fig)
+        out["summary.json"] = _files.json_text(self.summary())
+        return out
+
     def write(self, out_dir) -> dict[str, str]:
         """Write ``summary.json``, ``fit.png`` (fitted vs measured) and ``residuals.png``.
 
-        Every file is written atomically (temporary file, then ``os.replace``).
+        Every file is written atomically (:func:`efn_jax._files.write_atomic`).
 
         Returns:
             ``{"summary": path, "fit": path, "residuals": path}``.
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {
-            "summary": out / "summary.json",
-            "fit": out / "fit.png",
-            "residuals": out / "residuals.png",
-        }
-        fig_fit, fig_res = self.figures()
-        for key, fig in (("fit", fig_fit), ("residuals", fig_res)):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format="png", dpi=110)
-            _atomic_write(paths[key], buffer.getvalue())
-            import matplotlib.pyplot as plt
-
-            plt.close(fig)
-        _atomic_write(paths["summary"], json.dumps(self.summary(), indent=2) + "\n")
-        return {k: str(v) for k, v in paths.items()}
+        paths = {}
+        for name, data in self.files().items():
+            paths[name.split(".")[0]] = str(_files.write_atomic(out / name, data))
+        return paths
 
     def figures(self):
         """``(fit_figure, residual_figure)`` (matplotlib, Agg-safe)."""
@@ -630,6 +319,78 @@ class FitResult:
         fig.tight_layout()
         fig2.tight_layout()
         return fig, fig2
+
+
+#: A parameter this close to the edge of its range is "on a bound" (:func:`diagnose`).
+BOUNDS = {"zeta": (1e-4, 0.999), "gain": (1e-9, 1e9), "tau": (1e-9, 1e9), "delta": (1e-9, 1e9)}
+
+
+def noise_level(D) -> float:
+    """Robust noise estimate of a sampled signal from its second differences.
+
+    For white noise of deviation σ on a smooth signal, ``Δ²D_i = D_{i+1} − 2D_i + D_{i−1}`` has
+    deviation ``√6 σ`` (the smooth part contributes ``h² D''``, negligible on a fine grid);
+    the median absolute deviation makes the estimate insensitive to a few kinks (1.4826 MAD
+    is σ for a normal distribution).
+    """
+    D = np.asarray(D, float)
+    if D.size < 5:
+        return 0.0
+    d2 = D[2:] - 2.0 * D[1:-1] + D[:-2]
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+def diagnose(result: FitResult, actuator=None) -> list[str]:
+    """Warnings about a fit that converged to something the data do not support.
+
+    * a parameter on the bound of its range (:data:`BOUNDS`): the data cannot fix it, or the
+      model cannot produce the data;
+    * a time-series residual σ more than 10× the noise level of the data
+      (:func:`noise_level`) and above 0.1 % of the signal: the model does not describe them;
+    * data that are zero everywhere, or (with an ``actuator``) deflections larger than the
+      beam length, which no small-deflection beam makes: units mislabelled (millimetres in a
+      ``# units: si`` file)?
+    * the solver did not converge.
+
+    Returns:
+        One line per warning (empty when the fit looks sound).
+    """
+    warnings = []
+    if not result.converged:
+        warnings.append(f"the solver stopped after {result.steps} steps without converging")
+    for name, value in result.estimates.items():
+        if name in BOUNDS:
+            lo, hi = BOUNDS[name]
+            if not lo < value < hi:
+                warnings.append(
+                    f"{name} = {value:.6g} ± {result.stderr[name]:.2g} sits on the bound of its "
+                    f"range ({lo:g}, {hi:g}): the data do not determine it, or the model cannot "
+                    "produce them"
+                )
+    data = result.data
+    if isinstance(data, TimeSeries):
+        scale = float(np.max(np.abs(data.D)))
+        if scale == 0.0:
+            warnings.append("the measured deflection is zero everywhere: there is nothing to fit")
+        else:
+            noise = noise_level(data.D)
+            if result.sigma > 10.0 * noise and result.sigma > 1e-3 * scale:
+                warnings.append(
+                    f"the residual σ = {result.sigma:.3g} is {result.sigma / max(noise, 1e-300):.3g}"
+                    f"× the noise level of the data ({noise:.3g}): the model does not describe "
+                    "the data"
+                )
+            if actuator is not None:
+                h, L = float(actuator.h), float(actuator.L)
+                if scale * h > L:
+                    warnings.append(
+                        f"the measured deflection reaches {scale * h:.3g} m, {scale * h / L:.3g}× "
+                        f"the beam length L = {L:g} m: implausible for '# units: {data.units}' "
+                        "(millimetres labelled as metres?)"
+                    )
+    elif float(np.max(np.abs(data.magnitude))) == 0.0:
+        warnings.append("the measured magnitude is zero everywhere: there is nothing to fit")
+    return warnings
 
 
 def implied_physical(estimates, stderr, actuator, fluid=None) -> dict[str, dict[str, Any]]:
@@ -747,7 +508,7 @@ def fit(
     for name in names:
         if name not in PARAMETERS:
             raise ValueError(
-                f"unknown fit parameter {name!r}{_suggest(name, PARAMETERS)}; valid: "
+                f"unknown fit parameter {name!r}{suggest(name, PARAMETERS, cutoff=0.5)}; valid: "
                 f"{tuple(PARAMETERS)}"
             )
     if len(set(names)) != len(names):
@@ -858,189 +619,12 @@ def fit(
 # ---------------------------------------------------------------------------------------------
 # scenes: the [fit] table and `efn-jax fit SCENE --data FILE.csv`
 
-#: The ``[fit]`` table of a scene: key → (type, default, description).
-FIT_TABLE: dict[str, tuple[str, Any, str]] = {
-    "params": ("strings", ["zeta", "gain", "tau"], "parameters to fit (zeta gain tau delta t0)"),
-    "initial": ("table", {}, "starting values {name = value} (default: the scene's model)"),
-    "data": ("path", None, "measured CSV (relative to the scene; --data overrides)"),
-    "release": ("choice", "sharp", "release inlet: 'sharp' (paper) or 'smoothed' (P̄e^{−T/δ})"),
-    "delta": ("positive", None, "initial δ of a smoothed_step or smoothed release"),
-    "X": ("unit", 1.0, "the measured point X = x/L"),
-    "n_modes": ("integer", 10, "beam modes N of the fitted model"),
-    "n_pressure_modes": ("integer", 64, "pressure modes M of the fitted model"),
-    "max_steps": ("integer", 200, "Levenberg–Marquardt step limit"),
-    "rtol": ("positive", 1e-8, "Levenberg–Marquardt relative tolerance"),
-    "atol": ("positive", 1e-12, "Levenberg–Marquardt absolute tolerance"),
-    "max_step": ("positive", None, "lti (sampled inlet): largest hold interval in T"),
-}
 
+def __getattr__(name):
+    # Scene files are the application layer's (efn_jax._app.run_fit_scene); the name stays
+    # reachable from here for the notebooks and scripts written against the earlier layout.
+    if name == "run_fit_scene":
+        from ._app import run_fit_scene
 
-def parse_fit_table(table, source: str, base: Path | None = None) -> dict[str, Any]:
-    """Check a scene's ``[fit]`` table; return it with defaults filled in.
-
-    Raises:
-        SceneError: one line per problem, naming the file and the key, with the nearest valid
-            key or value.
-    """
-    from ._scene import SceneError
-
-    problems: list[str] = []
-
-    def err(key, message):
-        problems.append(f"{source}: [fit] {key}: {message}")
-
-    if not isinstance(table, dict):
-        raise SceneError(f"{source}: [fit]: expected a table, got {table!r}")
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        if key not in FIT_TABLE:
-            err(key, f"unknown key{_suggest(key, FIT_TABLE)}; valid keys: {', '.join(FIT_TABLE)}")
-            continue
-        kind = FIT_TABLE[key][0]
-        number = isinstance(value, int | float) and not isinstance(value, bool)
-        if kind == "strings":
-            if isinstance(value, str):
-                value = [value]
-            if not (isinstance(value, list) and value and all(isinstance(v, str) for v in value)):
-                err(key, f"expected a list of names, got {value!r}")
-                continue
-            for v in value:
-                if v not in PARAMETERS:
-                    err(
-                        key,
-                        f"unknown parameter {v!r}{_suggest(v, PARAMETERS)}; valid: "
-                        f"{', '.join(PARAMETERS)}",
-                    )
-            if len(set(value)) != len(value):
-                err(key, f"lists a parameter twice: {value}")
-        elif kind == "table":
-            if not isinstance(value, dict):
-                err(key, f"expected a table {{name = value}}, got {value!r}")
-                continue
-            for k, v in value.items():
-                if k not in PARAMETERS:
-                    err(f"initial.{k}", f"unknown parameter{_suggest(k, PARAMETERS)}")
-                elif isinstance(v, bool) or not isinstance(v, int | float):
-                    err(f"initial.{k}", f"expected a number, got {v!r}")
-        elif kind == "path":
-            if not isinstance(value, str):
-                err(key, f"expected a file name, got {value!r}")
-                continue
-            path = Path(value)
-            if not path.is_absolute() and base is not None:
-                path = base / path
-            value = str(path)
-        elif kind == "choice":
-            if value not in ("sharp", "smoothed"):
-                err(
-                    key,
-                    f"unknown value {value!r}{_suggest(str(value), ('sharp', 'smoothed'))};"
-                    " valid: 'sharp', 'smoothed'",
-                )
-        elif kind == "integer":
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                err(key, f"expected an integer >= 1, got {value!r}")
-        elif kind == "positive":
-            if not number or not (math.isfinite(value) and value > 0):
-                err(key, f"expected a finite number > 0, got {value!r}")
-        elif kind == "unit" and (not number or not 0 <= value <= 1):
-            err(key, f"expected a number in [0, 1], got {value!r}")
-        out[key] = value
-    if not problems and "initial" in out:
-        params = out.get("params", FIT_TABLE["params"][1])
-        for k in out["initial"]:
-            if k not in params:
-                err(f"initial.{k}", f"{k!r} is not fitted (params = {params})")
-    if problems:
-        raise SceneError(problems)
-    for key, (_, default, _) in FIT_TABLE.items():
-        if key not in out and default is not None:
-            out[key] = default
-    return out
-
-
-def run_fit_scene(path, data_path=None, out_dir=None, overrides=()) -> dict[str, Any]:
-    """``efn-jax fit SCENE --data FILE.csv [--out DIR]``: fit a scene's model to data.
-
-    The scene's ``[actuator]``/``[fluid]`` or ``[model]``, ``[layout]`` and ``[inlet]`` tables
-    (read by :mod:`efn_jax._scene`) give the starting model, the geometry for SI data and the
-    implied physical parameters, and the inlet of a time series; ``[fit]`` (:data:`FIT_TABLE`)
-    says what to fit. ``[output]`` and ``[solver]`` are accepted and ignored (the fitted
-    model's N and M are ``[fit] n_modes`` and ``n_pressure_modes``).
-
-    Args:
-        path: the scene file.
-        data_path: the measured CSV (default ``[fit] data``).
-        out_dir: where ``summary.json``, ``fit.png``, ``residuals.png`` go (default
-            ``efn_out/<scene name>_fit``).
-        overrides: ``--set KEY=VALUE`` strings (``fit.params=["zeta","gain"]`` works too).
-
-    Returns:
-        ``{"summary": dict, "files": {name: path}, "result": FitResult, "out": path}``.
-
-    Raises:
-        SceneError: bad scene or ``[fit]`` table, bad or missing data file (one line each,
-            naming the file and the key, row or column).
-    """
-    import dataclasses as dc
-
-    from ._scene import SceneError, build, read_scene, validate
-
-    data, source, base = read_scene(path, overrides)
-    spec = parse_fit_table(data.pop("fit", {}), source, base)
-    tables = validate(data, source, base)
-    plan = build(tables, source, name=tables.get("scene", {}).get("name") or Path(source).stem)
-    model = dc.replace(
-        plan.model, n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"]
-    )
-    inlet = plan.inlet
-    params = tuple(spec["params"])
-    if spec["release"] == "smoothed":
-        if not isinstance(inlet, Release):
-            raise SceneError(
-                f"{source}: [fit] release: 'smoothed' needs [inlet] kind = "
-                f"'release', not {type(inlet).__name__}"
-            )
-        inlet = SmoothedRelease(inlet.amplitude, spec.get("delta", 0.1))
-    elif "delta" in spec:
-        if not isinstance(inlet, SmoothedStep):
-            raise SceneError(
-                f"{source}: [fit] delta: needs [inlet] kind = 'smoothed_step' or "
-                "[fit] release = 'smoothed'"
-            )
-        inlet = SmoothedStep(inlet.amplitude, spec["delta"])
-    if data_path is None:
-        data_path = spec.get("data")
-    if data_path is None:
-        raise SceneError(
-            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
-        )
-    if not Path(data_path).is_file():
-        raise SceneError(f"{source}: data file not found: {data_path}")
-    try:
-        measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
-        if isinstance(measured, TimeSeries) and measured.P_in is not None:
-            inlet = None  # the file's own inlet samples
-        result = fit(
-            measured,
-            model,
-            inlet,
-            params,
-            initial=spec["initial"],
-            actuator=plan.actuator,
-            fluid=plan.fluid,
-            max_step=spec.get("max_step"),
-            rtol=spec["rtol"],
-            atol=spec["atol"],
-            max_steps=spec["max_steps"],
-        )
-    except DataError as error:
-        raise SceneError(str(error).splitlines()[0]) from None
-    except ValueError as error:
-        raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
-    out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{plan.name}_fit"
-    files = result.write(out)
-    summary = result.summary()
-    summary["scene"] = {"source": source, "name": plan.name}
-    _atomic_write(Path(files["summary"]), json.dumps(summary, indent=2) + "\n")
-    return {"summary": summary, "files": files, "result": result, "out": str(out)}
+        return run_fit_scene
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

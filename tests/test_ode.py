@@ -5,6 +5,7 @@ References are independent of the code under test: ``closed`` (exact modal super
 relative to the steady tip deflection ``|K|/2`` of the uniform layout (``SCALE``).
 """
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -158,12 +159,17 @@ def test_ode_max_steps_errors():
 _TRACES = []
 
 
-class _CountingStep(ej.Step):
-    """A step whose evaluation records a Python side effect: it runs only while tracing."""
+class _CountingStep(ej.Inlet):
+    """A step whose evaluation records a Python side effect: it runs only while tracing.
+
+    It subclasses the abstract ``Inlet`` (``Step`` is final) and delegates to ``Step``.
+    """
+
+    amplitude: jax.Array = eqx.field(converter=jnp.asarray)
 
     def __call__(self, T):
         _TRACES.append(1)
-        return super().__call__(T)
+        return ej.Step(self.amplitude)(T)
 
 
 def test_ode_no_recompilation():
