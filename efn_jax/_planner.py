@@ -3,48 +3,70 @@
 ``plan(model, inlet, T | nu, X, tolerance)`` picks a method, names the regime, and chooses the
 numbers of beam modes N and pressure modes M from a-priori estimates of the truncation error,
 all relative to the scene's static scale ``S₀ = |K| max_X |I₂[Φ](X)| · max |P_in|`` (for an
-FRF, per unit inlet amplitude). The estimates use the exact modal structure of the model
-(:mod:`efn_jax._model`), with pressure coordinates ``B_m = b_m − c_m P_in`` that obey
-``B_m' = −λ_m B_m − c_m P_in'`` whatever M is:
+FRF, per unit inlet amplitude). The planner never compiles or runs a model: every quantity
+below is a closed form of the modal structure (:mod:`efn_jax._model`) evaluated with numpy —
+``α_n`` and ``Ψ_n`` in their overflow-free form, the layout integrals ``j_nm``, ``d_m(X)`` on a
+layout-adapted Gauss–Legendre rule, and the modal drives in closed form (sums of exponentials)
+or by exact first-order hold (bumps, samples). With pressure coordinates ``B_m = b_m − c_m P_in``
+that obey ``B_m' = −λ_m B_m − c_m P_in'`` whatever M is:
 
 * **beam tail** — dropping modes ``n > N`` drops their dynamic amplitude ``A_n = a_n + q_n``:
-  ``e_N = Σ_{n>N} |Ψ_n(X)| Â_n``. For a time response ``Â_n = |q̂_n| max_T |ρ_n(T)| +
-  max_T |Σ_m K j_nm R_n(−λ_m) B_m(T)|``, where ``ρ_n(T) = ∫₀^T e^{p_n(T−s)} dP_in(s)`` is the
+  ``e_N = max_{T,X} |Σ_{n>N} Ψ_n(X) A_n(T)|``. For a time response ``A_n(T) ≈ Re[q̂_n ρ_n(T)] +
+  Σ_m K j_nm R_n(−λ_m) B_m(T)``, where ``ρ_n(T) = ∫₀^T e^{p_n(T−s)} dP_in(s)`` is the
   ringing phasor of mode n (pole ``p_n = −ζ + iω_d``) driven by the inlet's changes,
-  ``q̂_n = max(|q_n(ω_n)|, |q_n(ν_c)|)`` the modal excitation at resonance and at the inlet's
-  own frequency, and the second term the transient of the pressure poles filtered by the
+  ``q̂_n`` the modal excitation at resonance or at the inlet's own frequency (the larger),
+  and the second term the transient of the pressure poles filtered by the
   acceleration-input factor ``R_n(s) = (s² + 2ζs)/(s² + 2ζs + ω_n²)``. For an FRF
-  ``Â_n = max_ν |q_n(ν) R_n(iν)|``.
+  ``e_N = Σ_{n>N} |Ψ_n| max_ν |q_n(ν) R_n(iν)|``. Beyond the ``N_MAX`` examined modes the
+  tail is continued as a power law.
 * **pressure tail** — the truncated model holds pressure modes ``m > M`` in equilibrium
   (``B_m ≡ 0``); the neglected part is ``K Σ_{m>M} B_m e_m(X)`` with
-  ``e_m = d_m − Σ_{n≤N} j_nm R_n Ψ_n(X)``: the pressure mode's quasi-static deflection less
-  what the retained beam modes absorb. After a step this is the initial layer of duration
+  ``e_m = d_m − Σ_{n≤N} j_nm R_n Ψ_n(X)`` (the pressure mode's quasi-static deflection less
+  what the retained beam modes absorb), plus the ringing the equilibrated modes would have
+  excited in the retained beam modes. After a step this is the initial layer of duration
   ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first output time and a large τ
-  demand many modes. Beyond the ``M_c`` computed modes, ``|e_m| ∝ 1/β_m`` and
+  demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
   ``B_m`` is extrapolated from the inlet's jumps and slope.
 
-The cost model, used to compare configurations deterministically, is the flop count of the
-modal solvers ``N·M·n_T + n_T·(N + M)·P`` (``n_T`` output times or frequencies, ``P`` points).
-With ``verify=True`` the plan is checked a posteriori against ``(2N, 2M)``.
+The tails are evaluated as reverse cumulative sums over modes, in blocks of output times (or
+frequencies), so memory stays ``O(block · N_MAX · M_C)``; scenes with more than ``T_EVAL``
+output times are estimated on a subset that keeps the earliest times (the initial layer) and
+an even spread of the rest.
+
+The cost model (:func:`cost_model`) counts the flops of building and evaluating a truncated
+model as the pole–residue core does (DESIGN.md §8): the layout integrals, the residues at the
+P outputs and ``n`` evaluations of ``M + 2N`` poles, transcendental calls weighted. It is
+deterministic, so plans are reproducible. With ``verify=True`` the plan is also checked a
+posteriori against ``(2N, 2M)`` (that one compiles two models).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections import OrderedDict
 
-import jax.numpy as jnp
 import numpy as np
 
-from ._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedStep, Step
+from ._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
+from ._layouts import DEFAULT_ORDER, Chebyshev, ModeIsolating, Sampled, Segments, Uniform
 from ._model import Model, default_panels
+from ._modes import _eigenvalues_float64
+from ._quadrature import _antiderivative_basis, _gauss_legendre
 
-__all__ = ["Plan", "plan"]
+__all__ = ["Plan", "cost_model", "plan"]
 
 N_MAX = 48  # beam modes examined by the estimates
 M_C = 512  # pressure modes computed exactly by the estimates (quadrature-resolved)
 M_HI = 400_000  # largest M considered
+T_EVAL = 1024  # most output times (or frequencies) an estimate is evaluated at
+TRANSCENDENTAL = 8.0  # flop-equivalents of one exp/sin/cos call in the cost model
 REGIMES = ("inviscid", "coupled", "quasi-static")
+# Candidate pressure-mode counts within the exactly computed ones: every M up to 64, then
+# steps of ~6 %, finer than the factor 2 of cost the plan is allowed to lose.
+M_CANDIDATES = np.unique(
+    np.concatenate([np.arange(1, 65), np.geomspace(64, M_C, 36).round().astype(int)])
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,12 +79,15 @@ class Plan:
         n_modes: beam modes N.
         n_pressure_modes: pressure modes M.
         estimated_error: a-priori estimate of ``max |D − D_∞|`` over the scene, relative to the
-            static scale ``S₀``.
+            static scale ``S₀`` (``beam_tail + pressure_tail``).
         reason: a human-readable account of the choice.
         options: method options (``lti``: ``max_step``).
-        cost: the flop-count cost model of the choice.
+        cost: the cost model of the choice (:func:`cost_model`).
         verified_error: with ``verify=True``, ``max |D(N, M) − D(2N, 2M)| / S₀``; else None.
         n_panels: quadrature panels that resolve ``sin(β_M X_f)``.
+        beam_tail: the beam-tail part of the estimate (relative to ``S₀``).
+        pressure_tail: the pressure-tail part of the estimate (relative to ``S₀``).
+        scale: the static scale ``S₀`` itself (units of D).
     """
 
     method: str
@@ -75,6 +100,9 @@ class Plan:
     cost: float = 0.0
     verified_error: float | None = None
     n_panels: int = 64
+    beam_tail: float = 0.0
+    pressure_tail: float = 0.0
+    scale: float = 1.0
 
     def apply(self, model: Model) -> Model:
         """``model`` with this plan's N and M (its quadrature follows M by default)."""
@@ -93,11 +121,192 @@ def panels_for(n_pressure_modes: int) -> int:
 
 
 def cost_model(N, M, n_T, P=1):
-    """Flop-count cost ``N·M·n_T + n_T·(N + M)·P`` of a modal solve (deterministic)."""
-    return N * M * n_T + n_T * (N + M) * P
+    """Flop-equivalent cost of building a truncated model and evaluating it (deterministic).
+
+    ``N·M·Q + W·M·Q`` for the layout integrals ``j_nm`` on ``Q = 2·12·panels(M)`` quadrature
+    nodes (the sines are transcendental calls of weight ``W``), ``N·M·P`` for the residues at
+    the P outputs, and ``n_T·(M + 2N)·P + W·n_T·(M + N)`` for evaluating the pole–residue sum
+    at ``n_T`` times or frequencies (one real exponential per pressure pole, one complex
+    rotation per beam pair). Broadcasts over array arguments.
+    """
+    N, M = np.asarray(N, float), np.asarray(M, float)
+    Q = 2.0 * DEFAULT_ORDER * np.maximum(64.0, np.ceil(np.pi * M / 12.0))
+    W = TRANSCENDENTAL
+    cost = N * M * Q + W * M * Q + N * M * P + n_T * (M + 2 * N) * P + W * n_T * (M + N)
+    return cost if cost.ndim else float(cost)
 
 
-# -- inlet sampling ------------------------------------------------------------------------
+# -- modal data (numpy closed forms; no JAX) ------------------------------------------------
+def _shape(X, alpha, derivative):
+    """``Ψ^{(k)}(X)`` in the overflow-free form of :mod:`efn_jax._modes`, numpy float64."""
+    e1 = np.exp(-alpha)
+    denominator = 1.0 + 2.0 * e1 * np.sin(alpha) - e1 * e1
+    C = (1.0 + 2.0 * e1 * np.cos(alpha) + e1 * e1) / denominator
+    R1 = (np.sin(alpha) - np.cos(alpha) - e1) / denominator
+    R2 = 0.5 * (1.0 + C)
+    phase = alpha * X
+    shift = derivative * (np.pi / 2.0)
+    sign = 1.0 if derivative % 2 == 0 else -1.0
+    value = (
+        R1 * np.exp(-(alpha - phase))
+        + sign * R2 * np.exp(-phase)
+        - np.cos(phase + shift)
+        + C * np.sin(phase + shift)
+    )
+    return value * alpha**derivative
+
+
+def _layout_values(layout, x):
+    """``Φ(x)`` in numpy for the library's layouts; any other layout is evaluated once by JAX."""
+    if isinstance(layout, Uniform):
+        return np.full(x.shape, float(layout.value))
+    if isinstance(layout, Segments):
+        inner = np.asarray(layout.edges[1:-1], float)
+        return np.asarray(layout.values, float)[np.searchsorted(inner, x, side="right")]
+    if isinstance(layout, Chebyshev):
+        return np.polynomial.chebyshev.chebval(2.0 * x - 1.0, np.asarray(layout.coefficients))
+    if isinstance(layout, ModeIsolating):
+        alpha = _eigenvalues_float64(layout.mode)[-1:]
+        return float(layout.scale) * _shape(x[..., None], alpha, 2)[..., 0]
+    if isinstance(layout, Sampled):
+        return np.interp(x, np.asarray(layout.X), np.asarray(layout.values, float))
+    import jax.numpy as jnp
+
+    return np.asarray(layout(jnp.asarray(x)), float)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Modal:
+    """Layout integrals of N_MAX beam and M_C pressure modes at the points Xe."""
+
+    omega: np.ndarray  # (N,) α_n²
+    beta: np.ndarray  # (M,)
+    j: np.ndarray  # (N, M)
+    h: np.ndarray  # (N,)
+    psi: np.ndarray  # (P, N) Ψ_n(Xe)
+    d: np.ndarray  # (P, M) I₂[Φ sin(β_m X_f)](Xe)
+    i2_max: float  # max_X |I₂[Φ](X)|
+
+
+_CACHE: OrderedDict = OrderedDict()
+
+
+def _modal_data(layout, length_ratio: float, Xe: np.ndarray) -> _Modal:
+    """The τ-, ζ- and K-independent modal data, cached per layout, L/l and points."""
+    import jax
+
+    leaves, treedef = jax.tree_util.tree_flatten(layout)
+    key = (
+        str(treedef),
+        tuple(np.asarray(v, float).tobytes() for v in leaves),
+        float(length_ratio),
+        Xe.tobytes(),
+    )
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    data = _compute_modal(layout, length_ratio, Xe)
+    _CACHE[key] = data
+    if len(_CACHE) > 8:
+        _CACHE.popitem(last=False)
+    return data
+
+
+def _compute_modal(layout, length_ratio, Xe):
+    order = DEFAULT_ORDER
+    t, w, to_coefficients = _gauss_legendre(order)
+    # Sub-panels of width 1/(2·panels) (the Model's rule), cut at the layout's breakpoints and at
+    # the output points, so that ∫₀^X over whole sub-panels is exact.
+    edges = np.concatenate(
+        [
+            np.linspace(0.0, 1.0, 2 * panels_for(M_C) + 1),
+            np.asarray(layout.breakpoints(), float).reshape(-1),
+            Xe,
+        ]
+    )
+    edges = np.unique(edges[(edges >= 0.0) & (edges <= 1.0)])
+    edges = edges[np.concatenate([[True], np.diff(edges) > 1e-12])]
+    edges[0], edges[-1] = 0.0, 1.0
+
+    def nodes_of(edges):
+        a, b = edges[:-1], edges[1:]
+        return a[:, None] + (b - a)[:, None] * (t[None, :] + 1.0) / 2.0
+
+    # |Φ| has a kink where Φ changes sign: cut the sub-panel there (bisection in numpy).
+    nodes = nodes_of(edges)
+    phi = _layout_values(layout, nodes)
+    change = np.sign(phi[:, :-1]) * np.sign(phi[:, 1:]) < 0
+    rows = np.flatnonzero(change.any(axis=1))
+    if rows.size:
+        first = np.argmax(change[rows], axis=1)
+        lo, hi = nodes[rows, first], nodes[rows, first + 1]
+        f_lo = _layout_values(layout, lo)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            f_mid = _layout_values(layout, mid)
+            left = np.sign(f_mid) == np.sign(f_lo)
+            lo, hi, f_lo = (
+                np.where(left, mid, lo),
+                np.where(left, hi, mid),
+                np.where(left, f_mid, f_lo),
+            )
+        edges = np.unique(np.concatenate([edges, 0.5 * (lo + hi)]))
+        nodes = nodes_of(edges)
+        phi = _layout_values(layout, nodes)
+    width = np.diff(edges)
+    weights = 0.5 * width[:, None] * w[None, :]
+
+    # channel coordinate X_f at the nodes: cumulative ∫|Φ| through the Legendre interpolant
+    integration = _antiderivative_basis(t, order, xp=np) @ to_coefficients  # (Q, Q)
+    density = np.abs(phi)
+    panel_totals = np.sum(weights * density, axis=1)
+    offsets = np.concatenate([[0.0], np.cumsum(panel_totals)])
+    S = offsets[:-1, None] + 0.5 * width[:, None] * (density @ integration.T)
+    S = S + length_ratio * nodes
+    X_f = (S / (offsets[-1] + length_ratio)).reshape(-1)
+
+    alpha = _eigenvalues_float64(N_MAX)
+    beta = (2.0 * np.arange(1, M_C + 1) - 1.0) * np.pi / 2.0
+    s = nodes.reshape(-1)
+    wphi = (weights * phi).reshape(-1)
+    curvature = _shape(s[:, None], alpha[None, :], 2) / alpha[None, :] ** 4  # (Q, N)
+    sines = np.sin(X_f[:, None] * beta[None, :])  # (Q, M)
+    weighted = wphi[:, None] * curvature
+    j = weighted.T @ sines
+    g = weighted.sum(axis=0)
+    h = g - j @ (2.0 / beta)
+    # d_m(X) = ∫₀^X (X − s) Φ(s) sin(β_m X_f(s)) ds: exact sums, X being sub-panel edges
+    lever = np.where(s[None, :] < Xe[:, None], Xe[:, None] - s[None, :], 0.0)  # (P, Q)
+    d = (lever * wphi[None, :]) @ sines
+    psi = _shape(Xe[:, None], alpha[None, :], 0)
+    # I₂[Φ] at every sub-panel edge: X ∫₀^X Φ − ∫₀^X ξΦ
+    first = np.concatenate([[0.0], np.cumsum(np.sum(weights * phi, axis=1))])
+    moment = np.concatenate([[0.0], np.cumsum(np.sum(weights * phi * nodes, axis=1))])
+    i2_max = float(np.max(np.abs(edges * first - moment)))
+    return _Modal(omega=alpha**2, beta=beta, j=j, h=h, psi=psi, d=d, i2_max=i2_max)
+
+
+# -- inlets -----------------------------------------------------------------------------------
+def _exponential_terms(inlet):
+    """``(c, s)`` numpy with ``P_in = Re Σ c_k e^{s_k T}`` for T > 0, or None."""
+    a = float(getattr(inlet, "amplitude", 0.0))
+    if isinstance(inlet, Step):
+        return np.array([a + 0j]), np.array([0j])
+    if isinstance(inlet, Release):
+        return np.array([0j]), np.array([0j])
+    if isinstance(inlet, SmoothedStep):
+        return np.array([a + 0j, -a + 0j]), np.array([0j, -1.0 / float(inlet.delta) + 0j])
+    if isinstance(inlet, SmoothedRelease):
+        return np.array([a + 0j]), np.array([-1.0 / float(inlet.delta) + 0j])
+    if isinstance(inlet, Sine):
+        c = -1j * a * np.exp(1j * float(inlet.phase))
+        return np.array([c]), np.array([1j * float(inlet.frequency)])
+    terms = inlet.exponential_terms()
+    if terms is None:
+        return None
+    return np.asarray(terms[0], complex).reshape(-1), np.asarray(terms[1], complex).reshape(-1)
+
+
 def _fine_grid(inlet, T):
     """A grid on which the inlet is piecewise linear to plotting accuracy (union with T)."""
     end = float(T[-1]) if len(T) else 0.0
@@ -106,7 +315,7 @@ def _fine_grid(inlet, T):
         nu = float(inlet.frequency)
         n = int(min(20000, max(16, 32 * nu * end / (2 * np.pi))))
         pts.append(np.linspace(0.0, end, n + 1))
-    elif isinstance(inlet, SmoothedStep):
+    elif isinstance(inlet, SmoothedStep | SmoothedRelease):
         d = float(inlet.delta)
         pts.append(np.minimum(d * np.linspace(0, 12, 193), end))
     elif isinstance(inlet, Bump):
@@ -119,9 +328,27 @@ def _fine_grid(inlet, T):
     return grid[grid <= end] if end > 0 else np.zeros(1)
 
 
-def _inlet_pieces(inlet, grid):
-    """Values on the grid, the jump at T = 0 (and at a late first sample), slopes."""
-    u = np.asarray(inlet(jnp.asarray(grid)), float)
+def _inlet_values(inlet, terms, grid):
+    """``P_in`` on the grid for T > 0 (numpy for sums of exponentials)."""
+    if terms is not None:
+        c, s = terms
+        return np.real(np.exp(np.multiply.outer(grid, s)) @ c)
+    if isinstance(inlet, Bump):
+        u = 2.0 * grid / float(inlet.width) - 1.0
+        inside = np.abs(u) < 1.0
+        u = np.where(inside, u, 0.0)
+        return np.where(inside, float(inlet.amplitude) * np.exp(1.0 - 1.0 / (1.0 - u**2)), 0.0)
+    if isinstance(inlet, Samples):
+        times, values = np.asarray(inlet.times, float), np.asarray(inlet.values, float)
+        return np.where(grid < times[0], 0.0, np.interp(grid, times, values))
+    import jax.numpy as jnp
+
+    return np.asarray(inlet(jnp.asarray(grid)), float)
+
+
+def _inlet_pieces(inlet, terms, grid):
+    """Values on the grid, the jump at T = 0 (and at a late first sample)."""
+    u = _inlet_values(inlet, terms, grid)
     level = float(inlet.initial_level)
     jumps = {0.0: (u[0] if not isinstance(inlet, Release) else 0.0) - level}
     if isinstance(inlet, Samples):
@@ -134,11 +361,34 @@ def _inlet_pieces(inlet, grid):
     return u, jumps
 
 
-def _propagate(rates, grid, u, jumps, T, scale_in):
-    """Exact ``z' = −rate z + scale_in u'`` (u piecewise linear + jumps) sampled at T.
+def _closed_drive(rates, terms, jump, T):
+    """Exact ``z' = −rate z + P_in'``, ``z(0⁻) = 0``, for ``P_in = Re Σ c e^{sT}`` after a jump.
 
-    rates: ``(K,)`` complex/real with Re ≥ 0 (z decays as e^{−rate t}). Returns ``(n_T, K)``.
+    ``z(T) = J e^{−rT} + Σ_σ κ_σ (e^{σT} − e^{−rT})/(σ + r)`` over ``σ ∈ {s_k, s̄_k}`` with
+    ``κ = c s/2`` and its conjugate (the derivative of the real part). Returns ``(n_T, K)``.
     """
+    rates = np.asarray(rates, complex)
+    c, s = terms
+    sig = np.concatenate([s, np.conj(s)])
+    kap = np.concatenate([0.5 * c * s, np.conj(0.5 * c * s)])
+    Tc = T[:, None]
+    decay = np.exp(-np.multiply.outer(T, rates))  # (n_T, K)
+    z = jump * decay
+    for sg, kp in zip(sig, kap, strict=True):
+        if kp == 0:
+            continue
+        x = sg + rates  # (K,)
+        xT = Tc * x[None, :]
+        small = np.abs(xT) < 1e-4
+        safe = np.where(x == 0, 1.0, x)
+        direct = (np.exp(sg * Tc) - decay) / safe[None, :]
+        series = Tc * decay * (1.0 + xT / 2.0 + xT**2 / 6.0)
+        z = z + kp * np.where(small, series, direct)
+    return np.where(Tc > 0, z, 0.0)
+
+
+def _propagate(rates, grid, u, jumps, T):
+    """Exact ``z' = −rate z + u'`` (u piecewise linear + jumps) sampled at T; ``(n_T, K)``."""
     rates = np.asarray(rates)
     z = np.zeros(rates.shape, dtype=np.result_type(rates, float))
     out = np.zeros((len(T), rates.size), dtype=z.dtype)
@@ -151,47 +401,72 @@ def _propagate(rates, grid, u, jumps, T, scale_in):
             if dt > 0:
                 slope = (u[i] - u[i - 1]) / dt
                 x = rates * dt
-                decay = np.exp(-x)
-                with np.errstate(divide="ignore", invalid="ignore"):
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     gain = np.where(
                         np.abs(x) < 1e-8, dt, -np.expm1(-x) / np.where(rates == 0, 1, rates)
                     )
-                z = decay * z + scale_in * slope * gain
+                z = np.exp(-x) * z + slope * gain
         if i in jump_at:
-            z = z + scale_in * jump_at[i]
+            z = z + jump_at[i]
         while k < len(T) and t_index[k] == i:
             out[k] = z if T[k] > 0 else 0.0  # T = 0 is the rest state, before any jump
             k += 1
     return out
 
 
-# -- the planner ---------------------------------------------------------------------------
+def _evaluation_subset(values):
+    """At most T_EVAL entries: the first quarter in order, the rest evenly spread."""
+    if values.size <= T_EVAL:
+        return values
+    head = T_EVAL // 4
+    rest = np.linspace(head, values.size - 1, T_EVAL - head).round().astype(int)
+    return values[np.unique(np.concatenate([np.arange(head), rest]))]
+
+
+# -- tails ------------------------------------------------------------------------------------
+def _reverse_cumsum(a):
+    """``Σ_{m ≥ k}`` along the last axis for k = 0..M (the last entry 0): ``(..., M + 1)``."""
+    rev = np.cumsum(a[..., ::-1], axis=-1)[..., ::-1]
+    return np.concatenate([rev, np.zeros(rev.shape[:-1] + (1,), rev.dtype)], axis=-1)
+
+
+def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None):
+    """``max_{eval, X} |K Σ_{m>M} B_m e_m + ring|`` for every N and M in M_CANDIDATES.
+
+    Args:
+        B: ``(n, M_C)`` pressure coordinates per evaluation (time or frequency).
+        coupling: ``(N, M_C)`` the coefficient of B in the retained beam modes' share.
+        filt: ``(n, N)`` optional per-evaluation factor of that share (the FRF's R_n(iν)).
+        ring: ``(rho (n, N), tail_q (N, M_C + 1))`` optional ringing of retained modes.
+
+    Returns:
+        ``(N_MAX, len(M_CANDIDATES))``.
+    """
+    n = B.shape[0]
+    P = psi.shape[0]
+    block = max(1, int(2_000_000 // (N_MAX * (M_C + 1) * max(P, 1))))
+    out = np.zeros((N_MAX, M_CANDIDATES.size))
+    for start in range(0, n, block):
+        Bc = B[start : start + block]
+        direct = _reverse_cumsum(K * Bc[:, None, :] * d[None])[..., M_CANDIDATES]  # (b, P, Mc)
+        share = _reverse_cumsum(Bc[:, None, :] * coupling[None])[..., M_CANDIDATES]  # (b, N, Mc)
+        if filt is not None:
+            share = share * filt[start : start + block, :, None]
+        H = -share
+        if ring is not None:
+            rho, tail_q = ring
+            H = H + np.real(tail_q[None, :, M_CANDIDATES] * rho[start : start + block, :, None])
+        total = direct[:, :, None, :] + np.cumsum(psi[None, :, :, None] * H[:, None], axis=2)
+        out = np.maximum(out, np.max(np.abs(total), axis=(0, 1)))
+    return out
+
+
 def _regime(tau, nu_max, alpha1):
     if tau * nu_max < 1e-3:
         return "inviscid"
     if tau * alpha1**2 > 1e3:
         return "quasi-static"
     return "coupled"
-
-
-def _data(model, X):
-    probe = Model(
-        tau=model.tau,
-        zeta=model.zeta,
-        gain=model.gain,
-        layout=model.layout,
-        length_ratio=model.length_ratio,
-        n_modes=N_MAX,
-        n_pressure_modes=M_C,
-        n_panels=max(model.panels, panels_for(M_C)),
-        order=model.order,
-    )
-    coupling = probe.coupling()
-    psi, i2phi, d, _ = probe.output_operators(jnp.asarray(X))
-    Xall = jnp.linspace(0.0, 1.0, 33)
-    static = float(np.max(np.abs(np.asarray(probe.static_deflection(Xall)))))
-    as_np = {k: np.asarray(getattr(coupling, k)) for k in ("omega", "lam", "c", "g", "j", "h")}
-    return as_np, np.asarray(psi), np.asarray(d), static
 
 
 def plan(
@@ -211,6 +486,8 @@ def plan(
 ) -> Plan:
     """Choose the cheapest (method, N, M) whose estimated error meets ``tolerance``.
 
+    No model is compiled or run (module docstring): a plan costs milliseconds.
+
     Args:
         model: the :class:`Model` (its τ, ζ, K, layout; its N and M are ignored).
         inlet: the inlet of a time response (default ``Step(1)`` when ``T`` is given).
@@ -221,17 +498,30 @@ def plan(
         tolerance: target for ``max |D − D_∞|`` relative to the static scale S₀.
         outputs: requested outputs (``"deflection"``, ``"tip"``, ``"pressure"``): only the
             deflection is estimated; ``"pressure"`` only asks for at least the same M.
-        method, regime, n_modes, n_pressure_modes: overrides; the rest is chosen around them.
+        method, regime, n_modes, n_pressure_modes: overrides; the rest is chosen around them
+            (with ``n_modes`` and ``n_pressure_modes`` both given, the plan is the estimate of
+            that model).
         verify: compare the chosen model with ``(2N, 2M)`` (compiles two models).
 
     Returns:
         A :class:`Plan`.
+
+    Example:
+        >>> import numpy as np, efn_jax
+        >>> model = efn_jax.Model(tau=1e-2, zeta=0.11)
+        >>> p = efn_jax.plan(model, efn_jax.Step(1.0), np.linspace(0, 20, 41), tolerance=1e-3)
+        >>> p.estimated_error <= 1e-3
+        True
     """
     if not isinstance(model, Model):
         raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
     if not (np.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
+    if inlet is not None and not isinstance(inlet, Inlet):
+        raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
     X = np.atleast_1d(np.asarray(X, float))
+    if X.ndim != 1 or X.size == 0 or not np.all((X >= 0) & (X <= 1)):
+        raise ValueError(f"X must be points in [0, 1], got {X.tolist()!r}")
     Xe = X if X.size <= 5 else X[np.unique(np.linspace(0, X.size - 1, 5).astype(int))]
     frequency = nu is not None
     if not frequency:
@@ -240,46 +530,62 @@ def plan(
         if inlet is None:
             inlet = Step(1.0)
         T = np.atleast_1d(np.asarray(T, float))
+        if T.ndim != 1 or T.size == 0 or not np.all(np.isfinite(T)) or np.any(np.diff(T) < 0):
+            raise ValueError("T must be a non-empty, finite, non-decreasing 1-D grid")
     else:
         nu = np.atleast_1d(np.asarray(nu, float))
+        if nu.ndim != 1 or nu.size == 0 or not np.all(np.isfinite(nu)):
+            raise ValueError("nu must be a non-empty, finite 1-D grid")
     tau, zeta, K = float(model.tau), float(model.zeta), float(model.gain)
-    data, psi, d, static = _data(model, Xe)
-    omega, lam, c, g, j, h = (data[k] for k in ("omega", "lam", "c", "g", "j", "h"))
+    data = _modal_data(model.layout, float(model.length_ratio), Xe)
+    omega, beta, j, h, psi, d = data.omega, data.beta, data.j, data.h, data.psi, data.d
+    lam = beta**2 / tau
+    c = 2.0 / beta
     alpha1 = math.sqrt(omega[0])
     pole = -zeta + 1j * np.sqrt(omega**2 - zeta**2)
+    weights = np.max(np.abs(psi), axis=0)  # (N,)
+    window = slice(M_C // 2, M_C)
 
     if frequency:
         chosen_method = "frf"
+        nu_eval = _evaluation_subset(nu)
         nu_max = float(np.max(nu))
         n_eval = nu.size
-        b = (lam * c)[None, :] / (lam[None, :] + 1j * nu[:, None])  # (F, M)
+        b = (lam * c)[None, :] / (lam[None, :] + 1j * nu_eval[:, None])  # (F, M)
         q = K * (h[None, :] + b @ j.T)  # (F, N)
-        s = 1j * nu[:, None]
+        s = 1j * nu_eval[:, None]
         R = (s**2 + 2 * zeta * s) / (s**2 + 2 * zeta * s + omega[None, :] ** 2)  # (F, N)
         A_hat = np.max(np.abs(q * R), axis=0)
         B = b - c[None, :]  # (F, M): B_m(ν)
-        ring_M = 0.0  # the FRF's e_m already carries R_n(iν)
-        Rm = R  # factor per (eval, n), independent of m
         u_max = 1.0
-        jumps_abs, slope_max = 0.0, nu_max
-        first = 0.0
-        B_time = None
+        # beam tail
+        contrib = weights * A_hat
+        e_N = np.concatenate([np.cumsum(contrib[::-1])[::-1][1:], [0.0]])
+        # pressure tail
+        e_M_exact = _pressure_tail(K, B, d, psi, K * j, filt=R)
+        env = np.zeros(N_MAX)
+        for start in range(0, nu_eval.size, 64):
+            Rc = R[start : start + 64]
+            share = np.cumsum(
+                j[None, None, :, window] * Rc[:, None, :, None] * psi[None, :, :, None], axis=2
+            )
+            e_m = d[None, :, None, window] - share  # (f, P, N, W)
+            env = np.maximum(env, np.max(np.abs(e_m) * beta[window], axis=(0, 1, 3)))
     else:
+        terms = _exponential_terms(inlet)
         if method is None:
-            if inlet.exponential_terms() is not None:
-                chosen_method = "closed"
-            else:
-                chosen_method = "lti"
+            chosen_method = "closed" if terms is not None else "lti"
         else:
             chosen_method = method
-        grid = _fine_grid(inlet, T)
-        u, jumps = _inlet_pieces(inlet, grid)
+        T_eval = _evaluation_subset(T)
+        grid = _fine_grid(inlet, T_eval)
+        u, jumps = _inlet_pieces(inlet, terms, grid)
         u_max = max(float(np.max(np.abs(u))), abs(float(inlet.initial_level)), 1e-300)
         slopes = np.abs(np.diff(u)) / np.maximum(np.diff(grid), 1e-300) if grid.size > 1 else [0]
         slope_max = float(np.max(slopes)) if len(slopes) else 0.0
         jumps_abs = sum(abs(v) for v in jumps.values())
         nu_c = float(inlet.frequency) if isinstance(inlet, Sine) else 0.0
-        if isinstance(inlet, SmoothedStep):
+        if isinstance(inlet, SmoothedStep | SmoothedRelease):
             nu_c = 1.0 / float(inlet.delta)
         elif isinstance(inlet, Bump):
             nu_c = 8.0 / float(inlet.width)
@@ -290,10 +596,12 @@ def plan(
             nu_max = slope_max / u_max
         n_eval = T.size
         # Pressure coordinates B_m(T) (exact, M_C modes), ringing phasors ρ_n(T).
-        B_time = _propagate(lam, grid, u, jumps, T, 1.0) * (-c)[None, :]  # (n_T, M)
-        rho = _propagate(-pole, grid, u, jumps, T, 1.0)  # (n_T, N)
-        # the residual h_n (modes beyond M_C) relaxes at about λ_{M_C}, not instantly
-        lam_top = lam[-1]
+        if terms is not None and not isinstance(inlet, Samples):
+            B_time = np.real(_closed_drive(lam, terms, jumps[0.0], T_eval)) * (-c)[None, :]
+            rho = _closed_drive(-pole, terms, jumps[0.0], T_eval)
+        else:
+            B_time = np.real(_propagate(lam, grid, u, jumps, T_eval)) * (-c)[None, :]
+            rho = _propagate(-pole, grid, u, jumps, T_eval)
         # ringing phasor amplitude q̂_n: pressure filter at resonance (the residual h_n, modes
         # beyond M_C, relaxes at about λ_{M_C}) or at the inlet's own frequency if larger
         lam_top = lam[-1]
@@ -316,46 +624,22 @@ def plan(
         # ringing of retained modes from the pressure modes the truncation equilibrates:
         # Δq̂_n = −K Σ_{m>M} j_nm c_m s/(λ_m + s) at the same s
         dq = -K * j * c[None, :] * s_hat / (lam[None, :] + s_hat)  # (N, M)
-        tail_q = np.concatenate(
-            [np.cumsum(dq[:, ::-1], axis=1)[:, ::-1], np.zeros((N_MAX, 1))], axis=1
-        )  # (N, M_C + 1): Σ_{m>M}
-        ring_terms = np.real(tail_q[None, :, :] * rho[:, :, None])  # (n_T, N, M+1)
-        ring_M = np.cumsum(psi[None, :, :, None] * ring_terms[:, None], axis=2)  # (n_T,P,N,M+1)
-        B = B_time
-        Rm = None
-
-    scale = max(static * u_max, 1e-300)
-    # -- beam tail e_N (N = 1..N_MAX), with a power-law continuation beyond N_MAX
-    weights = np.max(np.abs(psi), axis=0)  # (N,)
-    if frequency:
-        contrib = weights * A_hat
-        e_N = np.concatenate([np.cumsum(contrib[::-1])[::-1][1:], [0.0]])  # e_N[N-1]
-    else:
-        contrib = weights * np.max(np.abs(A_time), axis=0)
+        tail_q = _reverse_cumsum(dq)  # (N, M_C + 1): Σ_{m>M}
+        # beam tail
         modal = psi[None, :, :] * A_time[:, None, :]  # (n_T, P, N)
         rev_n = np.cumsum(modal[..., ::-1], axis=-1)[..., ::-1]  # Σ_{n ≥ N'}
         e_N = np.concatenate([np.max(np.abs(rev_n[..., 1:]), axis=(0, 1)), [0.0]])
+        contrib = weights * np.max(np.abs(A_time), axis=0)
+        # pressure tail
+        e_M_exact = _pressure_tail(K, B_time, d, psi, K * j * Rlam, ring=(rho, tail_q))
+        e_m = d[:, None, window] - np.cumsum(
+            (j * Rlam)[None, :, window] * psi[:, :, None], axis=1
+        )  # (P, N, W)
+        env = np.max(np.abs(e_m) * beta[window], axis=(0, 2))
     e_N = e_N + contrib[-1] * N_MAX / 2.0  # power-law continuation beyond N_MAX
 
-    # -- pressure tail e_M(N) for M = 0..M_C (exact modes), each N
-    if frequency:
-        # e_m(X; N) per eval point: d_m − Σ_{n≤N} j_nm R_n(iν) Ψ_n(X)
-        proj = np.einsum("nm,fn,pn->fpnm", j, Rm, psi)  # (F, P, N, M)
-        e_m = d[None, :, None, :] - np.cumsum(proj, axis=2)  # (F, P, N, M)
-        terms = K * B[:, None, None, :] * e_m
-    else:
-        proj = np.einsum("nm,nm,pn->pnm", j, Rlam, psi)  # (P, N, M)
-        e_m = d[:, None, :] - np.cumsum(proj, axis=1)  # (P, N, M)
-        terms = K * B[:, None, None, :] * e_m[None]  # (n_T, P, N, M)
-    rev = np.cumsum(terms[..., ::-1], axis=-1)[..., ::-1]  # Σ_{m ≥ M'} , index M' (0-based)
-    tails = np.concatenate([rev, np.zeros(rev.shape[:-1] + (1,))], axis=-1)  # Σ_{m>M}, M=0..M_C
-    e_M_exact = np.max(np.abs(tails + ring_M), axis=(0, 1))  # (N, M_C + 1)
     # continuation beyond M_C: |e_m| ≈ E/β_m, |B_m| from jumps and slope
-    beta = np.pi * (np.arange(1, M_HI + 1) - 0.5)
-    window = slice(M_C // 2, M_C)
-    env = np.max(np.abs(e_m[..., window]) * beta[window], axis=-1)  # (..., P, N)
-    env = np.max(env.reshape(-1, N_MAX), axis=0)  # (N,)
-    bt = beta[M_C:]
+    bt = np.pi * (np.arange(M_C + 1, M_HI + 1) - 0.5)
     lam_t = bt**2 / tau
     if frequency:
         mag = (2 / bt) * nu_max / np.sqrt(lam_t**2 + nu_max**2)
@@ -366,8 +650,9 @@ def plan(
     e_M_exact = e_M_exact + far_tail[0] * env[:, None]
     M_far = np.unique(np.geomspace(M_C + 1, M_HI, 120).astype(int))
     e_M_far = far_tail[M_far - M_C][None, :] * env[:, None]  # (N, len)
-    M_grid = np.concatenate([np.arange(1, M_C + 1), M_far])
-    e_M = np.concatenate([e_M_exact[:, 1:], e_M_far], axis=1) / scale  # (N, len(M_grid))
+    M_grid = np.concatenate([M_CANDIDATES, M_far])
+    scale = max(abs(K) * data.i2_max * u_max, 1e-300)
+    e_M = np.concatenate([e_M_exact, e_M_far], axis=1) / scale  # (N, len(M_grid))
     e_N = e_N / scale
 
     chosen_regime = regime or _regime(tau, nu_max, alpha1)
@@ -378,17 +663,26 @@ def plan(
     total = e_N[:, None] + e_M
     cost = cost_model(N_grid[:, None], M_grid[None, :], max(n_eval, 1), P)
     ok = total <= tolerance
+    # A given count is estimated by the largest examined count that does not exceed it: the
+    # error does not grow with the count, so the estimate stays an upper estimate.
     if n_modes is not None:
-        ok &= (N_grid == min(n_modes, N_MAX))[:, None]
+        ok &= (N_grid == min(int(n_modes), N_MAX))[:, None]
     if n_pressure_modes is not None:
-        ok &= (M_grid == M_grid[np.argmin(np.abs(M_grid - n_pressure_modes))])[None, :]
+        below = M_grid[M_grid <= int(n_pressure_modes)]
+        ok &= (M_grid == (below[-1] if below.size else M_grid[0]))[None, :]
     if np.any(ok):
         masked = np.where(ok, cost, np.inf)
         i, k = np.unravel_index(np.argmin(masked), masked.shape)
         note = ""
     else:
-        i, k = np.unravel_index(np.argmin(total), total.shape)
-        note = " (target not reachable within the examined counts; most accurate shown)"
+        fixed = np.ones_like(ok)
+        if n_modes is not None:
+            fixed &= (N_grid == min(int(n_modes), N_MAX))[:, None]
+        if n_pressure_modes is not None:
+            below = M_grid[M_grid <= int(n_pressure_modes)]
+            fixed &= (M_grid == (below[-1] if below.size else M_grid[0]))[None, :]
+        i, k = np.unravel_index(np.argmin(np.where(fixed, total, np.inf)), total.shape)
+        note = " (target not reached within the examined or given counts; most accurate shown)"
     N, M = int(N_grid[i]), int(M_grid[k])
     if n_modes is not None:
         N = int(n_modes)
@@ -403,7 +697,7 @@ def plan(
         f"{tau * nu_max:.3g}, τ·α₁²={tau * alpha1**2:.3g}) → {chosen_regime}. "
         f"Beam tail beyond N={N}: {e_N[i]:.2e}; pressure tail beyond M={M}: {e_M[i, k]:.2e} "
         f"(relative to S₀={scale:.3g}); target {tolerance:.1e}{note}. "
-        f"Cost model N·M·n + n·(N+M)·P = {float(cost[i, k]):.3g}."
+        f"Cost model {float(cost_model(N, M, max(n_eval, 1), P)):.3g} flops."
     )
     result = Plan(
         method=method or chosen_method,
@@ -413,8 +707,11 @@ def plan(
         estimated_error=est,
         reason=reason,
         options=options,
-        cost=float(cost[i, k]),
+        cost=float(cost_model(N, M, max(n_eval, 1), P)),
         n_panels=panels_for(M),
+        beam_tail=float(e_N[i]),
+        pressure_tail=float(e_M[i, k]),
+        scale=scale,
     )
     if verify:
         result = _verify(result, model, inlet, T, nu, X, scale)

@@ -960,76 +960,104 @@ def load_scene(path=None, overrides=(), *, text=None, name=None) -> Plan:
 # running
 
 
-def _rel_error(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    scale = max(float(np.max(np.abs(b))), 1e-300)
-    return float(np.max(np.abs(a - b)) / scale)
+def _truncation_estimate(plan, frequency: bool, computed) -> dict:
+    """A-priori truncation error of the run's own model (N, M), from the planner's modal tails.
+
+    Numpy only: no second model is compiled or run (:mod:`efn_jax._planner`). ``estimate`` is
+    relative to the static scale ``S₀`` (``static_scale``, units of D); ``relative_to_max_abs``
+    rescales it by the largest |D| the run computed.
+    """
+    from ._planner import plan as plan_model
+
+    counts = {"n_modes": plan.model.n_modes, "n_pressure_modes": plan.model.n_pressure_modes}
+    accuracy = plan.tables["solver"]["accuracy"]
+    if frequency:
+        p = plan_model(plan.model, nu=plan.nu, X=plan.X, tolerance=accuracy, **counts)
+    else:
+        p = plan_model(plan.model, plan.inlet, T=plan.T, X=plan.X, tolerance=accuracy, **counts)
+    largest = float(np.max(np.abs(computed))) if np.size(computed) else 0.0
+    return {
+        "estimate": p.estimated_error,
+        "beam_tail": p.beam_tail,
+        "pressure_tail": p.pressure_tail,
+        "static_scale": p.scale,
+        "relative_to_max_abs": p.estimated_error * p.scale / largest if largest > 0 else None,
+        "target": accuracy,
+        "how": "a-priori modal tails of the planner (no second model run)",
+    }
+
+
+def _outputs(model, inlet, T, T_pressure, nu, X, snapshots, method, options, pressure_model):
+    """Every requested output of a run, for one trace: ``(response, pressure, frf, snap)``."""
+    import efn_jax as ej
+
+    r = p = f = s = None
+    if T is not None:
+        r = ej.response(model, inlet, T, X, method=method, **options).deflection
+    if T_pressure is not None:
+        p = ej.pressure(model, inlet, T_pressure, X)
+    if snapshots is not None:
+        s = ej.response(model, inlet, snapshots[0], snapshots[1], method=method, **options)
+        s = s.deflection
+    if nu is not None:
+        f = ej.frf(model, nu, X, pressure=pressure_model).deflection
+    return r, p, f, s
 
 
 def execute(plan: Plan) -> dict:
     """Compute what the plan asks for.
+
+    The time response, pressure, FRF and snapshots of a ``closed`` or ``lti`` run are traced
+    together and compiled as one function of the model (one compilation per run, which a
+    persistent JAX cache then serves); the truncation-error estimate is the planner's a-priori
+    bound for the run's own N and M, so it compiles nothing either.
 
     Returns:
         A dict with numpy arrays ``response`` (``(n_T, P)`` deflection), ``pressure``,
         ``frf`` (complex ``(F, P)``), ``snapshots`` (``(n_S, Q)`` on ``snapshot_X``), where
         requested; ``errors`` (truncation-error estimates) and ``wall_s`` (seconds per stage).
     """
-    import efn_jax as ej
+    import equinox as eqx
 
     out = plan.tables["output"]
     estimate = plan.tables["solver"]["error_estimate"]
     res: dict[str, Any] = {"errors": {}, "wall_s": {}}
-
-    def half(model):
-        return dataclasses.replace(
-            model,
-            n_modes=max(model.n_modes // 2, 1),
-            n_pressure_modes=max(model.n_pressure_modes // 2, 1),
-        )
-
-    if out["time_response"]:
-        t0 = time.perf_counter()
-        r = ej.response(plan.model, plan.inlet, plan.T, plan.X, method=plan.method, **plan.options)
-        res["response"] = np.asarray(r.deflection)
-        res["wall_s"]["time_response"] = time.perf_counter() - t0
-        if estimate:
-            t0 = time.perf_counter()
-            coarse = ej.response(
-                half(plan.model), plan.inlet, plan.T, plan.X, method=plan.method, **plan.options
-            )
-            res["errors"]["time_response_vs_half_modes"] = _rel_error(
-                coarse.deflection, r.deflection
-            )
-            res["wall_s"]["time_response_error_estimate"] = time.perf_counter() - t0
-    if out["pressure"]:
-        t0 = time.perf_counter()
-        res["pressure"] = np.asarray(ej.pressure(plan.model, plan.inlet, plan.T, plan.X))
-        res["wall_s"]["pressure"] = time.perf_counter() - t0
-    if out["frf"]:
-        t0 = time.perf_counter()
-        pressure_model = plan.tables["solver"]["frf_pressure"]
-        f = ej.frf(plan.model, plan.nu, plan.X, pressure=pressure_model)
-        res["frf"] = np.asarray(f.deflection)
-        res["wall_s"]["frf"] = time.perf_counter() - t0
-        if estimate:
-            t0 = time.perf_counter()
-            other = "exact" if pressure_model == "modal" else "modal"
-            g = ej.frf(plan.model, plan.nu, plan.X, pressure=other)
-            res["errors"][f"frf_{pressure_model}_vs_{other}_pressure"] = _rel_error(
-                f.deflection, g.deflection
-            )
-            h = ej.frf(half(plan.model), plan.nu, plan.X, pressure=pressure_model)
-            res["errors"]["frf_vs_half_modes"] = _rel_error(h.deflection, f.deflection)
-            res["wall_s"]["frf_error_estimate"] = time.perf_counter() - t0
+    T = plan.T if out["time_response"] else None
+    nu = plan.nu if out["frf"] else None
+    snapshots = None
     if plan.snapshot_times is not None:
-        t0 = time.perf_counter()
         Xs = np.linspace(0.0, 1.0, out["n_snapshot_points"])
-        r = ej.response(
-            plan.model, plan.inlet, plan.snapshot_times, Xs, method=plan.method, **plan.options
-        )
+        snapshots = (plan.snapshot_times, Xs)
         res["snapshot_X"] = Xs
-        res["snapshots"] = np.asarray(r.deflection)
-        res["wall_s"]["snapshots"] = time.perf_counter() - t0
+    T_pressure = plan.T if out["pressure"] else None
+    args = (plan.inlet, T, T_pressure, nu, plan.X, snapshots, plan.method, dict(plan.options))
+    pressure_model = plan.tables["solver"]["frf_pressure"]
+
+    t0 = time.perf_counter()
+    if plan.method in ("closed", "lti"):
+        # The grids are closed over (concrete, as the solvers' checks need them); the model
+        # is the one traced argument.
+        fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model))
+        computed = fused(plan.model)
+    else:  # ode / pde / fd drive their own solvers and step control
+        computed = _outputs(plan.model, *args, pressure_model)
+    r, p, f, s = (None if v is None else np.asarray(v) for v in computed)
+    res["wall_s"]["compute"] = time.perf_counter() - t0
+    if r is not None:
+        res["response"] = r
+    if p is not None:
+        res["pressure"] = p
+    if f is not None:
+        res["frf"] = f
+    if s is not None:
+        res["snapshots"] = s
+    if estimate:
+        t0 = time.perf_counter()
+        if r is not None:
+            res["errors"]["time_response"] = _truncation_estimate(plan, False, r)
+        if f is not None:
+            res["errors"]["frf"] = _truncation_estimate(plan, True, f)
+        res["wall_s"]["error_estimate"] = time.perf_counter() - t0
     return res
 
 

@@ -8,6 +8,11 @@
 
 Exit codes: 0 success; 2 bad input (one line per problem on stderr, no traceback); 1 internal
 error (a short message; the traceback with ``--debug``). See ``docs/scenes.md``.
+
+Compiled functions are kept in a persistent JAX compilation cache, ``$XDG_CACHE_HOME/efn_jax/jax``
+(default ``~/.cache/efn_jax/jax``), so that a second run of a scene skips XLA compilation; set
+``EFN_JAX_NO_CACHE=1`` to switch it off. A ``JAX_COMPILATION_CACHE_DIR`` set in the environment
+is used as it is.
 """
 
 from __future__ import annotations
@@ -498,6 +503,26 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _enable_compilation_cache(jax) -> None:
+    """The persistent compilation cache of the CLI (module docstring); never fatal."""
+    import os
+
+    if os.environ.get("EFN_JAX_NO_CACHE", "") not in ("", "0"):
+        return
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return  # the user's own cache and thresholds, as JAX reads them
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    path = Path(base) / "efn_jax" / "jax"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    # Cache every compilation: a run is dozens of small ones besides the model's.
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
 def main(argv=None) -> int:
     """Entry point of ``efn-jax``; returns the exit code."""
     parser = _parser()
@@ -509,6 +534,7 @@ def main(argv=None) -> int:
     import jax
 
     jax.config.update("jax_enable_x64", True)
+    _enable_compilation_cache(jax)
     from ._scene import SceneError
 
     try:

@@ -88,7 +88,7 @@ def test_run_default_writes_files(default_run):
     assert summary["model"]["method"] == "closed"
     assert summary["derived"]["tau"] == pytest.approx(1e-2)
     assert summary["derived"]["f1_hz"] == pytest.approx(2.0664, rel=1e-4)
-    assert "time_response_vs_half_modes" in summary["error_estimate"]
+    assert summary["error_estimate"]["time_response"]["estimate"] <= 1e-3
     assert summary["wall_s"]["total"] > 0
 
 
