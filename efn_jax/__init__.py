@@ -1,20 +1,8 @@
 """efn_jax: a differentiable JAX model of a soft beam actuator with an embedded fluidic network."""
 
-from ._design import ChannelCounts as ChannelCounts
-from ._design import Eliminate as Eliminate
-from ._design import Isolate as Isolate
-from ._design import SmoothChebyshev as SmoothChebyshev
-from ._design import design as design
-from ._design import leakage as leakage
-from ._design import optimise as optimise
-from ._design import verify_leakage as verify_leakage
-from ._fit import DataError as DataError
-from ._fit import FitResult as FitResult
-from ._fit import FrequencyData as FrequencyData
-from ._fit import TimeSeries as TimeSeries
-from ._fit import fit as fit
-from ._fit import read_data as read_data
-from ._fit import write_data as write_data
+import importlib
+from typing import TYPE_CHECKING
+
 from ._frf import FrequencyResponse as FrequencyResponse
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
@@ -46,6 +34,8 @@ from ._params import Actuator as Actuator
 from ._params import Fluid as Fluid
 from ._params import fluid as fluid
 from ._params import rectangular_channel_conductance as rectangular_channel_conductance
+from ._planner import Plan as Plan
+from ._planner import plan as plan
 from ._pressure import harmonic_pressure as harmonic_pressure
 from ._pressure import harmonic_pressure_series as harmonic_pressure_series
 from ._pressure import release_pressure as release_pressure
@@ -57,4 +47,54 @@ from ._response import Response as Response
 from ._response import pressure as pressure
 from ._response import response as response
 
+if TYPE_CHECKING:
+    from ._design import ChannelCounts as ChannelCounts
+    from ._design import Eliminate as Eliminate
+    from ._design import Isolate as Isolate
+    from ._design import SmoothChebyshev as SmoothChebyshev
+    from ._design import design as design
+    from ._design import leakage as leakage
+    from ._design import optimise as optimise
+    from ._design import verify_leakage as verify_leakage
+    from ._fit import DataError as DataError
+    from ._fit import FitResult as FitResult
+    from ._fit import FrequencyData as FrequencyData
+    from ._fit import TimeSeries as TimeSeries
+    from ._fit import fit as fit
+    from ._fit import read_data as read_data
+    from ._fit import write_data as write_data
+
 __version__ = "0.1.0"
+
+# Design (optax) and calibration are imported on first use, so that ``import efn_jax`` does not
+# pay for optimisers it may never need.
+_LAZY = {
+    "ChannelCounts": "._design",
+    "Eliminate": "._design",
+    "Isolate": "._design",
+    "SmoothChebyshev": "._design",
+    "design": "._design",
+    "leakage": "._design",
+    "optimise": "._design",
+    "verify_leakage": "._design",
+    "DataError": "._fit",
+    "FitResult": "._fit",
+    "FrequencyData": "._fit",
+    "TimeSeries": "._fit",
+    "fit": "._fit",
+    "read_data": "._fit",
+    "write_data": "._fit",
+}
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'efn_jax' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

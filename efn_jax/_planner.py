@@ -61,6 +61,10 @@ M_C = 512  # pressure modes computed exactly by the estimates (quadrature-resolv
 M_HI = 400_000  # largest M considered
 T_EVAL = 1024  # most output times (or frequencies) an estimate is evaluated at
 TRANSCENDENTAL = 8.0  # flop-equivalents of one exp/sin/cos call in the cost model
+# Plans aim at MARGIN·tolerance: the tails are estimates, not bounds (on the test suite the
+# true error is 0.3–1.8× the estimate at the chosen counts, the most for slow inlets with
+# M ≤ 2, where the pressure modes' share in the beam is only approximated).
+MARGIN = 0.8
 REGIMES = ("inviscid", "coupled", "quasi-static")
 # Candidate pressure-mode counts within the exactly computed ones: every M up to 64, then
 # steps of ~6 %, finer than the factor 2 of cost the plan is allowed to lose.
@@ -387,6 +391,25 @@ def _closed_drive(rates, terms, jump, T):
     return np.where(Tc > 0, z, 0.0)
 
 
+def _drive_parts(rates, terms, jump):
+    """``z(T) = hom e^{−rT} + Σ_σ forced_σ e^{σT}`` (T > 0) for the drive of :func:`_closed_drive`.
+
+    Returns ``(hom (K,), sigma (S,), forced (S, K))``. A pressure mode's share in the beam
+    then follows each exponential with its own transfer factor ``R_n(s)``.
+    """
+    rates = np.asarray(rates, complex)
+    c, s = terms
+    sig = np.concatenate([s, np.conj(s)])
+    kap = np.concatenate([0.5 * c * s, np.conj(0.5 * c * s)])
+    keep = kap != 0
+    sig, kap = sig[keep], kap[keep]
+    x = sig[:, None] + rates[None, :]
+    tiny = 1e-9 * np.maximum(np.abs(sig[:, None]), np.abs(rates[None, :]))
+    x = np.where(np.abs(x) < tiny, tiny, x)  # confluent σ = −r: the limit, nudged
+    forced = kap[:, None] / x
+    return jump - forced.sum(axis=0), sig, forced
+
+
 def _propagate(rates, grid, u, jumps, T):
     """Exact ``z' = −rate z + u'`` (u piecewise linear + jumps) sampled at T; ``(n_T, K)``."""
     rates = np.asarray(rates)
@@ -430,7 +453,7 @@ def _reverse_cumsum(a):
     return np.concatenate([rev, np.zeros(rev.shape[:-1] + (1,), rev.dtype)], axis=-1)
 
 
-def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None):
+def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None, B_share=None, forced=None):
     """``max_{eval, X} |K Σ_{m>M} B_m e_m + ring|`` for every N and M in M_CANDIDATES.
 
     Args:
@@ -438,27 +461,54 @@ def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None):
         coupling: ``(N, M_C)`` the coefficient of B in the retained beam modes' share.
         filt: ``(n, N)`` optional per-evaluation factor of that share (the FRF's R_n(iν)).
         ring: ``(rho (n, N), tail_q (N, M_C + 1))`` optional ringing of retained modes.
+        B_share, forced: the part of B that ``coupling`` applies to (default B) and the parts
+            ``(wave (n, S), R (S, N), parts (S, M_C), Kj (N, M_C))`` that follow the inlet,
+            whose share in the retained beam modes is ``Σ_σ wave_σ R_σn Σ_m Kj_nm parts_σm``.
 
     Returns:
         ``(N_MAX, len(M_CANDIDATES))``.
     """
     n = B.shape[0]
     P = psi.shape[0]
-    block = max(1, int(2_000_000 // (N_MAX * (M_C + 1) * max(P, 1))))
+    block = max(1, int(1_000_000 // (N_MAX * M_CANDIDATES.size * max(P, 1))))
     out = np.zeros((N_MAX, M_CANDIDATES.size))
+    if B_share is None:
+        B_share = B
+    if forced is not None:
+        wave, R_sig, parts, Kj = forced
+        G = _tails_at_candidates(parts, Kj)  # Σ_{m ≥ M} K j_nm parts_σm: (S, N, Mc)
     for start in range(0, n, block):
-        Bc = B[start : start + block]
-        direct = _reverse_cumsum(K * Bc[:, None, :] * d[None])[..., M_CANDIDATES]  # (b, P, Mc)
-        share = _reverse_cumsum(Bc[:, None, :] * coupling[None])[..., M_CANDIDATES]  # (b, N, Mc)
+        sl = slice(start, start + block)
+        direct = _tails_at_candidates(B[sl], K * d)  # (b, P, Mc)
+        share = _tails_at_candidates(B_share[sl], coupling)  # (b, N, Mc)
+        if forced is not None:
+            share = share + np.real(np.einsum("ts,sn,snc->tnc", wave[sl], R_sig, G))
         if filt is not None:
-            share = share * filt[start : start + block, :, None]
+            share = share * filt[sl, :, None]
         H = -share
         if ring is not None:
             rho, tail_q = ring
-            H = H + np.real(tail_q[None, :, M_CANDIDATES] * rho[start : start + block, :, None])
+            H = H + np.real(tail_q[None, :, M_CANDIDATES] * rho[sl, :, None])
         total = direct[:, :, None, :] + np.cumsum(psi[None, :, :, None] * H[:, None], axis=2)
         out = np.maximum(out, np.max(np.abs(total), axis=(0, 1)))
     return out
+
+
+def _tails_at_candidates(B, rows):
+    """``Σ_{m ≥ M} B_m rows_m`` for M in M_CANDIDATES: ``(n, R, Mc)``.
+
+    One matrix product per block of modes between consecutive candidates, then a reverse
+    cumulative sum over the blocks: no ``(n, R, M_C)`` intermediate.
+    """
+    dtype = np.result_type(B, rows)
+    blocks = np.zeros((B.shape[0], rows.shape[0], M_CANDIDATES.size), dtype)
+    single = np.flatnonzero(np.diff(M_CANDIDATES) == 1)  # blocks of one mode: a product
+    modes = M_CANDIDATES[single]
+    blocks[:, :, single] = B[:, None, modes] * rows[None, :, modes]
+    for k in np.flatnonzero(np.diff(M_CANDIDATES) > 1):
+        a, b = M_CANDIDATES[k], M_CANDIDATES[k + 1]
+        blocks[:, :, k] = B[:, a:b] @ rows[:, a:b].T
+    return np.cumsum(blocks[..., ::-1], axis=-1)[..., ::-1]
 
 
 def _regime(tau, nu_max, alpha1):
@@ -495,7 +545,8 @@ def plan(
             observed on ``linspace(0, 20, 201)``.
         nu: frequencies of an FRF (takes precedence over ``T``).
         X: output points.
-        tolerance: target for ``max |D − D_∞|`` relative to the static scale S₀.
+        tolerance: target for ``max |D − D_∞|`` relative to the static scale S₀ (the plan's
+            estimate meets ``MARGIN·tolerance``).
         outputs: requested outputs (``"deflection"``, ``"tip"``, ``"pressure"``): only the
             deflection is estimated; ``"pressure"`` only asks for at least the same M.
         method, regime, n_modes, n_pressure_modes: overrides; the rest is chosen around them
@@ -544,7 +595,7 @@ def plan(
     alpha1 = math.sqrt(omega[0])
     pole = -zeta + 1j * np.sqrt(omega**2 - zeta**2)
     weights = np.max(np.abs(psi), axis=0)  # (N,)
-    window = slice(M_C // 2, M_C)
+    window = slice(M_C // 2, M_C, 8)  # the envelope |e_m| β_m is flat: 32 modes suffice
 
     if frequency:
         chosen_method = "frf"
@@ -596,12 +647,25 @@ def plan(
             nu_max = slope_max / u_max
         n_eval = T.size
         # Pressure coordinates B_m(T) (exact, M_C modes), ringing phasors ρ_n(T).
+        forced = None
         if terms is not None and not isinstance(inlet, Samples):
             B_time = np.real(_closed_drive(lam, terms, jumps[0.0], T_eval)) * (-c)[None, :]
             rho = _closed_drive(-pole, terms, jumps[0.0], T_eval)
+            # B_m = homogeneous transient e^{−λ_m T} + parts that follow the inlet e^{σT}
+            hom, sig, parts = _drive_parts(lam, terms, jumps[0.0])
+            B_share = np.where(
+                T_eval[:, None] > 0, np.real(hom) * np.exp(-np.outer(T_eval, lam)), 0
+            )
+            B_share = B_share * (-c)[None, :]
+            if sig.size:
+                wave = np.where(T_eval[:, None] > 0, np.exp(np.outer(T_eval, sig)), 0)  # (n_T, S)
+                s_ = sig[:, None]
+                R_sig = (s_**2 + 2 * zeta * s_) / (s_**2 + 2 * zeta * s_ + omega[None, :] ** 2)
+                forced = (wave, R_sig, parts * (-c)[None, :], K * j)  # parts: (S, M) of B_m
         else:
             B_time = np.real(_propagate(lam, grid, u, jumps, T_eval)) * (-c)[None, :]
             rho = _propagate(-pole, grid, u, jumps, T_eval)
+            B_share = B_time
         # ringing phasor amplitude q̂_n: pressure filter at resonance (the residual h_n, modes
         # beyond M_C, relaxes at about λ_{M_C}) or at the inlet's own frequency if larger
         lam_top = lam[-1]
@@ -620,7 +684,10 @@ def plan(
             lam[None, :] ** 2 - 2 * zeta * lam[None, :] + omega[:, None] ** 2
         )  # (N, M) = R_n(−λ_m)
         # signed modal amplitudes A_n(T) ≈ Re[q̂_n ρ_n(T)] + Σ_m K j_nm R_n(−λ_m) B_m(T)
-        A_time = np.real(q_hat[None, :] * rho) + B_time @ (K * j * Rlam).T  # (n_T, N)
+        A_time = np.real(q_hat[None, :] * rho) + B_share @ (K * j * Rlam).T  # (n_T, N)
+        if forced is not None:
+            wave, R_sig, parts, Kj = forced
+            A_time = A_time + np.real(wave @ (R_sig * (parts @ Kj.T)))
         # ringing of retained modes from the pressure modes the truncation equilibrates:
         # Δq̂_n = −K Σ_{m>M} j_nm c_m s/(λ_m + s) at the same s
         dq = -K * j * c[None, :] * s_hat / (lam[None, :] + s_hat)  # (N, M)
@@ -631,25 +698,30 @@ def plan(
         e_N = np.concatenate([np.max(np.abs(rev_n[..., 1:]), axis=(0, 1)), [0.0]])
         contrib = weights * np.max(np.abs(A_time), axis=0)
         # pressure tail
-        e_M_exact = _pressure_tail(K, B_time, d, psi, K * j * Rlam, ring=(rho, tail_q))
+        e_M_exact = _pressure_tail(
+            K, B_time, d, psi, K * j * Rlam, ring=(rho, tail_q), B_share=B_share, forced=forced
+        )
         e_m = d[:, None, window] - np.cumsum(
             (j * Rlam)[None, :, window] * psi[:, :, None], axis=1
         )  # (P, N, W)
         env = np.max(np.abs(e_m) * beta[window], axis=(0, 2))
     e_N = e_N + contrib[-1] * N_MAX / 2.0  # power-law continuation beyond N_MAX
 
-    # continuation beyond M_C: |e_m| ≈ E/β_m, |B_m| from jumps and slope
-    bt = np.pi * (np.arange(M_C + 1, M_HI + 1) - 0.5)
+    # continuation beyond M_C: |e_m| ≈ E/β_m, |B_m| from jumps and slope. The terms decrease
+    # with m, so a left-endpoint sum over geometric bins of modes bounds Σ_{m>M} from above.
+    starts = np.unique(np.geomspace(M_C + 1, M_HI + 1, 481).round().astype(int))  # bin edges
+    bt = np.pi * (starts[:-1] - 0.5)
     lam_t = bt**2 / tau
     if frequency:
         mag = (2 / bt) * nu_max / np.sqrt(lam_t**2 + nu_max**2)
     else:
         mag = (2 / bt) * (jumps_abs * np.exp(-np.minimum(lam_t * first, 700.0)) + slope_max / lam_t)
-    far = np.abs(K) * mag / bt  # times env_N
-    far_tail = np.concatenate([np.cumsum(far[::-1])[::-1], [0.0]])  # Σ_{m ≥ M_C+1+k}, k=0..
+    far = np.abs(K) * mag / bt * np.diff(starts)  # times env_N
+    far_tail = np.concatenate([np.cumsum(far[::-1])[::-1], [0.0]])  # Σ_{m ≥ starts[k]}
     e_M_exact = e_M_exact + far_tail[0] * env[:, None]
-    M_far = np.unique(np.geomspace(M_C + 1, M_HI, 120).astype(int))
-    e_M_far = far_tail[M_far - M_C][None, :] * env[:, None]  # (N, len)
+    pick = np.arange(4, starts.size, 4)
+    M_far = starts[pick] - 1
+    e_M_far = far_tail[pick][None, :] * env[:, None]  # (N, len)
     M_grid = np.concatenate([M_CANDIDATES, M_far])
     scale = max(abs(K) * data.i2_max * u_max, 1e-300)
     e_M = np.concatenate([e_M_exact, e_M_far], axis=1) / scale  # (N, len(M_grid))
@@ -662,7 +734,7 @@ def plan(
     N_grid = np.arange(1, N_MAX + 1)
     total = e_N[:, None] + e_M
     cost = cost_model(N_grid[:, None], M_grid[None, :], max(n_eval, 1), P)
-    ok = total <= tolerance
+    ok = total <= MARGIN * tolerance
     # A given count is estimated by the largest examined count that does not exceed it: the
     # error does not grow with the count, so the estimate stays an upper estimate.
     if n_modes is not None:

@@ -250,3 +250,94 @@ def test_overrides_and_apply():
     applied = p.apply(model)
     assert applied.n_modes == 7 and applied.n_pressure_modes == p.n_pressure_modes
     assert float(applied.tau) == 1e-2 and float(applied.zeta) == 0.11
+
+
+def test_planner_binds_no_jax_primitive(monkeypatch):
+    """The planner is numpy only: no JAX operation (eager or compiled) runs inside plan()."""
+    import jax._src.core as jax_core
+
+    models = [
+        (ej.Model(tau=1e-2, zeta=0.11, layout=ej.Chebyshev([0.2, 1.0])), ej.SmoothedStep(1.0, 0.3)),
+        (ej.Model(tau=1.0, zeta=0.05, layout=ej.ModeIsolating(2)), ej.Bump(1.0, 0.5)),
+        (ej.Model(tau=1e-1, zeta=0.11, layout=ej.Segments([1.0, -0.5])), SAMPLES),
+    ]
+
+    def forbidden(self, *args, **kwargs):
+        raise AssertionError(f"plan() ran the JAX primitive {self.name}")
+
+    monkeypatch.setattr(jax_core.Primitive, "bind", forbidden)
+    for model, inlet in models:
+        plan(model, inlet, T_SHORT, X=[0.5, 1.0], tolerance=1e-3)
+        plan(model, nu=NU, X=1.0, tolerance=1e-3)
+
+
+@pytest.mark.parametrize(
+    "layout, length_ratio",
+    [
+        (ej.Uniform(1.3), 0.4),
+        (ej.Chebyshev([0.2, 1.0, -0.3]), 0.0),  # changes sign: |Φ| has a kink
+        (ej.Segments([1.0, -0.5, 2.0], [0.0, 0.3, 0.55, 1.0]), 0.1),
+        (ej.ModeIsolating(3), 0.0),
+        (ej.Sampled([0.0, 0.4, 1.0], [1.0, 0.2, 0.8]), 0.0),
+    ],
+)
+def test_numpy_modal_data_matches_model(layout, length_ratio):
+    """The planner's numpy layout integrals equal the Model's JAX quadrature (a second rule)."""
+    from efn_jax._planner import _modal_data
+
+    N, M = 6, 24
+    model = ej.Model(
+        tau=1.0, zeta=0.1, layout=layout, length_ratio=length_ratio, n_modes=N, n_pressure_modes=M
+    )
+    X = np.array([0.3, 0.55, 1.0])
+    data = _modal_data(layout, length_ratio, X)
+    cp = model.coupling()
+    psi, i2phi, d, _ = model.output_operators(jnp.asarray(X))
+    scale = float(np.max(np.abs(np.asarray(cp.j))))
+    # Both are 12-node Gauss rules converged to ~1e-13; 1e-10 leaves room for the different
+    # panel splits (the planner also cuts at the output points).
+    np.testing.assert_allclose(data.j[:N, :M], np.asarray(cp.j), rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(data.omega[:N], np.asarray(cp.omega), rtol=1e-14)
+    np.testing.assert_allclose(data.psi[:, :N], np.asarray(psi), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data.d[:, :M], np.asarray(d), rtol=0, atol=1e-10)
+    static = np.asarray(model.static_deflection(jnp.linspace(0.0, 1.0, 401)))
+    # maxima over ~270 sub-panel edges and over 401 points: an interior extremum is missed by
+    # O(h²) relative, h ≤ 1/270
+    assert data.i2_max == pytest.approx(np.max(np.abs(static)), rel=1e-4)
+
+
+@pytest.mark.parametrize(
+    "inlet", [ej.Step(0.7), ej.SmoothedStep(1.0, 0.4), ej.Sine(1.0, 3.0, 0.5), ej.Release(1.0)]
+)
+def test_closed_drive_matches_first_order_hold(inlet):
+    """The closed-form modal drive equals exact propagation of the inlet sampled finely.
+
+    Reference: ``_propagate`` integrates ``z' = −r z + P_in'`` exactly for the piecewise-linear
+    interpolant of P_in on a grid of step 1e-3, whose error is O(Δ²·max|P_in''|) ~ 1e-5 here.
+    """
+    from efn_jax._planner import _closed_drive, _exponential_terms, _inlet_pieces, _propagate
+
+    T = np.linspace(0.0, 4.0, 21)
+    grid = np.union1d(np.linspace(0.0, 4.0, 4001), T)
+    terms = _exponential_terms(inlet)
+    u, jumps = _inlet_pieces(inlet, terms, grid)
+    rates = np.array([0.3, 5.0, 400.0, 0.11 - 4.7j, 0.11 + 22.0j])
+    closed = _closed_drive(rates, terms, jumps[0.0], T)
+    held = _propagate(rates, grid, u, jumps, T)
+    np.testing.assert_allclose(closed, held, rtol=0, atol=2e-5)
+    assert np.all(closed[0] == 0)  # T = 0 is the rest state
+
+
+def test_estimate_of_given_counts_bounds_the_error():
+    """For a fixed (N, M) the a-priori estimate is an upper estimate of the true error that is
+    not vacuous: reference N = 30, M = 256 (converged to ≪ 1e-5 of S₀ for this scene)."""
+    T = np.linspace(0.0, 20.0, 41)
+    model = ej.Model(tau=1e-2, zeta=0.11)
+    inlet = ej.Step(1.0)
+    p = plan(model, inlet, T, tolerance=1e-3, n_modes=4, n_pressure_modes=3)
+    assert (p.n_modes, p.n_pressure_modes) == (4, 3)
+    small = ej.response(p.apply(model), inlet, T).tip
+    ref = ej.response(model.with_truncation(30, 256), inlet, T).tip
+    actual = float(np.max(np.abs(np.asarray(small) - np.asarray(ref)))) / p.scale
+    assert actual <= p.estimated_error <= 30 * actual
+    assert p.estimated_error == pytest.approx(p.beam_tail + p.pressure_tail, rel=1e-12)
