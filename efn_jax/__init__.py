@@ -1,14 +1,13 @@
 """efn_jax: a differentiable JAX model of a soft beam actuator with an embedded fluidic network."""
 
+import importlib
+from typing import TYPE_CHECKING
+
 from ._data import DataError as DataError
 from ._data import FrequencyData as FrequencyData
 from ._data import TimeSeries as TimeSeries
 from ._data import read_data as read_data
 from ._data import write_data as write_data
-from ._design import design as design
-from ._design import optimise as optimise
-from ._fit import FitResult as FitResult
-from ._fit import fit as fit
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
 from ._frf import pressure_frf as pressure_frf
@@ -47,6 +46,8 @@ from ._params import Fluid as Fluid
 from ._params import fluid as fluid
 from ._params import rectangular_channel_conductance as rectangular_channel_conductance
 from ._budget import ResourceError as ResourceError
+from ._planner import Plan as Plan
+from ._planner import plan as plan
 from ._pressure import harmonic_pressure as harmonic_pressure
 from ._pressure import harmonic_pressure_series as harmonic_pressure_series
 from ._pressure import release_pressure as release_pressure
@@ -72,4 +73,32 @@ from ._validity import beam_theory_error_estimate as beam_theory_error_estimate
 from ._validity import elastica as elastica
 from ._validity import linearity_report as linearity_report
 
+if TYPE_CHECKING:
+    from ._design import design as design
+    from ._design import optimise as optimise
+    from ._fit import FitResult as FitResult
+    from ._fit import fit as fit
+
 __version__ = "0.1.0"
+
+# Design (optax) and calibration are imported on first use, so that ``import efn_jax`` does not
+# pay for optimisers it may never need.
+_LAZY = {
+    "design": "._design",
+    "optimise": "._design",
+    "FitResult": "._fit",
+    "fit": "._fit",
+}
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'efn_jax' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
