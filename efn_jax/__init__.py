@@ -58,3 +58,27 @@ from ._response import pressure as pressure
 from ._response import response as response
 
 __version__ = "0.1.0"
+
+# designs a lab can build (issue 14): fabrication, FRF shaping, stroke-aware isolation, networks
+from ._fabrication import ChamberGeometry as ChamberGeometry
+from ._fabrication import ChamberPattern as ChamberPattern
+from ._fabrication import chamber_pattern as chamber_pattern
+from ._fabrication import fabrication_loss as fabrication_loss
+from ._fabrication import read_chamber_table as read_chamber_table
+from ._networks import NetworkFrequencyResponse as NetworkFrequencyResponse
+from ._networks import NetworkResponse as NetworkResponse
+from ._networks import Networks as Networks
+from ._networks import network_energies as network_energies
+from ._networks import network_frf as network_frf
+from ._networks import network_modal_excitation as network_modal_excitation
+from ._networks import network_response as network_response
+from ._shaping import MatchMagnitude as MatchMagnitude
+from ._shaping import PeakAt as PeakAt
+from ._stroke import BoundedChebyshev as BoundedChebyshev
+from ._stroke import FrontPoint as FrontPoint
+from ._stroke import StrokeFloor as StrokeFloor
+from ._stroke import TanhChebyshev as TanhChebyshev
+from ._stroke import mode_isolating_reference as mode_isolating_reference
+from ._stroke import stroke_fraction as stroke_fraction
+from ._stroke import trace_front as trace_front
+from ._stroke import write_front as write_front
