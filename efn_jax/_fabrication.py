@@ -611,14 +611,11 @@ def scaled_to_pattern(layout: Layout, pattern: ChamberPattern):
 
 
 def _evaluate(objective, model, geometry):
-    from ._frf import frf
-
     report = dict(objective.report(model)) if hasattr(objective, "report") else {}
     report["objective"] = float(objective(model))
     tip = float(model.static_deflection(1.0))
     report["static_tip"] = tip
     report["stroke_vs_uniform"] = tip / (-float(model.gain) * geometry.phi_bar * 0.5)
-    report["static_tip_frf"] = float(np.real(np.asarray(frf(model, 0.0).tip)[0]))
     return report
 
 

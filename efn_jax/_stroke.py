@@ -19,7 +19,8 @@ an inequality):
 where ``J_0`` is the isolation objective (``log10 L_k`` by default). :class:`StrokeFloor` wraps
 any objective with it for :func:`efn_jax.optimise`; :func:`trace_front` follows the Pareto
 front leakage vs stroke by **continuation** over ``f_min`` (each point warm-started from the
-last, one compiled L-BFGS step for the whole front) and :func:`mode_isolating_reference` gives
+last, one compiled L-BFGS step for the whole front; by default the stroke is held *at* the
+floor, ``λc + ρc²/2``, which traces the front and cannot stall where the floor is slack) and :func:`mode_isolating_reference` gives
 ``Ψ_k''`` at equal stroke. The channel budget is held (τ fixed, DESIGN.md §2), so ``Ψ_k''``'s
 leakage does not depend on its scale while its stroke does: under the bound it reaches at most
 ``f = |Ψ_k(1)| Φ_max / (max|Ψ_k''| Φ_ref/2)``.
@@ -165,6 +166,10 @@ def _augmented(c, lam, rho):
     return (jnp.maximum(0.0, lam + rho * c) ** 2 - lam**2) / (2.0 * rho)
 
 
+def _augmented_equality(c, lam, rho):
+    return lam * c + 0.5 * rho * c**2
+
+
 class StrokeFloor:
     """An objective with a stroke floor ``f ≥ floor`` by an augmented Lagrangian (module doc).
 
@@ -227,7 +232,8 @@ class FrontPoint:
         floor: the stroke floor asked for; stroke: the stroke fraction reached.
         leakage: ``L_k`` of the design (the measure's frequency weight).
         params: θ; layout: the design; steps: L-BFGS steps spent on this point;
-        multiplier: the final λ.
+        multiplier: the final λ; dominated: an earlier point has at least this stroke and at
+        most this leakage (so this one is not on the Pareto front).
     """
 
     floor: float
@@ -237,6 +243,7 @@ class FrontPoint:
     layout: Layout
     steps: int
     multiplier: float
+    dominated: bool = False
 
 
 def _model_with(base, layout):
@@ -255,6 +262,7 @@ def trace_front(
     rounds: int = 4,
     steps: int = 60,
     tol: float = 1e-9,
+    constraint: str = "equality",
     progress: bool = False,
 ) -> list[FrontPoint]:
     """The Pareto front ``L_k`` vs stroke by continuation over the floor (module docstring).
@@ -269,10 +277,19 @@ def trace_front(
         start: the first point's start (later points start from the previous optimum).
         rho: augmented-Lagrangian ``ρ``; rounds: multiplier updates per point; steps: L-BFGS
             steps per round (at most; a round stops when the objective changes < ``tol``).
+        constraint: ``"equality"`` (default) traces ``min L_k`` at ``f = f_min`` — the front
+            itself wherever less stroke buys less leakage, and it cannot stall on a plateau
+            where the floor is slack; ``"inequality"`` solves ``f ≥ f_min`` (the floor as
+            such; a point whose floor is slack then repeats the previous design). Points
+            dominated by an earlier one (more stroke and less leakage) are flagged
+            ``dominated``.
 
     Returns:
         One :class:`FrontPoint` per floor.
     """
+    if constraint not in ("equality", "inequality"):
+        raise ValueError(f"constraint must be 'equality' or 'inequality', got {constraint!r}")
+    equality = constraint == "equality"
     floors = [float(f) for f in floors]
     if not floors or any(not (math.isfinite(f) and f > 0) for f in floors):
         raise ValueError(f"floors must be stroke fractions > 0, got {floors!r}")
@@ -286,7 +303,8 @@ def trace_front(
     def loss(theta, floor, lam):
         model = _model_with(base, parametrisation.constrain(theta))
         c = (floor - stroke_fraction(model, reference)) / floor
-        return measure(model) + _augmented(c, lam, rho)
+        term = _augmented_equality(c, lam, rho) if equality else _augmented(c, lam, rho)
+        return measure(model) + term
 
     @eqx.filter_jit
     def step(theta, state, floor, lam):
@@ -325,12 +343,17 @@ def trace_front(
                     break
                 previous = value
             _, f = evaluate(theta)
-            lam = max(0.0, lam + rho * (floor - float(f)) / floor)
+            lam = lam + rho * (floor - float(f)) / floor
+            if not equality:
+                lam = max(0.0, lam)
         L, f = (float(v) for v in evaluate(theta))
-        points.append(FrontPoint(floor, f, L, theta, parametrisation.constrain(theta), spent, lam))
+        dominated = any(q.stroke >= f and q.leakage <= L for q in points)
+        layout = parametrisation.constrain(theta)
+        points.append(FrontPoint(floor, f, L, theta, layout, spent, lam, dominated))
         if progress:
             print(
                 f"  floor {floor:.3f}: stroke {f:.4f}, leakage {L:.4e} ({spent} steps, "
+                f"{'dominated, ' if dominated else ''}"
                 f"{time.perf_counter() - t0:.1f} s)",
                 flush=True,
             )
@@ -358,15 +381,25 @@ def mode_isolating_reference(measure, base: Model, mode: int, phi_max, reference
 
 
 def write_front(path, fronts: dict) -> Path:
-    """Write fronts ``{label: [FrontPoint, ...]}`` as CSV (label, floor, stroke, leakage, steps)."""
+    """Write fronts ``{label: [FrontPoint, ...]}`` as CSV, one row per point."""
     path = Path(path)
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(["label", "floor", "stroke_fraction", "leakage", "steps", "multiplier"])
+        writer.writerow(
+            ["label", "floor", "stroke_fraction", "leakage", "steps", "multiplier", "dominated"]
+        )
         for label, points in fronts.items():
             for p in points:
                 writer.writerow(
-                    [label, repr(p.floor), repr(p.stroke), repr(p.leakage), p.steps, p.multiplier]
+                    [
+                        label,
+                        repr(p.floor),
+                        repr(p.stroke),
+                        repr(p.leakage),
+                        p.steps,
+                        repr(p.multiplier),
+                        int(p.dominated),
+                    ]
                 )
     return path
 
