@@ -44,7 +44,7 @@ def main():
         iso = ej.Isolate(2)
         print(f"tau = {tau:g}", flush=True)
         points = ej.trace_front(
-            iso, base, param, FLOORS, reference=phi_bar, rounds=4, steps=60, progress=True
+            iso, base, param, FLOORS, reference=phi_bar, rounds=3, steps=40, progress=True
         )
         label = f"tau={tau:g}"
         fronts[label] = points

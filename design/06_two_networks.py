@@ -70,11 +70,13 @@ def main():
     for mode, floors in ((1, (1.0, 1.4, 1.8)), (2, (1.0, 0.6, 0.3, 0.1))):
         iso = ej.Isolate(mode)
         points = ej.trace_front(
-            iso, water, param, floors, reference=phi_bar, rounds=4, steps=60, progress=True
+            iso, water, param, floors, reference=phi_bar, rounds=3, steps=40, progress=True
         )
         last = eqx.tree_at(lambda m: m.layout, water, points[-1].layout)
         summary[f"front_tau0.01_mode{mode}"] = {
-            "points": [{"floor": p.floor, "stroke": p.stroke, "leakage": p.leakage} for p in points],
+            "points": [
+                {"floor": p.floor, "stroke": p.stroke, "leakage": p.leakage} for p in points
+            ],
             "last_time_domain": ej.verify_leakage(last, mode, horizon=30.0),
         }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2, default=float))

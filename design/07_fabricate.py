@@ -55,7 +55,7 @@ def main():
           inviscid=True)  # fmt: skip
     param = ej.BoundedChebyshev(10, phi_max=geom.phi_max, level=phi_bar)
     points = ej.trace_front(
-        ej.Isolate(2), water, param, (1.0, 0.6, 0.3), reference=phi_bar, rounds=4, steps=60
+        ej.Isolate(2), water, param, (1.0, 0.6, 0.3), reference=phi_bar, rounds=3, steps=40
     )
     build("stroke30_tau0.01", points[-1].layout, water, geom)
 

@@ -331,15 +331,18 @@ def trace_front(
         f_arr = jnp.asarray(floor)
         for _ in range(rounds):
             state = fresh_state(theta)
-            previous = math.inf
-            for _ in range(steps):
+            previous, quiet = math.inf, 0
+            for k in range(steps):
                 new_theta, state, value = step(theta, state, f_arr, jnp.asarray(lam))
                 value = float(value)
                 if not (math.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))):
                     break
                 theta = new_theta
                 spent += 1
-                if abs(previous - value) <= tol * max(1.0, abs(value)):
+                # A fresh L-BFGS state can creep for a few steps (short first line searches):
+                # stop only after three quiet steps in a row, and never in the first five.
+                quiet = quiet + 1 if abs(previous - value) <= tol * max(1.0, abs(value)) else 0
+                if k >= 5 and quiet >= 3:
                     break
                 previous = value
             _, f = evaluate(theta)

@@ -120,9 +120,10 @@ def test_round_trip_gives_the_reported_leakage_and_stroke(tmp_path, built):
     assert back.geometry == pattern.geometry
     model = eqx.tree_at(lambda m: m.layout, BASE, back.layout())
     report = ISO.report(model)
-    assert abs(report["leakage"] - loss["buildable"]["leakage"]) <= 1e-12 * loss["buildable"][
-        "leakage"
-    ]
+    assert (
+        abs(report["leakage"] - loss["buildable"]["leakage"])
+        <= 1e-12 * loss["buildable"]["leakage"]
+    )
     tip = float(model.static_deflection(1.0))
     assert abs(tip - loss["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
     # Ψ_2'' is exact inviscid (leakage ~0); ten discrete chambers are not.
@@ -153,9 +154,7 @@ def test_svg_drawing_is_dimensioned_xml(tmp_path, built):
     left = np.array([float(r.get("x")) for r in rects]) - ox
     np.testing.assert_allclose(left + 1.0, pattern.x_mm, atol=1e-5)
     far = [r for r in rects if r.get("class") == "far"]
-    assert len(far) == int(np.sum(pattern.side < 0)) and all(
-        r.get("stroke-dasharray") for r in far
-    )
+    assert len(far) == int(np.sum(pattern.side < 0)) and all(r.get("stroke-dasharray") for r in far)
     labels = [float(t.text) for t in root.findall(".//s:text[@class='dim-x']", ns)]
     np.testing.assert_allclose(labels, pattern.x_mm, atol=0.005 + 1e-12)
     assert root.find(".//s:text[@class='dim-L']", ns).text == "L = 60.00"

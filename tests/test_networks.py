@@ -77,7 +77,9 @@ def test_each_network_pressure_is_its_own():
 
 def test_two_networks_drive_one_mode_each():
     # Ψ_1'' from inlet 1, Ψ_2'' from inlet 2: inviscid cross-leakage at quadrature level.
-    nets = ej.Networks.from_layouts(BASE, [ej.ModeIsolating(1), ej.ModeIsolating(2)], taus=[1e-9, 1e-9])
+    nets = ej.Networks.from_layouts(
+        BASE, [ej.ModeIsolating(1), ej.ModeIsolating(2)], taus=[1e-9, 1e-9]
+    )
     q = np.abs(np.asarray(ej.network_modal_excitation(nets, 0.0))[0])  # (N, I)
     assert q[1, 0] <= 1e-13 * q[0, 0] and q[0, 1] <= 1e-13 * q[1, 1]
     E = ej.network_energies(nets, [ej.Isolate(1, inviscid=True), ej.Isolate(2, inviscid=True)])

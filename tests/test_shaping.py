@@ -54,7 +54,9 @@ def test_gradients_match_central_differences(make):
 def test_match_magnitude_is_zero_on_its_own_target():
     nu = np.linspace(1.0, 60.0, 9)
     theta = jnp.asarray([0.3, 1.0, -0.4, 0.2, 0.1])
-    model = ej.Model(tau=1e-2, zeta=0.3, layout=PARAM.constrain(theta), n_modes=4, n_pressure_modes=8)
+    model = ej.Model(
+        tau=1e-2, zeta=0.3, layout=PARAM.constrain(theta), n_modes=4, n_pressure_modes=8
+    )
     H = np.asarray(ej.frf(model, nu).tip)
     match = ej.MatchMagnitude(nu, 20 * np.log10(np.abs(H))).check(model)
     assert float(match(model)) < 1e-24
