@@ -5,8 +5,9 @@ Chebyshev polynomial of degree 9 (∫Φ² = 1) optimised from the uniform layout
 isolate its mode; the cross-leakage of inlet i is Σ_{n≠k_i} E_n/E_{k_i}. The final pair is
 re-evaluated in time: each inlet's lti bump response projected on the modes
 (`efn_jax.verify_leakage`), and the superposed response of both inlets at once against the
-sum of the two single-network responses. Then each network's stroke-aware front at τ = 1e-2
-(bounded Chebyshev, Table I Φ_max, bump-weighted leakage).
+sum of the two closed-form single-network responses. Then the mode-1 network's stroke-aware
+front at τ = 1e-2 (bounded Chebyshev, Table I Φ_max, bump-weighted leakage; mode 2's is
+study 5's).
 
     PYTHONPATH=. python design/06_two_networks.py [OUT_DIR]      (default design_out/06)
 """
@@ -55,11 +56,11 @@ def main():
     T = jnp.linspace(0.0, 10.0, 201)
     both = ej.network_response(nets, [ej.Step(1.0), ej.Sine(0.5, 22.0)], T, method="lti")
     single = [
-        ej.response(nets.models[0], ej.Step(1.0), T, method="ode"),
-        ej.response(nets.models[1], ej.Sine(0.5, 22.0), T, method="ode"),
+        ej.response(nets.models[0], ej.Step(1.0), T, method="closed"),
+        ej.response(nets.models[1], ej.Sine(0.5, 22.0), T, method="closed"),
     ]
     summed = np.asarray(single[0].tip + single[1].tip)
-    summary["superposition_lti_vs_ode_max_abs"] = float(np.max(np.abs(both.tip - summed)))
+    summary["superposition_lti_vs_closed_max_abs"] = float(np.max(np.abs(both.tip - summed)))
     summary["superposition_scale"] = float(np.max(np.abs(summed)))
     # Stroke-aware fronts of each network at τ = 1e-2 (water, paper).
     act = ej.Actuator.gamus2018()
@@ -67,7 +68,8 @@ def main():
     phi_bar = float(act.phi_bar)
     water = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=6, n_pressure_modes=40)
     param = ej.BoundedChebyshev(10, phi_max=geom.phi_max, level=phi_bar)
-    for mode, floors in ((1, (1.0, 1.4, 1.8)), (2, (1.0, 0.6, 0.3, 0.1))):
+    # Mode 2's front at τ = 1e-2 is study 5's; here the mode-1 network's (stroke up to 1.6).
+    for mode, floors in ((1, (1.0, 1.3, 1.6)),):
         iso = ej.Isolate(mode)
         points = ej.trace_front(
             iso, water, param, floors, reference=phi_bar, rounds=3, steps=40, progress=True

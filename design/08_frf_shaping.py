@@ -48,7 +48,7 @@ def main():
     summary = {}
     peak = ej.PeakAt(float(omega[1]), bound=0.1)
     uniform = eqx.tree_at(lambda m: m.layout, water, ej.Uniform(phi_bar))
-    r = ej.optimise(peak, water, param, steps=150, progress=False)
+    r = ej.optimise(peak, water, param, steps=80, progress=False)
     rep = peak.report(r.model)
     rep["uniform"] = peak.report(uniform)
     rep["amplitude_time_domain"] = sine_amplitude(r.model, float(omega[1]))
@@ -59,7 +59,7 @@ def main():
     H0 = np.abs(np.asarray(ej.frf(uniform, nu).tip))
     target = 20 * np.log10(H0) - 12.0 * np.exp(-0.5 * ((nu - omega[0]) / 1.0) ** 2)
     match = ej.MatchMagnitude(nu, target)
-    r2 = ej.optimise(match, water, param, steps=150, progress=False)
+    r2 = ej.optimise(match, water, param, steps=80, progress=False)
     rep2 = match.report(r2.model)
     rep2["uniform"] = match.report(uniform)
     probe = [1, 3, 12, 25]

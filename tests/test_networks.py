@@ -85,9 +85,17 @@ def test_two_networks_drive_one_mode_each():
     E = ej.network_energies(nets, [ej.Isolate(1, inviscid=True), ej.Isolate(2, inviscid=True)])
     assert (E[0].sum() - E[0, 0]) / E[0, 0] < 1e-20
     assert (E[1].sum() - E[1, 1]) / E[1, 1] < 1e-20
-    # Independent: project an lti bump response of inlet 2 alone on the modes in time.
-    out = ej.verify_leakage(nets.models[1], 2, inviscid=True, horizon=20.0)
-    assert out["time"] < 1e-6, out
+    # Independent: an lti bump response of inlet 2, projected on Ψ_1 and Ψ_2 by 48-node
+    # Gauss–Legendre in X (exact to rounding for these smooth shapes).
+    t, w = np.polynomial.legendre.leggauss(48)
+    x, w = 0.5 * (t + 1.0), 0.5 * w
+    r = ej.response(
+        nets.models[1], ej.Bump(1.0, 0.1), jnp.linspace(0.0, 4.0, 81), x, method="lti",
+        max_step=0.1 / 64,
+    )  # fmt: skip
+    psi = np.asarray(ej.mode_shape(jnp.asarray(x), 2))  # (P, 2)
+    a = np.asarray(r.deflection) @ (w[:, None] * psi)
+    assert np.max(np.abs(a[:, 0])) <= 1e-6 * np.max(np.abs(a[:, 1]))
 
 
 def test_networks_must_share_the_beam():

@@ -64,6 +64,7 @@ def test_match_magnitude_is_zero_on_its_own_target():
     assert report["rms_error_db"] > 0.1
 
 
+@pytest.mark.slow
 def test_designed_peak_checked_in_time():
     peak = ej.PeakAt(OMEGA[1], bound=0.2)
     result = ej.optimise(peak, BASE, PARAM, steps=25, progress=False)

@@ -66,6 +66,7 @@ def test_stroke_floor_gradient_and_inactive_term():
         ej.StrokeFloor(iso, floor=0.0)
 
 
+@pytest.mark.slow
 def test_front_by_continuation_is_checked_in_time():
     iso = ej.Isolate(2)  # bump-weighted, viscous τ = 0.1
     param = ej.BoundedChebyshev(6, phi_max=2.0)
