@@ -6,7 +6,7 @@ stroke floor (traced here as in study 5, Table I Φ_max). Each is turned into ch
 chambers.csv / .svg / .dxf, read back, and its leakage and stroke re-evaluated from the table
 and in time (lti bump projection; lti step).
 
-    PYTHONPATH=. python design/07_fabricate.py [OUT_DIR]      (default design_out/07)
+    PYTHONPATH=. python design/07_fabricate.py [OUT_DIR [STUDY5_SUMMARY]]   (default design_out/07)
 """
 
 import json
@@ -44,21 +44,30 @@ def build(name, layout, model, geom, n_chambers=None, inviscid=False):
     return loss
 
 
-def main():
+def main(skip_psi2=False):
     OUT.mkdir(parents=True, exist_ok=True)
     act = ej.Actuator.gamus2018()
     geom = ej.ChamberGeometry.from_actuator(act)
     phi_bar = float(act.phi_bar)
     water = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=6, n_pressure_modes=40)
     inviscid = eqx.tree_at(lambda m: m.tau, water, jnp.asarray(1e-9))
-    build("psi2_inviscid", ej.ModeIsolating(2), inviscid.with_truncation(n_modes=10), geom, 25,
-          inviscid=True)  # fmt: skip
+    if not skip_psi2:
+        build("psi2_inviscid", ej.ModeIsolating(2), inviscid.with_truncation(n_modes=10), geom, 25,
+              inviscid=True)  # fmt: skip
     param = ej.BoundedChebyshev(10, phi_max=geom.phi_max, level=phi_bar)
-    points = ej.trace_front(
-        ej.Isolate(2), water, param, (1.0, 0.6, 0.3), reference=phi_bar, rounds=3, steps=40
-    )
-    build("stroke30_tau0.01", points[-1].layout, water, geom)
+    if len(sys.argv) > 2:  # study 5's summary.json: reuse its 30 % design at τ = 1e-2
+        saved = json.loads(Path(sys.argv[2]).read_text())["tau=0.01"]["report"]["0.3"]
+        layout = param.constrain(jnp.asarray(saved["coefficients"]))
+    else:
+        points = ej.trace_front(
+            ej.Isolate(2), water, param, (1.0, 0.6, 0.3), reference=phi_bar, rounds=3, steps=40
+        )
+        layout = points[-1].layout
+    # The design sits at Φ_max over most of the beam: its own budget (~50 chambers) exceeds
+    # what fits with the end walls, so it is built with as many as fit.
+    own = round(geom.chambers_per_unit_phi * float(layout.arc_length(1.0)))
+    build("stroke30_tau0.01", layout, water, geom, n_chambers=min(own, geom.max_chambers))
 
 
 if __name__ == "__main__":
-    main()
+    main(skip_psi2=(OUT / "psi2_inviscid" / "summary.json").exists())
