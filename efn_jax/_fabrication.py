@@ -599,15 +599,35 @@ def chamber_pattern(layout: Layout, geometry: ChamberGeometry, n_chambers=None) 
     return ChamberPattern(geometry, x, side, displacement_mm=x - target)
 
 
+class ScaledLayout(Layout):
+    """``Φ(X) = factor · base(X)``: any layout rescaled (its breakpoints kept).
+
+    Attributes:
+        base: the layout; factor: the scale (dimensionless).
+    """
+
+    base: Layout
+    factor: jax.Array
+
+    def __call__(self, X):
+        return self.factor * self.base(X)
+
+    def breakpoints(self):
+        return self.base.breakpoints()
+
+
 def scaled_to_pattern(layout: Layout, pattern: ChamberPattern):
     """The continuous layout scaled to the pattern's channel budget (the fair comparison).
 
     ``∫|Φ| dX`` becomes ``n/(φ* L)``, the budget of the n chambers; a pure rescaling, so the
     continuous layout's τ-fixed leakage is unchanged and only its stroke scales.
+
+    Returns:
+        ``(ScaledLayout, factor)``.
     """
     arc = float(layout.arc_length(1.0))
     factor = pattern.n_chambers / (pattern.geometry.chambers_per_unit_phi * arc)
-    return jax.tree.map(lambda leaf: leaf * factor, layout), factor
+    return ScaledLayout(layout, jnp.asarray(factor)), factor
 
 
 def _evaluate(objective, model, geometry):
