@@ -82,7 +82,7 @@ def main():
         (OUT / "summary.json").write_text(json.dumps(summary, indent=2))
     ej.write_front(OUT / "front.csv", fronts)
     plot_front(OUT / "front.png", fronts, references)
-    print(json.dumps({k: v.get("report", v) for k, v in summary.items()}, indent=1, default=str))
+    print(json.dumps(summary, indent=1, default=str))
 
 
 if __name__ == "__main__":
