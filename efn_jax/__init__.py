@@ -3,11 +3,17 @@
 import importlib
 from typing import TYPE_CHECKING
 
+from ._budget import ResourceError as ResourceError
 from ._data import DataError as DataError
 from ._data import FrequencyData as FrequencyData
 from ._data import TimeSeries as TimeSeries
 from ._data import read_data as read_data
 from ._data import write_data as write_data
+from ._fabrication import ChamberGeometry as ChamberGeometry
+from ._fabrication import ChamberPattern as ChamberPattern
+from ._fabrication import chamber_pattern as chamber_pattern
+from ._fabrication import fabrication_loss as fabrication_loss
+from ._fabrication import read_chamber_table as read_chamber_table
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
 from ._frf import pressure_frf as pressure_frf
@@ -33,6 +39,13 @@ from ._modes import cantilever_eigenvalues as cantilever_eigenvalues
 from ._modes import mode_shape as mode_shape
 from ._modes import pressure_mode as pressure_mode
 from ._modes import pressure_wavenumbers as pressure_wavenumbers
+from ._networks import NetworkFrequencyResponse as NetworkFrequencyResponse
+from ._networks import NetworkResponse as NetworkResponse
+from ._networks import Networks as Networks
+from ._networks import network_energies as network_energies
+from ._networks import network_frf as network_frf
+from ._networks import network_modal_excitation as network_modal_excitation
+from ._networks import network_response as network_response
 from ._objectives import Eliminate as Eliminate
 from ._objectives import Isolate as Isolate
 from ._objectives import leakage as leakage
@@ -45,23 +58,32 @@ from ._params import Actuator as Actuator
 from ._params import Fluid as Fluid
 from ._params import fluid as fluid
 from ._params import rectangular_channel_conductance as rectangular_channel_conductance
-from ._budget import ResourceError as ResourceError
 from ._planner import Plan as Plan
 from ._planner import plan as plan
+from ._poles import PreparedModel as PreparedModel
+from ._poles import prepare as prepare
 from ._pressure import harmonic_pressure as harmonic_pressure
 from ._pressure import harmonic_pressure_series as harmonic_pressure_series
 from ._pressure import release_pressure as release_pressure
 from ._pressure import sine_pressure as sine_pressure
 from ._pressure import smoothed_step_pressure as smoothed_step_pressure
 from ._pressure import step_pressure as step_pressure
-from ._poles import PreparedModel as PreparedModel
-from ._poles import prepare as prepare
 from ._response import METHODS as METHODS
 from ._response import pressure as pressure
 from ._response import response as response
+from ._shaping import MatchMagnitude as MatchMagnitude
+from ._shaping import PeakAt as PeakAt
 from ._sharding import sweep as sweep
 from ._solution import FrequencyResponse as FrequencyResponse
 from ._solution import Response as Response
+from ._stroke import BoundedChebyshev as BoundedChebyshev
+from ._stroke import FrontPoint as FrontPoint
+from ._stroke import StrokeFloor as StrokeFloor
+from ._stroke import TanhChebyshev as TanhChebyshev
+from ._stroke import mode_isolating_reference as mode_isolating_reference
+from ._stroke import stroke_fraction as stroke_fraction
+from ._stroke import trace_front as trace_front
+from ._stroke import write_front as write_front
 from ._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
@@ -80,6 +102,7 @@ if TYPE_CHECKING:
     from ._fit import fit as fit
 
 __version__ = "0.1.0"
+
 
 # Design (optax) and calibration are imported on first use, so that ``import efn_jax`` does not
 # pay for optimisers it may never need.

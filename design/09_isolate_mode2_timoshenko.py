@@ -6,7 +6,7 @@ so neither Φ = Ψ₂'' (the EB answer) nor Φ = Θ₂' isolates mode 2. Within 
 degree N − 1 the isolating layout is the null vector of the (N − 1) × N matrix
 A_nj = ω_n⁻² ∫ T_j(2X − 1) Θ_n' dX, n ≠ 2: g_n vanishes exactly for every n ≤ N, n ≠ 2.
 
-Run:  PYTHONPATH=$PWD python design/05_isolate_mode2_timoshenko.py [--out DIR]
+Run:  PYTHONPATH=$PWD python design/09_isolate_mode2_timoshenko.py [--out DIR]
 
 It prints, for Φ = Ψ₂'', Φ = Θ₂' and the designed layout, two leakages on the Timoshenko
 model: the forcing ratio max_{n≠2} |g_n|/|g_2| and the band-energy leakage of the design
