@@ -76,14 +76,6 @@ from ._shaping import PeakAt as PeakAt
 from ._sharding import sweep as sweep
 from ._solution import FrequencyResponse as FrequencyResponse
 from ._solution import Response as Response
-from ._stroke import BoundedChebyshev as BoundedChebyshev
-from ._stroke import FrontPoint as FrontPoint
-from ._stroke import StrokeFloor as StrokeFloor
-from ._stroke import TanhChebyshev as TanhChebyshev
-from ._stroke import mode_isolating_reference as mode_isolating_reference
-from ._stroke import stroke_fraction as stroke_fraction
-from ._stroke import trace_front as trace_front
-from ._stroke import write_front as write_front
 from ._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
@@ -100,17 +92,33 @@ if TYPE_CHECKING:
     from ._design import optimise as optimise
     from ._fit import FitResult as FitResult
     from ._fit import fit as fit
+    from ._stroke import BoundedChebyshev as BoundedChebyshev
+    from ._stroke import FrontPoint as FrontPoint
+    from ._stroke import StrokeFloor as StrokeFloor
+    from ._stroke import TanhChebyshev as TanhChebyshev
+    from ._stroke import mode_isolating_reference as mode_isolating_reference
+    from ._stroke import stroke_fraction as stroke_fraction
+    from ._stroke import trace_front as trace_front
+    from ._stroke import write_front as write_front
 
 __version__ = "0.1.0"
 
 
-# Design (optax) and calibration are imported on first use, so that ``import efn_jax`` does not
+# Design and stroke-aware fronts (optax) and calibration (optimistix) are imported on first use, so that ``import efn_jax`` does not
 # pay for optimisers it may never need.
 _LAZY = {
     "design": "._design",
     "optimise": "._design",
     "FitResult": "._fit",
     "fit": "._fit",
+    "BoundedChebyshev": "._stroke",
+    "FrontPoint": "._stroke",
+    "StrokeFloor": "._stroke",
+    "TanhChebyshev": "._stroke",
+    "mode_isolating_reference": "._stroke",
+    "stroke_fraction": "._stroke",
+    "trace_front": "._stroke",
+    "write_front": "._stroke",
 }
 
 
