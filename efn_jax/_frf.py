@@ -92,7 +92,7 @@ def frf(model: Model, nu, X=1.0, pressure: str = "modal") -> FrequencyResponse:
     Example:
         >>> import efn_jax
         >>> model = efn_jax.Model(tau=1e-2, zeta=0.11)
-        >>> abs(complex(efn_jax.frf(model, 0.0).tip[0]))  # static: K/2
+        >>> round(abs(complex(efn_jax.frf(model, 0.0).tip[0])), 12)  # static: K/2
         0.5
     """
     _check(model, pressure)

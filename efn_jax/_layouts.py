@@ -2,7 +2,7 @@
 
 ``Φ = φ/φ*`` is the number of channel segments per unit length (paper eq. (6)); its sign says
 on which side of the neutral plane the channels lie (negative: the far side), so it sets the
-bending direction of eq. (3). The channel coordinate is the arc length (DESIGN.md §2)
+bending direction of eq. (3). The channel coordinate is the arc length (docs/physics.md)
 
     S(X) = ∫₀^X |Φ(ξ)| dξ + (L/l) X,        X_f(X) = S(X) / S(1),
 
@@ -72,7 +72,7 @@ class Layout(eqx.Module):
 
         Example:
             >>> import efn_jax
-            >>> float(efn_jax.Uniform().channel_coordinate(0.5))
+            >>> round(float(efn_jax.Uniform().channel_coordinate(0.5)), 12)
             0.5
         """
         return _channel_coordinate(self, _float_array(X), _float_array(length_ratio), normalise)

@@ -1,6 +1,6 @@
 """The nondimensional actuator model and its modal coupling.
 
-Governing equations (paper (6), (13), (17); DESIGN.md §3), in beam time ``T = Ωt``:
+Governing equations (paper (6), (13), (17); docs/physics.md), in beam time ``T = Ωt``:
 
     ∂P/∂T = (1/τ) ∂²P/∂X_f²,   P(0, T) = P_in(T),   ∂P/∂X_f(1, T) = 0,
     D = D_e + D_p,   D_p = −K I₂[Φ P],
@@ -101,8 +101,8 @@ class Model(eqx.Module):
     Example:
         >>> import efn_jax
         >>> model = efn_jax.Model(tau=1e-2, zeta=0.11, gain=1.0)
-        >>> model.static_deflection(1.0)  # doctest: +SKIP
-        Array(-0.5, dtype=float64)
+        >>> round(float(model.static_deflection(1.0)), 12)
+        -0.5
     """
 
     tau: jax.Array = eqx.field(converter=_as_float)

@@ -198,7 +198,7 @@ def ode_response(
     )
     response, steps = out
     if return_stats:
-        return response, {"num_steps": steps}
+        return response, {"num_steps": steps}  # type: ignore[return-value]  # (response, stats)
     return response
 
 

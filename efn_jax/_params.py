@@ -1,13 +1,13 @@
 """Physical parameters (SI) of the EFN beam actuator and the fluids, and the nondimensional groups.
 
 The physical level takes SI units and converts once; everything downstream works in the paper's
-nondimensional variables (DESIGN §2, paper §II):
+nondimensional variables (docs/physics.md, paper §II):
 
 * beam: ``X = x/L``, ``D = d/h``, ``P = p/E``, ``T = Ωt`` with ``Ω = sqrt(EI/(ρA L⁴))``;
 * channel: ``ε = h_f/l``, ``t_f* = μ A_P/(Q₁ E ε²)``, ``τ = Ω t_f*``;
 * coupling: ``φ* = l/(l_f L)``, ``Φ = φ/φ*``, gain ``K = λ φ* L²/h``.
 
-Two things in the paper's numbers are worth knowing (DESIGN §6):
+Two things in the paper's numbers are worth knowing (docs/physics.md):
 
 * Table I labels its viscosity rows "density order"; they are viscosities in Pa·s.
 * The τ values quoted in §IV-A (air ~1e-4, water ~1e-2, glycerol ~1) do not follow from
@@ -207,7 +207,7 @@ class Fluid(eqx.Module):
             raise ValueError(
                 f"unknown fluid {name!r}; valid names are {sorted(FLUID_PRESETS)}.{hint}"
             )
-        return cls(name=key, viscosity=FLUID_PRESETS[key])
+        return cls(name=key, viscosity=FLUID_PRESETS[key])  # type: ignore[arg-type]
 
     @property
     def base_name(self) -> str:
@@ -226,7 +226,7 @@ def fluid(name_or_viscosity: str | float | Fluid) -> Fluid:
         return name_or_viscosity
     if isinstance(name_or_viscosity, str):
         return Fluid.preset(name_or_viscosity)
-    return Fluid(name="custom", viscosity=name_or_viscosity)
+    return Fluid(name="custom", viscosity=name_or_viscosity)  # type: ignore[arg-type]
 
 
 # Methods take a parameter called ``fluid``; this alias keeps the coercion reachable there.

@@ -1,4 +1,4 @@
-"""Model selection: the cheapest model that meets a scene's accuracy target (DESIGN.md §4).
+"""Model selection: the cheapest model that meets a scene's accuracy target (docs/physics.md, "Solvers").
 
 ``plan(model, inlet, T | nu, X, tolerance)`` picks a method, names the regime, and chooses the
 numbers of beam modes N and pressure modes M from a-priori estimates of the truncation error,
@@ -238,7 +238,7 @@ def plan(
         if T is None:
             T = np.linspace(0.0, 20.0, 201)
         if inlet is None:
-            inlet = Step(1.0)
+            inlet = Step(1.0)  # type: ignore[arg-type]
         T = np.atleast_1d(np.asarray(T, float))
     else:
         nu = np.atleast_1d(np.asarray(nu, float))
@@ -258,13 +258,14 @@ def plan(
         R = (s**2 + 2 * zeta * s) / (s**2 + 2 * zeta * s + omega[None, :] ** 2)  # (F, N)
         A_hat = np.max(np.abs(q * R), axis=0)
         B = b - c[None, :]  # (F, M): B_m(ν)
-        ring_M = 0.0  # the FRF's e_m already carries R_n(iν)
+        ring_M: float | np.ndarray = 0.0  # the FRF's e_m already carries R_n(iν)
         Rm = R  # factor per (eval, n), independent of m
         u_max = 1.0
         jumps_abs, slope_max = 0.0, nu_max
         first = 0.0
         B_time = None
     else:
+        assert inlet is not None  # set above for a time response
         if method is None:
             if inlet.exponential_terms() is not None:
                 chosen_method = "closed"

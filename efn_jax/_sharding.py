@@ -17,7 +17,7 @@ Example:
     ...     m = ej.Model(tau=p["tau"], zeta=p["zeta"], n_modes=8, n_pressure_modes=32)
     ...     return ej._frf._frf(m, nu, jnp.ones(1), "modal").tip
     >>> out = sweep(tip, {"tau": jnp.logspace(-3, 1, 8), "zeta": jnp.full(8, 0.1)})
-    >>> out.shape  # doctest: +SKIP
+    >>> out.shape
     (8, 64)
 
 Inside ``fn`` use the internal, jit-safe entry points (``efn_jax._frf._frf``,

@@ -2,13 +2,49 @@
 
 x64 is switched on here, by a session-wide autouse fixture, rather than inside test bodies;
 float32 behaviour is tested explicitly with the ``float32`` fixture below.
+
+Compilation, not computation, is what the suite spends its time on, so every run shares a
+persistent JAX compilation cache: ``.pytest_cache/d/jax-compilation-cache`` under the rootdir
+(or ``$JAX_COMPILATION_CACHE_DIR`` when that is set). ``pytest -m slow`` after ``pytest``, a
+second run, the xdist workers, the CLI subprocess test and the notebook kernels all read the
+executables the first one compiled. The cache key is a hash of the program, the compile options
+and the jax/jaxlib versions, so a change in efn_jax compiles afresh; it never serves a stale
+executable. ``rm -rf .pytest_cache`` clears it.
 """
+
+import os
 
 import jax
 import pytest
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")
+
+#: Bound on the cache's size on disk; least recently used entries are evicted beyond it.
+CACHE_MAX_BYTES = 2 * 1024**3
+
+
+def pytest_configure(config):
+    path = os.environ.get("JAX_COMPILATION_CACHE_DIR")
+    if not path:
+        cache = getattr(config, "cache", None)  # None with -p no:cacheprovider
+        if cache is not None:
+            path = str(cache.mkdir("jax-compilation-cache"))
+    if not path:
+        return
+    # Cache every compilation: most of the suite's are small and many, and reading one back
+    # costs less than compiling it again.
+    settings = {
+        "JAX_COMPILATION_CACHE_DIR": path,
+        "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
+        "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0",
+        "JAX_COMPILATION_CACHE_MAX_SIZE": str(CACHE_MAX_BYTES),
+    }
+    os.environ.update(settings)  # inherited by subprocesses and notebook kernels
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    jax.config.update("jax_compilation_cache_max_size", CACHE_MAX_BYTES)
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -1,16 +1,20 @@
 """The ``efn-jax`` command end to end, in temporary folders.
 
-Subprocess runs share a persistent JAX compilation cache (one per test session), so a scene
-compiled once is not compiled again by the next run.
+The commands run in process (``efn_jax.cli.main``, its output captured), so they share the
+test session's compiled functions; one test starts the real ``python -m efn_jax.cli`` process
+to check the entry point, its exit code and its stderr. That subprocess reads the session's
+persistent compilation cache (``conftest.py`` exports its location).
 """
 
+import contextlib
 import csv
+import io
 import json
-import os
 import struct
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -24,26 +28,12 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
 SMALL = ["--set", "output.n_times=41", "--set", "output.n_nu=30"]
 
 
-@pytest.fixture(scope="session")
-def env(tmp_path_factory):
-    cache = tmp_path_factory.mktemp("jax_cache")
-    return dict(
-        os.environ,
-        JAX_COMPILATION_CACHE_DIR=str(cache),
-        JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS="0",
-        JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES="0",
-    )
-
-
-def efn(env, *args, cwd=None, timeout=300):
-    return subprocess.run(
-        [sys.executable, "-m", "efn_jax.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=cwd,
-        timeout=timeout,
-    )
+def efn(*args):
+    """Run ``efn-jax ARGS`` in process; the exit code and what it printed."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main([str(a) for a in args])
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def png_size(path):
@@ -54,9 +44,9 @@ def png_size(path):
 
 
 @pytest.fixture(scope="module")
-def default_run(env, tmp_path_factory):
+def default_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "default"
-    result = efn(env, "run", "--out", out, *SMALL, "--set", "output.X=[0.5, 1.0]")
+    result = efn("run", "--out", out, *SMALL, "--set", "output.X=[0.5, 1.0]")
     assert result.returncode == 0, result.stderr
     return out
 
@@ -112,13 +102,12 @@ def test_csv_matches_python_api(default_run):
     np.testing.assert_allclose(data[:, 4], np.angle(f[:, 1]), rtol=1e-9, atol=1e-10)
 
 
-def test_existing_output_folder(env, default_run):
-    result = efn(env, "run", "--out", default_run, *SMALL)
+def test_existing_output_folder(default_run):
+    result = efn("run", "--out", default_run, *SMALL)
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1 and "--force" in result.stderr
     (default_run / "mine.txt").write_text("keep")
     result = efn(
-        env,
         "run",
         "--out",
         default_run,
@@ -147,10 +136,10 @@ def test_existing_output_folder(env, default_run):
     ],
     ids=["unknown-key", "wrong-type", "negative-length", "missing-file"],
 )
-def test_bad_scene_exits_2(env, tmp_path, text, expected):
+def test_bad_scene_exits_2(tmp_path, text, expected):
     scene = tmp_path / "bad.toml"
     scene.write_text(text)
-    result = efn(env, "run", scene, "--out", tmp_path / "out")
+    result = efn("run", scene, "--out", tmp_path / "out")
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
@@ -158,12 +147,12 @@ def test_bad_scene_exits_2(env, tmp_path, text, expected):
     assert "Traceback" not in result.stderr
 
 
-def test_info(env):
-    result = efn(env, "info", "--set", "fluid.name=glycerol", "--set", "fluid.tau_source=table")
+def test_info():
+    result = efn("info", "--set", "fluid.name=glycerol", "--set", "fluid.tau_source=table")
     assert result.returncode == 0, result.stderr
     assert "regime: quasi-static" in result.stdout and "method = closed" in result.stdout
     assert "f₁ = 2.066 Hz" in result.stdout
-    result = efn(env, "info", "--json")
+    result = efn("info", "--json")
     info = json.loads(result.stdout)
     assert info["model"]["method"] == "closed" and info["derived"]["regime"] == "coupled"
 
@@ -203,8 +192,8 @@ def test_every_scene_runs(path, tmp_path):
 
 
 @pytest.mark.slow
-def test_reproduce(env, tmp_path):
-    result = efn(env, "reproduce", "--out", tmp_path / "rep", timeout=600)
+def test_reproduce(tmp_path):
+    result = efn("reproduce", "--out", tmp_path / "rep")
     assert result.returncode == 0, result.stderr
     for name in (
         "fig2_step_response",
@@ -221,25 +210,25 @@ def test_reproduce(env, tmp_path):
     assert note["max_relative_difference"] < 1e-2
 
 
-def test_fit_command_recovers_the_example_and_rejects_bad_data(env, tmp_path):
+def test_fit_command_recovers_the_example_and_rejects_bad_data(tmp_path):
     scene = ROOT / "examples" / "data" / "release_water.toml"
     data = ROOT / "examples" / "data" / "release_water_si.csv"
-    done = efn(env, "fit", scene, "--data", data, "--out", tmp_path / "fit")
+    done = efn("fit", scene, "--data", data, "--out", tmp_path / "fit")
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / "fit" / "summary.json").read_text())
     # make_data.py generated the file with ζ = 0.11 (fd, Table I water, 1% noise).
     assert abs(summary["estimates"]["zeta"] - 0.11) < 3 * summary["stderr"]["zeta"] + 2e-3
     bad = tmp_path / "bad.csv"
     bad.write_text("# units: si\nt,d\n0.0,0.0\n0.1,nan\n0.2,0.001\n")
-    done = efn(env, "fit", scene, "--data", bad, "--out", tmp_path / "fit2")
+    done = efn("fit", scene, "--data", bad, "--out", tmp_path / "fit2")
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and "line 4" in done.stderr
 
 
 @pytest.mark.slow
-def test_design_command_isolates_mode_2(env, tmp_path):
+def test_design_command_isolates_mode_2(tmp_path):
     scene = ROOT / "design" / "01_isolate_mode2_inviscid.toml"
-    done = efn(env, "design", scene, "--out", tmp_path / "d")
+    done = efn("design", scene, "--out", tmp_path / "d")
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / "d" / "summary.json").read_text())
     assert summary["final"]["leakage"] < 1e-6
@@ -247,13 +236,32 @@ def test_design_command_isolates_mode_2(env, tmp_path):
     assert (tmp_path / "d" / "layout.csv").exists()
 
 
-def test_design_command_bad_scene_exits_2(env, tmp_path):
+def test_design_command_bad_scene_exits_2(tmp_path):
     scene = tmp_path / "bad.toml"
     scene.write_text(
         (ROOT / "design" / "01_isolate_mode2_inviscid.toml")
         .read_text()
         .replace("\nmode =", "\nmdoe =", 1)
     )
-    done = efn(env, "design", scene, "--out", tmp_path / "d")
+    done = efn("design", scene, "--out", tmp_path / "d")
     assert done.returncode == 2, done.stderr
     assert "bad.toml" in done.stderr and "\n" not in done.stderr.strip()
+
+
+def test_entry_point_in_a_subprocess(tmp_path):
+    # The installed command as a user starts it: exit 2 and one line on stderr for a bad scene,
+    # no traceback (the in-process tests above check every other behaviour).
+    scene = tmp_path / "bad.toml"
+    scene.write_text("[output]\nt_ned = 3.0\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "efn_jax.cli", "run", str(scene), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(f"{scene}: ")
+    assert "[output] t_ned: unknown key (did you mean 't_end'?)" in lines[0]
+    assert "Traceback" not in result.stderr and result.stdout == ""

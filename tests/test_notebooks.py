@@ -1,4 +1,8 @@
-"""Every notebook in notebooks/ executes without error (nbclient, kernel python3)."""
+"""Every notebook in notebooks/ executes without error (nbclient, kernel python3).
+
+Slow (about 30 s to 100 s each): `pytest -m slow` runs them, and `mkdocs build` executes them
+again for the documentation site; the kernels share the session's compilation cache.
+"""
 
 from pathlib import Path
 
@@ -9,6 +13,7 @@ from nbclient import NotebookClient
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_executes(path):
     nb = nbformat.read(path, as_version=4)
@@ -23,3 +28,10 @@ def test_notebook_executes(path):
     )
     if path.stem == "01_paper_reproduction":
         assert "(28) with + (derived)" in text
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_notebook_committed_without_outputs(path):
+    # The quick half of the check above, in the default run.
+    nb = nbformat.read(path, as_version=4)
+    assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")

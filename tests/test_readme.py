@@ -25,3 +25,6 @@ def test_readme_test_command_is_what_ci_runs():
     command = 'pip install -e ".[test]" && pytest'
     assert command in README.read_text()
     assert command in ci
+    # ... and CI runs the slow tests and the documentation build as the README says.
+    for step in ("pytest -m slow", "mkdocs build --strict"):
+        assert step in ci and step in README.read_text(), step

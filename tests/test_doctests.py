@@ -1,0 +1,34 @@
+"""Every docstring example in efn_jax runs and prints what it says (float64, as every test).
+
+The examples are collected from every module of the package (so new modules are included
+without editing this file) and run with the standard library's doctest, under the x64 and
+rank-promotion settings of conftest.py. ``pytest --doctest-modules efn_jax`` would run them
+too, but outside tests/ and therefore without that configuration.
+"""
+
+import doctest
+import importlib
+import io
+import pkgutil
+
+import pytest
+
+import efn_jax
+
+MODULES = sorted(
+    name
+    for _, name, _ in pkgutil.walk_packages(efn_jax.__path__, prefix="efn_jax.")
+    if not name.endswith("__main__")
+)
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    finder = doctest.DocTestFinder(exclude_empty=True)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    report = io.StringIO()
+    for test in finder.find(module, name):
+        runner.run(test, out=report.write)
+    result = runner.summarize(verbose=False)
+    assert result.failed == 0, report.getvalue()
