@@ -18,6 +18,8 @@ theme:
 # The home page is the README (docs/_hooks.py copies it in and points its links into the site).
 hooks:
   - docs/_hooks.py
+exclude_docs: |
+  _hooks.py
 
 markdown_extensions:
   - admonition
@@ -36,6 +38,7 @@ plugins:
       # a failing cell fails the build. docs/notebooks links to ../notebooks.
       # EFN_DOCS_EXECUTE=false builds the site without running them (a quick preview).
       execute: !ENV [EFN_DOCS_EXECUTE, true]
+      include: ["*.ipynb"]
       allow_errors: false
       kernel_name: python3
       include_source: true
@@ -47,6 +50,9 @@ plugins:
           paths: [.]
           options:
             docstring_style: google
+            # The docstrings state types, shapes and units in prose rather than annotations.
+            docstring_options:
+              warn_missing_types: false
             show_root_heading: true
             show_root_full_path: false
             show_source: false

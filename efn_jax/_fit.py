@@ -727,9 +727,12 @@ def fit(
         params: names from ``("zeta", "gain", "tau", "delta", "t0")``. ``delta`` needs a
             ``SmoothedStep`` or ``SmoothedRelease`` inlet; ``t0`` a closed-form inlet.
         initial: starting values overriding the model's / inlet's (``t0`` defaults to 0).
-        actuator, fluid: to report the implied physical parameters (λ, A_P or μ, c, seconds).
+        actuator: to report the implied physical parameters (λ, A_P or μ, c, seconds).
+        fluid: the fluid of ``actuator`` for those physical parameters.
         max_step: ``lti`` only: the largest hold interval (default: the data's own times).
-        rtol, atol, max_steps: Levenberg–Marquardt tolerances and step limit.
+        rtol: Levenberg–Marquardt relative tolerance.
+        atol: Levenberg–Marquardt absolute tolerance.
+        max_steps: Levenberg–Marquardt step limit.
 
     Returns:
         A :class:`FitResult` (``.write(out_dir)`` for ``summary.json`` and figures).

@@ -86,8 +86,8 @@ def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
 
     Example:
         >>> import efn_jax
-        >>> [round(float(a), 8) for a in efn_jax.cantilever_eigenvalues(2)]
-        [1.87510407, 4.69409113]
+        >>> tuple(round(float(a), 8) for a in efn_jax.cantilever_eigenvalues(2))
+        (1.87510407, 4.69409113)
     """
     n_modes = _check_count("n_modes", n_modes)
     return jnp.asarray(_eigenvalues_float64(n_modes), dtype=dtype or jnp.result_type(float))
