@@ -226,12 +226,15 @@ def test_forward_mode_derivative():
     np.testing.assert_allclose(slope, fd_slope, rtol=1e-4)
 
 
-def test_second_order_for_a_smooth_inlet():
+# Two grids in the default run, three in the slow one (the explicit scheme's cost grows like
+# n_grid³, so n_grid = 64 costs more than the other two together); same assertion.
+@pytest.mark.parametrize("grids", [(16, 32), pytest.param((16, 32, 64), marks=pytest.mark.slow)])
+def test_second_order_for_a_smooth_inlet(grids):
     """With a smoothed step (no mode left unresolved by the grid) the scheme shows order 2."""
     model = _model(1.0)
     inlet = ej.SmoothedStep(1.0, 0.5)
     T = np.linspace(0.0, 10.0, 11)
-    errors = [_tip_error(model, inlet, T, n)[0] for n in (16, 32, 64)]
+    errors = [_tip_error(model, inlet, T, n)[0] for n in grids]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     print(f"fd, smoothed step: errors {errors}, observed orders {orders}")
     assert np.all(orders > 1.8)

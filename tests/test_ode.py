@@ -238,8 +238,17 @@ def test_ode_float32(float32):
 # -- pde ----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("tau", [1e-2, pytest.param(1.0, marks=SLOW)])
-def test_pde_converges_to_closed(tau):
+@pytest.mark.parametrize(
+    ("tau", "grids", "finest_tol"),
+    [
+        # the default run checks the order on the two coarser grids; the slow runs the full
+        # refinement and the bound on the finest grid
+        (1e-2, (20, 40), np.inf),
+        pytest.param(1e-2, (20, 40, 80), 1e-4, marks=SLOW),
+        pytest.param(1.0, (20, 40, 80), 1e-4, marks=SLOW),
+    ],
+)
+def test_pde_converges_to_closed(tau, grids, finest_tol):
     # Reference: closed with M = 2000 pressure modes (its own truncation error ≪ the pde's);
     # same beam truncation N = 4 on both sides. Second-order FD + linear interpolation:
     # observed order ≈ 2 expected; the finest grid must reach 1e-4 of the steady tip.
@@ -249,9 +258,9 @@ def test_pde_converges_to_closed(tau):
     )
     m = model(tau, n_modes=4)
     errors = []
-    for n in (20, 40, 80):
+    for n in grids:
         errors.append(max_error(ej.response(m, ej.Step(1.0), T, X3, method="pde", n_grid=n), ref))
     orders = [np.log2(errors[i] / errors[i + 1]) for i in range(len(errors) - 1)]
     print(f"pde vs closed(M=2000), tau={tau:g}: errors {errors}, observed orders {orders}")
-    assert errors[-1] < 1e-4
+    assert errors[-1] < finest_tol
     assert all(o > 1.7 for o in orders)
