@@ -47,6 +47,17 @@ def pytest_configure(config):
     jax.config.update("jax_compilation_cache_max_size", CACHE_MAX_BYTES)
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_functions():
+    """Drop the in-memory compiled functions after each test module.
+
+    They are what the run's memory grows with (each module compiles its own sizes, scenes and
+    solvers); a function another module needs again is read back from the persistent cache.
+    """
+    yield
+    jax.clear_caches()
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _float64_session():
     """Guarantee float64 and strict rank promotion for the whole session."""
