@@ -1,4 +1,4 @@
-"""Model selection: the cheapest model that meets a scene's accuracy target (docs/physics.md, "Solvers").
+"""Model selection: the cheapest model that meets a scene's accuracy target (docs/physics.md).
 
 ``plan(model, inlet, T | nu, X, tolerance)`` picks a method, names the regime, and chooses the
 numbers of beam modes N and pressure modes M from a-priori estimates of the truncation error,
