@@ -1,4 +1,4 @@
-"""Channel-layout design by gradient descent: the optimiser loop (paper §IV-C).
+"""Channel-layout design by gradient descent: the optimiser loop (paper §IV-C; docs/physics.md).
 
 Three pieces are kept apart (the dynamax style): a **parametrisation**
 (:mod:`efn_jax._parametrisations`) maps unconstrained leaves θ to a layout; an
@@ -8,7 +8,7 @@ is optax (Adam or L-BFGS) with one jitted step, a progress line, checkpoints, re
 tolerance and non-finite stops. Scene files and output folders are the application
 layer's (:func:`efn_jax._app.run_design_scene`).
 
-Channel budget (DESIGN.md §2), the ``budget=`` argument: ``"fixed"`` keeps the model's τ
+Channel budget (docs/physics.md), the ``budget=`` argument: ``"fixed"`` keeps the model's τ
 whatever the layout (the total channel length, which sets τ, is held — exact for
 ``normalise="arc"``); ``"follow"`` lets τ follow the layout's channel length,
 ``τ = τ_ref (S(1)/S_ref)²`` with ``S(1) = ∫|Φ| + L/l`` (τ ∝ l² since ``t_f* ∝ 1/ε² = l²/h_f²``)

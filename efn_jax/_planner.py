@@ -1,4 +1,4 @@
-"""Model selection: the cheapest model that meets a scene's accuracy target (DESIGN.md §4).
+"""Model selection: the cheapest model that meets a scene's accuracy target (docs/physics.md).
 
 ``plan(model, inlet, T | nu, X, tolerance)`` picks a method, names the regime, and chooses the
 numbers of beam modes N and pressure modes M from a-priori estimates of the truncation error,
@@ -579,7 +579,7 @@ def plan(
         if T is None:
             T = np.linspace(0.0, 20.0, 201)
         if inlet is None:
-            inlet = Step(1.0)
+            inlet = Step(1.0)  # type: ignore[arg-type]
         T = np.atleast_1d(np.asarray(T, float))
         if T.ndim != 1 or T.size == 0 or not np.all(np.isfinite(T)) or np.any(np.diff(T) < 0):
             raise ValueError("T must be a non-empty, finite, non-decreasing 1-D grid")
