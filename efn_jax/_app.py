@@ -95,6 +95,7 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     except (ValueError, TypeError) as err:
         raise _scene._prefix(plan.source, "[solver]", err) from None
     _require_finite(plan, results)
+    linearity = _linearity(plan)
     inputs = [path, plan.tables["inlet"].get("file")]
     with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
         written = _write_run(run, plan, results)
@@ -126,13 +127,35 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
                 else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
             },
             "error_estimate": results["errors"],
+            "linearity": None if linearity is None else linearity.as_dict(),
             "wall_s": wall,
             "files": sorted(written + ["summary.json"]),
         }
         run.write_json("summary.json", summary)
     summary["out"] = str(out)
     summary["regime"] = plan.regime()
+    summary["linearity_warning"] = None if linearity is None else linearity.warning()
     return summary
+
+
+def _linearity(plan):
+    """The limits of linear theory over the scene's horizon (physical scenes), or ``None``.
+
+    ``[output] linearity = "error"`` turns an exceeded limit into a :class:`SceneError`
+    (exit 2, nothing written); ``"off"`` skips the check.
+    """
+    mode = plan.tables["output"].get("linearity", "warn")
+    if mode == "off" or plan.actuator is None or plan.T is None:
+        return None
+    from ._validity import linearity_report
+
+    method = plan.method if plan.method in ("closed", "lti") else "lti"
+    if method == "closed" and plan.inlet.exponential_terms() is None:
+        method = "lti"
+    report = linearity_report(plan.model, plan.inlet, plan.T, plan.actuator, method=method)
+    if mode == "error" and report.exceeded:
+        raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
+    return report
 
 
 def _write_run(run, plan, results) -> list[str]:

@@ -316,6 +316,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "snapshot_times": Key("numbers", "T of the spatial snapshots", None, low=0.0),
         "n_snapshot_points": Key("integer", "X points of a snapshot", 41, low=2, high=100_000),
         "plots": Key("bool", "write PNG figures", True),
+        "linearity": Key(
+            "choice",
+            "limits of linear theory (|d|/L > 0.1, tip slope > 0.2 rad, channel strain > 0.25;"
+            " physical scenes): warn on stderr, fail (exit 2) or skip",
+            "warn",
+            choices=("warn", "error", "off"),
+        ),
         "dpi": Key("integer", "PNG resolution", 150, low=30, high=1200),
     },
     "solver": {

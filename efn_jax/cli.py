@@ -62,6 +62,8 @@ def _cmd_run(args) -> int:
         f"M={model['n_pressure_modes']}, {summary['regime']}) → {summary['out']} "
         f"[{len(summary['files'])} files, {summary['wall_s']['total']:.1f} s]"
     )
+    if summary.get("linearity_warning"):
+        print(f"efn-jax run: warning: {summary['linearity_warning']}", file=sys.stderr)
     return 0
 
 

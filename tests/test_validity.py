@@ -124,3 +124,44 @@ def test_beam_theory_error_estimate_brackets_the_real_difference():
     short = beam_theory_error_estimate(eb, 20.0, nu_max=10.0, **groups)
     assert short["highest_mode"] == 1 and short["estimate"] < est["estimate"]
     assert short["frequency_shift"] == pytest.approx(0.00312, abs=1e-5)
+
+
+def test_linearity_in_summary_and_cli_warning(tmp_path):
+    """Table I, 10 bar: |d|/L ≈ 1.7 (> 0.1) → one warning line; ``linearity=error`` → exit 2.
+
+    At 1 bar the static d/L is 0.0937 (it passes 0.1 at 1.067 bar) and the step's overshoot
+    (ζ = 0.11, at most 2× the static value) carries the peak past 0.1; the channel strain is
+    A_P·P ≈ 0.485 > 0.25 (the issue's figure). One line names both.
+    """
+    import contextlib
+    import io
+    import json
+
+    from efn_jax import cli
+
+    small = ["--set", "output.n_times=41", "--set", "output.frf=false", "--set", "output.plots=false"]
+
+    def run(*extra, out):
+        err = io.StringIO()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+            code = cli.main(["run", "--out", str(out), *small, *extra])
+        return code, err.getvalue()
+
+    code, err = run(out=tmp_path / "one_bar")
+    summary = json.loads((tmp_path / "one_bar" / "summary.json").read_text())
+    lin = summary["linearity"]
+    assert code == 0
+    assert 0.0937 < lin["peak_deflection_over_length"] < 2 * 0.0937
+    assert abs(lin["area_strain"] - 0.485) < 0.01
+    assert err.count("warning") == 1 and "strain" in err and "|d|/L" in err
+
+    code, err = run("--set", "inlet.pressure_pa=1e6", out=tmp_path / "ten_bar")
+    lin = json.loads((tmp_path / "ten_bar" / "summary.json").read_text())["linearity"]
+    assert code == 0 and lin["peak_deflection_over_length"] > 1.0
+    assert err.count("\n") == 1 and "warning" in err
+
+    code, err = run(
+        "--set", "inlet.pressure_pa=1e6", "--set", "output.linearity=error", out=tmp_path / "strict"
+    )
+    assert code == 2 and "linearity" in err
+    assert not (tmp_path / "strict" / "summary.json").exists()
