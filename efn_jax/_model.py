@@ -50,7 +50,7 @@ from ._layouts import DEFAULT_ORDER, DEFAULT_PANELS, Layout, Uniform, double_int
 from ._modes import BeamBasis, EulerBernoulliBasis, _check_count, pressure_wavenumbers
 from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
 from ._timoshenko import TimoshenkoBasis
-from ._validate import check_range, is_concrete
+from ._validate import check_range, is_concrete, real_array
 
 __all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels"]
 
@@ -154,11 +154,11 @@ class Model(eqx.Module):
         -0.5
     """
 
-    tau: jax.Array = eqx.field(converter=_as_float)
-    zeta: jax.Array = eqx.field(converter=_as_float)
-    gain: jax.Array = eqx.field(default=1.0, converter=_as_float)
+    tau: jax.Array = eqx.field(converter=real_array("Model.tau"))
+    zeta: jax.Array = eqx.field(converter=real_array("Model.zeta"))
+    gain: jax.Array = eqx.field(default=1.0, converter=real_array("Model.gain"))
     layout: Layout = eqx.field(default_factory=Uniform)
-    length_ratio: jax.Array = eqx.field(default=0.0, converter=_as_float)
+    length_ratio: jax.Array = eqx.field(default=0.0, converter=real_array("Model.length_ratio"))
     n_modes: int = eqx.field(static=True, default=20)
     n_pressure_modes: int = eqx.field(static=True, default=200)
     n_panels: int | None = eqx.field(static=True, default=None)

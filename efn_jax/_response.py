@@ -291,7 +291,9 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
         isinstance(inlet, Sine) and is_concrete(inlet.phase) and float(inlet.phase) == 0.0
     )
     if not exact:
-        return response(model, inlet, T, X, method="lti", fields="pressure").pressure
+        field = response(model, inlet, T, X, method="lti", fields="pressure").pressure
+        assert field is not None  # requested above
+        return field
     T, _ = prepare_times(T)
     return _exact_pressure(model, inlet, T, X)
 

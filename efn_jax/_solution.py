@@ -54,7 +54,7 @@ class Response(eqx.Module):
     @property
     def tip(self) -> jax.Array:
         """``D`` at the last output point (the tip for the default ``X = 1``), shape ``(n_T,)``."""
-        return self.deflection[:, -1]
+        return _last_column(self.deflection, "deflection")
 
 
 class FrequencyResponse(eqx.Module):
@@ -80,7 +80,13 @@ class FrequencyResponse(eqx.Module):
     @property
     def tip(self) -> jax.Array:
         """``D/P̄`` at the last point (the tip by default), shape ``(F,)``."""
-        return self.deflection[:, -1]
+        return _last_column(self.deflection, "deflection")
+
+
+def _last_column(values: jax.Array | None, field: str) -> jax.Array:
+    if values is None:
+        raise ValueError(f"the {field} field was not computed (see the fields argument)")
+    return values[:, -1]
 
 
 def _float_dtype():
@@ -118,9 +124,7 @@ def _one_dimensional(name, value, what):
     if len(shape) > 1 or (len(shape) == 1 and shape[0] == 0):
         raise ValueError(f"{name} must be a scalar or a non-empty 1-D array, got shape {shape}")
     array = jnp.asarray(value)
-    if not (
-        jnp.issubdtype(array.dtype, jnp.floating) or jnp.issubdtype(array.dtype, jnp.integer)
-    ):
+    if not (jnp.issubdtype(array.dtype, jnp.floating) or jnp.issubdtype(array.dtype, jnp.integer)):
         raise TypeError(f"{name} must be real, got dtype {array.dtype}")
     array = array.astype(_float_dtype()) if not is_concrete(value) else array
     return jnp.atleast_1d(array)
@@ -133,7 +137,9 @@ def prepare_points(X):
         if array.ndim == 0:
             array = array[None]
         if array.ndim != 1 or array.size == 0:
-            raise ValueError(f"X must be a scalar or a non-empty 1-D array, got shape {array.shape}")
+            raise ValueError(
+                f"X must be a scalar or a non-empty 1-D array, got shape {array.shape}"
+            )
         check_range("X", array, 0.0, 1.0, shape=None)
         return jnp.asarray(array, dtype=_float_dtype())
     X = _one_dimensional("X", X, "beam points in [0, 1]").astype(_float_dtype())
@@ -147,9 +153,7 @@ def prepare_frequencies(nu):
         if array.ndim == 0:
             array = array[None]
         if array.ndim != 1 or array.size == 0:
-            raise ValueError(
-                f"nu must be a scalar or non-empty 1-D array, got shape {array.shape}"
-            )
+            raise ValueError(f"nu must be a scalar or non-empty 1-D array, got shape {array.shape}")
         check_range("nu", array, 0.0, np.inf, closed_high=False, shape=None)
         return jnp.asarray(array, dtype=_float_dtype())
     nu = _one_dimensional("nu", nu, "frequencies >= 0").astype(_float_dtype())
@@ -170,7 +174,9 @@ def prepare_times(T):
         if array.size >= 8:
             spacing = np.diff(array)
             span = array[-1] - array[0]
-            uniform = bool(span > 0 and np.all(np.abs(spacing - span / (array.size - 1)) <= 1e-12 * span))
+            uniform = bool(
+                span > 0 and np.all(np.abs(spacing - span / (array.size - 1)) <= 1e-12 * span)
+            )
         return jnp.asarray(array, dtype=_float_dtype()), uniform
     T = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
     T = checked_range("T", T, 0.0, np.inf, closed_high=False)

@@ -55,9 +55,7 @@ def _max_difference(response, reference):
 
 
 @pytest.mark.parametrize("inlet", list(INLETS))
-@pytest.mark.parametrize(
-    "grid", ["uniform", pytest.param("geometric", marks=pytest.mark.slow)]
-)
+@pytest.mark.parametrize("grid", ["uniform", pytest.param("geometric", marks=pytest.mark.slow)])
 def test_closed_equals_full_state_on_every_inlet(inlet, grid):
     """Tolerance 1e-13 absolute on outputs of size O(1): both are float64 closed forms."""
     T = T_UNIFORM if grid == "uniform" else T_GEOMETRIC
@@ -98,7 +96,9 @@ def test_prepared_reuse_and_fields():
     r2 = ej.response(model, INLETS["sine"], T_UNIFORM, X)
     for f in FIELDS:
         np.testing.assert_allclose(getattr(r1, f), getattr(r2, f), rtol=0, atol=1e-14)
-    only = ej.response(ej.prepare(model, X, fields="deflection"), INLETS["sine"], T_UNIFORM, fields="deflection")
+    only = ej.response(
+        ej.prepare(model, X, fields="deflection"), INLETS["sine"], T_UNIFORM, fields="deflection"
+    )
     assert only.pressure is None and only.elastic is None
     np.testing.assert_allclose(only.deflection, r2.deflection, rtol=0, atol=1e-14)
     with pytest.raises(ValueError, match="without the fields"):
@@ -114,11 +114,19 @@ def test_chunked_equals_single_table(monkeypatch):
     reference = ej.response(model, INLETS["smoothed"], T_UNIFORM, X)
     reference_geo = ej.response(model, INLETS["smoothed"], T_GEOMETRIC, X)
     monkeypatch.setattr(_poles, "_TABLE_ENTRIES", 97)
-    chunked = _poles.closed_columns(ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_UNIFORM, True)
-    chunked_geo = _poles.closed_columns(ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_GEOMETRIC, False)
+    chunked = _poles.closed_columns(
+        ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_UNIFORM, True
+    )
+    chunked_geo = _poles.closed_columns(
+        ej.prepare(model, X, FIELDS), INLETS["smoothed"], T_GEOMETRIC, False
+    )
     P = X.shape[0]
-    np.testing.assert_allclose(chunked[:, :P] + chunked[:, P : 2 * P], reference.deflection, atol=1e-14)
-    np.testing.assert_allclose(chunked_geo[:, :P] + chunked_geo[:, P : 2 * P], reference_geo.deflection, atol=1e-14)
+    np.testing.assert_allclose(
+        chunked[:, :P] + chunked[:, P : 2 * P], reference.deflection, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        chunked_geo[:, :P] + chunked_geo[:, P : 2 * P], reference_geo.deflection, atol=1e-14
+    )
 
 
 def test_confluent_smoothed_step_pressure_pole():
@@ -160,14 +168,18 @@ def test_lti_equals_full_state_hold():
     left = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
     u_grid = jnp.where(left, jnp.where(grid == 0, 0.0, 0.0), samples(grid))
     a, b = system.hold(grid, u_grid)
-    ref = assemble_outputs(system, model.output_operators(X), a[keep], b[keep], inlet_values(samples, T))
+    ref = assemble_outputs(
+        system, model.output_operators(X), a[keep], b[keep], inlet_values(samples, T)
+    )
     for f, value in zip(FIELDS, ref, strict=True):
         np.testing.assert_allclose(getattr(r, f), value, rtol=0, atol=1e-13)
 
 
 def test_frf_equals_paper_formula():
     """frf by residues vs (30)–(31) evaluated directly from the coupling (DiagonalSystem)."""
-    model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M)
+    model = ej.Model(
+        tau=0.05, zeta=0.11, layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M
+    )
     nu = jnp.concatenate([jnp.zeros(1), jnp.geomspace(1e-3, 1e4, 200)])
     H = ej.frf(model, nu, X)
     system = DiagonalSystem.from_model(model)
@@ -209,7 +221,9 @@ def test_traced_invalid_values_raise_with_the_parameter_name():
     T = T_UNIFORM
 
     def tip(tau, zeta):
-        return ej.response(ej.Model(tau=tau, zeta=zeta, n_modes=N, n_pressure_modes=M), ej.Step(1.0), T).tip
+        return ej.response(
+            ej.Model(tau=tau, zeta=zeta, n_modes=N, n_pressure_modes=M), ej.Step(1.0), T
+        ).tip
 
     f = jax.jit(tip)
     assert np.isfinite(float(f(0.1, 0.1)[-1]))
@@ -218,9 +232,17 @@ def test_traced_invalid_values_raise_with_the_parameter_name():
     with pytest.raises(Exception, match="Model.zeta"):
         jax.block_until_ready(f(0.1, 1.5))
     with pytest.raises(Exception, match="X must be finite and in"):
-        jax.block_until_ready(jax.jit(lambda X: ej.frf(ej.Model(tau=0.1, zeta=0.1, n_modes=N, n_pressure_modes=M), 1.0, X).tip)(jnp.array([1.5])))
+        jax.block_until_ready(
+            jax.jit(
+                lambda X: (
+                    ej.frf(ej.Model(tau=0.1, zeta=0.1, n_modes=N, n_pressure_modes=M), 1.0, X).tip
+                )
+            )(jnp.array([1.5]))
+        )
     with pytest.raises(ValueError, match="scalar or a non-empty 1-D"):
-        jax.jit(lambda T: ej.response(ej.Model(tau=0.1, zeta=0.1), ej.Step(1.0), T).tip)(jnp.ones((2, 2)))
+        jax.jit(lambda T: ej.response(ej.Model(tau=0.1, zeta=0.1), ej.Step(1.0), T).tip)(
+            jnp.ones((2, 2))
+        )
 
 
 def test_vmap_over_models_and_inlets_equals_the_loop():
@@ -231,7 +253,9 @@ def test_vmap_over_models_and_inlets_equals_the_loop():
     deltas = jnp.array([0.1, 0.5, 1.0])
 
     def tip(tau, zeta, gain, c, delta):
-        model = ej.Model(tau=tau, zeta=zeta, gain=gain, layout=ej.Chebyshev(c), n_modes=N, n_pressure_modes=M)
+        model = ej.Model(
+            tau=tau, zeta=zeta, gain=gain, layout=ej.Chebyshev(c), n_modes=N, n_pressure_modes=M
+        )
         return ej.response(model, ej.SmoothedStep(1.0, delta), T_UNIFORM).tip
 
     batched = jax.vmap(tip)(taus, zetas, gains, coefficients, deltas)
@@ -266,7 +290,11 @@ def test_second_call_does_not_recompile(monkeypatch):
 
     monkeypatch.setattr(response_module, "build_prepared", counting)
     for tau, zeta in [(0.1, 0.1), (0.2, 0.3), (5.0, 0.0)]:
-        ej.response(ej.Model(tau=tau, zeta=zeta, n_modes=3, n_pressure_modes=7), ej.Step(1.0), jnp.linspace(0, 1, 9 + 0))
+        ej.response(
+            ej.Model(tau=tau, zeta=zeta, n_modes=3, n_pressure_modes=7),
+            ej.Step(1.0),
+            jnp.linspace(0, 1, 9 + 0),
+        )
     assert len(traces) == 1
 
 
@@ -306,3 +334,10 @@ def test_float32_agrees_with_float64(float32):
         H64 = ej.frf(model64, jnp.linspace(0.0, 50.0, 51), X)
         assert float(jnp.max(jnp.abs(r.deflection - r64.deflection))) < 2e-5
         assert float(jnp.max(jnp.abs(H.deflection - H64.deflection))) < 1e-4
+
+
+def test_non_numeric_parameters_are_named():
+    with pytest.raises(TypeError, match="Model.tau must be a real number"):
+        ej.Model(tau="abc", zeta=0.1)
+    with pytest.raises(TypeError, match="Model.zeta must be a real number"):
+        ej.Model(tau=1.0, zeta=None)

@@ -139,7 +139,14 @@ def test_linearity_in_summary_and_cli_warning(tmp_path):
 
     from efn_jax import cli
 
-    small = ["--set", "output.n_times=41", "--set", "output.frf=false", "--set", "output.plots=false"]
+    small = [
+        "--set",
+        "output.n_times=41",
+        "--set",
+        "output.frf=false",
+        "--set",
+        "output.plots=false",
+    ]
 
     def run(*extra, out):
         err = io.StringIO()
