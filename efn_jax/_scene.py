@@ -1007,7 +1007,7 @@ def _outputs(model, inlet, T, T_pressure, nu, X, snapshots, method, options, pre
 def execute(plan: Plan) -> dict:
     """Compute what the plan asks for.
 
-    The time response, pressure, FRF and snapshots of a ``closed`` or ``lti`` run are traced
+    The time response, pressure, FRF and snapshots of a ``closed`` run are traced
     together and compiled as one function of the model (one compilation per run, which a
     persistent JAX cache then serves); the truncation-error estimate is the planner's a-priori
     bound for the run's own N and M, so it compiles nothing either.
@@ -1034,12 +1034,13 @@ def execute(plan: Plan) -> dict:
     pressure_model = plan.tables["solver"]["frf_pressure"]
 
     t0 = time.perf_counter()
-    if plan.method in ("closed", "lti"):
+    if plan.method == "closed":
         # The grids are closed over (concrete, as the solvers' checks need them); the model
-        # is the one traced argument.
+        # is the one traced argument. (lti builds its hold grid from concrete inlet samples,
+        # which an outer trace would hide.)
         fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model))
         computed = fused(plan.model)
-    else:  # ode / pde / fd drive their own solvers and step control
+    else:  # lti / ode / pde / fd: their own grids, solvers and step control
         computed = _outputs(plan.model, *args, pressure_model)
     r, p, f, s = (None if v is None else np.asarray(v) for v in computed)
     res["wall_s"]["compute"] = time.perf_counter() - t0
