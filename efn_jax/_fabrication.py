@@ -231,6 +231,7 @@ class ChamberPattern:
     def summary(self) -> dict:
         g = self.geometry
         gaps = np.diff(self.x_mm) - g.chamber_width_mm
+        assert self.displacement_mm is not None  # filled in by __post_init__
         return {
             "n_chambers": self.n_chambers,
             "near_side": int(np.sum(self.side > 0)),

@@ -367,7 +367,15 @@ class Model(eqx.Module):
         )
 
     def static_deflection(self, X, pressure=1.0) -> jax.Array:
-        """Steady deflection under a uniform pressure: ``D = −K I₂[Φ](X) P̄``."""
-        X = _as_float(X)
-        rule = self.rule()
-        return -self.gain * double_integral_from_nodes(rule, self.layout(rule.nodes), X) * pressure
+        """Steady deflection under a uniform pressure: ``D = −K I₂[Φ](X) P̄``.
+
+        One compiled function (the layout's root-splitting rule is dozens of small operations,
+        each a dispatch of its own when run eagerly).
+        """
+        return _static_deflection(self, _as_float(X), _as_float(pressure))
+
+
+@eqx.filter_jit
+def _static_deflection(model, X, pressure):
+    rule = model.rule()
+    return -model.gain * double_integral_from_nodes(rule, model.layout(rule.nodes), X) * pressure

@@ -86,17 +86,17 @@ def frequency_rule(
     omega = np.asarray(omega, float)
     zeta = max(float(zeta), 1e-3)
     lo, hi = (0.0, tail * omega[-1]) if band is None else (float(band[0]), float(band[1]))
-    edges = [np.linspace(lo, min(hi, omega[0] * 4), 9)]
+    pieces: list = [np.linspace(lo, min(hi, omega[0] * 4), 9)]
     grades = zeta * 2.0 ** np.arange(-3, 40)
     gaps = np.diff(np.concatenate([[0.0], omega, [np.inf]]))
     for n, w_n in enumerate(omega):
         for side, gap in ((-1.0, gaps[n]), (1.0, gaps[n + 1])):
             g = grades[grades < 0.6 * gap]
-            edges.append(w_n + side * g)
-        edges.append([w_n])
+            pieces.append(w_n + side * g)
+        pieces.append([w_n])
     if hi > omega[-1]:
-        edges.append(np.geomspace(max(omega[-1], lo, 1e-6), hi, 40))
-    edges = np.unique(np.clip(np.concatenate(edges), lo, hi))
+        pieces.append(np.geomspace(max(omega[-1], lo, 1e-6), hi, 40))
+    edges = np.unique(np.clip(np.concatenate(pieces), lo, hi))
     t, w = np.polynomial.legendre.leggauss(order)
     a, b = edges[:-1], edges[1:]
     nu = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
@@ -344,7 +344,7 @@ def verify_leakage(
     """
     from ._response import response
 
-    bump = Bump(1.0, 0.1) if bump is None else bump
+    bump = Bump(jnp.asarray(1.0), jnp.asarray(0.1)) if bump is None else bump
     _check_mode(mode, model)
     if inviscid:
         model = eqx.tree_at(lambda m: m.tau, model, jnp.asarray(1e-9))

@@ -87,6 +87,7 @@ class SmoothChebyshev(eqx.Module):
 
     def describe(self, theta) -> dict:
         layout = self.constrain(theta)
+        assert isinstance(layout, Chebyshev)  # constrain always builds a Chebyshev
         return {
             "parametrisation": "chebyshev",
             "degree": self.degree,

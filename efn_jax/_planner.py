@@ -631,6 +631,7 @@ def plan(
         T_eval = _evaluation_subset(T)
         grid = _fine_grid(inlet, T_eval)
         u, jumps = _inlet_pieces(inlet, terms, grid)
+        assert inlet is not None  # set to Step(1.0) above when not given
         u_max = max(float(np.max(np.abs(u))), abs(float(inlet.initial_level)), 1e-300)
         slopes = np.abs(np.diff(u)) / np.maximum(np.diff(grid), 1e-300) if grid.size > 1 else [0]
         slope_max = float(np.max(slopes)) if len(slopes) else 0.0

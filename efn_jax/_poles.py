@@ -42,6 +42,7 @@ import math
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+
 from ._solution import FrequencyResponse, Response, inlet_values
 from ._system import exp_divided_difference, phi1, phi2
 
@@ -254,6 +255,7 @@ def build_prepared(model, X, fields) -> PreparedModel:
         columns=blocks,
     )
 
+
 # -- frequency responses -------------------------------------------------------------------
 
 
@@ -346,7 +348,9 @@ def _pole_sum(mu, weights, T, uniform, complex_poles):
 
     def table(index):
         if uniform:
-            first = start + step * (index * chunk + inner * jnp.arange(chunk // inner, dtype=T.dtype))
+            first = start + step * (
+                index * chunk + inner * jnp.arange(chunk // inner, dtype=T.dtype)
+            )
             outer = jnp.exp(mu[None, :] * first[:, None])
             return (outer[:, None, :] * offsets[None, :, :]).reshape(chunk, width)
         times = jax.lax.dynamic_slice_in_dim(padded, index * chunk, chunk)
@@ -432,7 +436,11 @@ def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
     out_b, out_x, direct = prepared.out_pressure, prepared.out_beam, prepared.direct
 
     def output(b, xi, value):
-        return b @ out_b + 2.0 * (jnp.real(xi) @ jnp.real(out_x) - jnp.imag(xi) @ jnp.imag(out_x)) + direct * value
+        return (
+            b @ out_b
+            + 2.0 * (jnp.real(xi) @ jnp.real(out_x) - jnp.imag(xi) @ jnp.imag(out_x))
+            + direct * value
+        )
 
     def step(carry, interval):
         b, xi = carry
@@ -479,4 +487,3 @@ def closed_columns(prepared: PreparedModel, inlet, T, uniform: bool) -> jax.Arra
     y = evaluate_exponential(prepared, inlet.exponential_terms(), inlet.initial_level, T, uniform)
     u = inlet_values(inlet, T)
     return y + u[:, None] * prepared.direct[None, :]
-

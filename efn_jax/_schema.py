@@ -426,7 +426,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
 OPTIONAL_TABLES = ("design", "fit")
 
 # Keys of which at most one may be given (per table).
-_EXCLUSIVE = {
+_EXCLUSIVE: dict[str, list[tuple[str, ...]]] = {
     "fluid": [("name", "viscosity")],
     "inlet": [
         ("amplitude", "pressure_pa"),

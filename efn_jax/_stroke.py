@@ -293,9 +293,9 @@ def trace_front(
     floors = [float(f) for f in floors]
     if not floors or any(not (math.isfinite(f) and f > 0) for f in floors):
         raise ValueError(f"floors must be stroke fractions > 0, got {floors!r}")
-    for name, value in (("rounds", rounds), ("steps", steps)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    for name, count in (("rounds", rounds), ("steps", steps)):
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {count!r}")
     if hasattr(measure, "check"):
         measure.check(_model_with(base, parametrisation.constrain(parametrisation.init(start))))
     tx = optax.lbfgs()
@@ -324,7 +324,7 @@ def trace_front(
         )
 
     theta = parametrisation.init(start)
-    points = []
+    points: list[FrontPoint] = []
     t0 = time.perf_counter()
     for floor in floors:
         lam, spent = 0.0, 0
