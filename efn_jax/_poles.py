@@ -260,39 +260,72 @@ def build_prepared(model, X, fields) -> PreparedModel:
 
 
 def _pressure_transfer(rates, nu):
-    """``Re`` and ``−Im`` parts of ``1/(iν + λ)``, shape ``(F, M)``: ``λ/(λ²+ν²)``, ``ν/(λ²+ν²)``.
+    """``λ/(λ + iν) = a − i b`` with ``a = 1/(1 + x²)``, ``b = x/(1 + x²)``, ``x = ν/λ``; ``(F, M)``.
 
-    Scaled by ``max(λ, ν)`` so that ``λ²`` (up to ~1e35 for τ = 1e-12) is never formed.
+    Written in ``x`` rather than as ``λ c/(λ + iν)``: the product ``λ · 1/(λ + iν)`` has a
+    derivative in λ (hence in τ) made of two terms of size ``1/λ`` that cancel, and the
+    cancellation, multiplied by ``dλ/dτ = −λ/τ``, is ``ε/τ`` — 6e4 in float32 at τ = 1e-12.
+    For ``x > 1`` the forms are taken in ``1/x`` so that ``x²`` never overflows.
     """
-    lam = rates[None, :]
-    w = nu[:, None]
-    scale = jnp.maximum(lam, w)
-    a, b = lam / scale, w / scale
-    denominator = scale * (a * a + b * b)
-    return a / denominator, b / denominator
+    x = nu[:, None] / rates[None, :]
+    large = x > 1.0
+    y = 1.0 / jnp.where(large, x, 1.0)
+    x_small = jnp.where(large, 0.0, x)
+    a = jnp.where(large, y * y / (1.0 + y * y), 1.0 / (1.0 + x_small * x_small))
+    b = jnp.where(large, y / (1.0 + y * y), x_small / (1.0 + x_small * x_small))
+    return a, b
+
+
+def _pressure_factor(s, rates, mask=None):
+    """``ρ_m(s) = λ_m/(s + λ_m) = 1/(1 + s/λ_m)`` for complex s ``(K,)``, shape ``(K, M)``.
+
+    The pressure coordinates are driven by ``β_m = λ_m c_m``, so every pressure residue is
+    ``C c ρ(s)``; ρ in this form has a well-conditioned derivative in λ (see
+    :func:`_pressure_transfer`). ``mask`` zeroes the pairs evaluated exactly elsewhere.
+    """
+    den = 1.0 + s[:, None] / rates[None, :]
+    if mask is None:
+        return 1.0 / den
+    return jnp.where(mask, 0.0, 1.0 / jnp.where(mask, 1.0, den))
+
+
+def _scaled_divided_difference(s, rates, T):
+    """``λ E₁(s, −λ; T) = λ(e^{sT} − e^{−λT})/(s + λ)``, shape ``(n_T, K)``.
+
+    ``ρ(s)(e^{sT} − e^{−λT})`` away from confluence, ``λT e^{−λT} φ₁((s + λ)T)`` near it: the
+    factor λ is never multiplied into a ``1/(s + λ)`` (see :func:`_pressure_transfer`).
+    """
+    w = (s + rates) * T
+    small = jnp.abs(w) < 0.1
+    den = jnp.where(small, 1.0, 1.0 + s / rates)
+    far = (jnp.exp(s * T) - jnp.exp(-rates * T)) / den
+    near = rates * T * jnp.exp(-rates * T) * phi1(jnp.where(small, w, 0.0))
+    return jnp.where(small, near, far)
 
 
 def transfer(prepared: PreparedModel, s, exclude=None):
     """``G(s) = Σ_z C_z β_z/(s − μ_z)`` at complex points s ``(K,)``, shape ``(K, O)``.
 
+    The pressure part is ``Σ_m C^b_m c_m ρ_m(s)`` (:func:`_pressure_factor`); the second
+    return value holds ``(ρ, 1/(s − p), 1/(s − p̄))``.
+
     ``exclude``: optional one-hot masks ``(mask_pressure (K, M), mask_beam (K, N),
     mask_conjugate (K, N))`` of pole pairs left out of the sum (evaluated exactly elsewhere).
     """
-    rb = prepared.out_pressure * prepared.input_pressure[:, None]
+    kb = prepared.out_pressure * prepared.rest_pressure[:, None]  # C^b c
     rx = prepared.out_beam * prepared.input_beam[:, None]
+    rho = _pressure_factor(s, prepared.rates, None if exclude is None else exclude[0])
     s = s[:, None]
-    den_b = s + prepared.rates[None, :]
     den_x = s - prepared.poles[None, :]
     den_c = s - jnp.conj(prepared.poles)[None, :]
     if exclude is None:
-        inv_b, inv_x, inv_c = 1.0 / den_b, 1.0 / den_x, 1.0 / den_c
+        inv_x, inv_c = 1.0 / den_x, 1.0 / den_c
     else:
-        mb, mx, mc = exclude
-        inv_b = jnp.where(mb, 0.0, 1.0 / jnp.where(mb, 1.0, den_b))
+        _, mx, mc = exclude
         inv_x = jnp.where(mx, 0.0, 1.0 / jnp.where(mx, 1.0, den_x))
         inv_c = jnp.where(mc, 0.0, 1.0 / jnp.where(mc, 1.0, den_c))
-    value = _complex_real_matmul(inv_b, rb) + inv_x @ rx + inv_c @ jnp.conj(rx)
-    return value, (inv_b, inv_x, inv_c)
+    value = _complex_real_matmul(rho, kb) + inv_x @ rx + inv_c @ jnp.conj(rx)
+    return value, (rho, inv_x, inv_c)
 
 
 def _complex_real_matmul(z, real):
@@ -302,10 +335,10 @@ def _complex_real_matmul(z, real):
 
 def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
     """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring)."""
-    rb = prepared.out_pressure * prepared.input_pressure[:, None]
+    kb = prepared.out_pressure * prepared.rest_pressure[:, None]  # C^b c
     rx = prepared.out_beam * prepared.input_beam[:, None]
     re_w, im_w = _pressure_transfer(prepared.rates, nu)
-    pressure_part = re_w @ rb - 1j * (im_w @ rb)
+    pressure_part = re_w @ kb - 1j * (im_w @ kb)
     iv = 1j * nu[:, None]
     beam_part = (1.0 / (iv - prepared.poles[None, :])) @ rx + (
         1.0 / (iv - jnp.conj(prepared.poles)[None, :])
@@ -316,8 +349,8 @@ def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
 def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
     """Modal excitation ``q_n(ν) = K(h_n + Σ_m j_nm b_m(ν))``, ``b_m = λ_m c_m/(λ_m + iν)``."""
     re_w, im_w = _pressure_transfer(prepared.rates, nu)
-    b_re = re_w * prepared.input_pressure[None, :]
-    b_im = -im_w * prepared.input_pressure[None, :]
+    b_re = re_w * prepared.rest_pressure[None, :]
+    b_im = -im_w * prepared.rest_pressure[None, :]
     jT = prepared.excitation_pressure.T
     return prepared.excitation_direct[None, :] + b_re @ jT + 1j * (b_im @ jT)
 
@@ -392,11 +425,12 @@ def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool
     mask_b = _nearest(rates, mu_b)
     mask_x = _nearest(rates, prepared.poles)
     mask_c = _nearest(rates, jnp.conj(prepared.poles))
-    G, (inv_b, inv_x, inv_c) = transfer(prepared, rates, (mask_b, mask_x, mask_c))
+    G, (rho, inv_x, inv_c) = transfer(prepared, rates, (mask_b, mask_x, mask_c))
     forced = coefficients[:, None] * G  # (K, O): Re Σ_k forced_k e^{s_k T}
-    beta_b, beta_x = prepared.input_pressure, prepared.input_beam
+    beta_x = prepared.input_beam
     # Coefficients of the free exponentials e^{μ_z T}.
-    q_b = level * prepared.rest_pressure - beta_b * jnp.real(coefficients @ inv_b)
+    c = prepared.rest_pressure
+    q_b = level * c - c * jnp.real(coefficients @ rho)
     q_x = level * prepared.rest_beam - beta_x * (
         (coefficients / 2) @ inv_x + (jnp.conj(coefficients) / 2) @ jnp.conj(inv_c)
     )
@@ -407,16 +441,16 @@ def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool
     phases = jnp.exp(T[:, None] * rates[None, :])  # (n_T, K)
     y = y + jnp.real(phases @ forced)
     # The pairs taken out of the residue sums, as exact divided differences.
-    rb = prepared.out_pressure * beta_b[:, None]
+    kb = prepared.out_pressure * c[:, None]
     rx = prepared.out_beam * beta_x[:, None]
     Tc = T[:, None]
     near_b = mask_b.astype(dtype) @ (-prepared.rates)  # (K,) the excluded pole of each k
     near_x = mask_x.astype(cdtype) @ prepared.poles
     near_c = mask_c.astype(cdtype) @ prepared.poles  # pole p_n whose conjugate is nearest
-    E_b = exp_divided_difference(rates[None, :], near_b[None, :] + 0j, Tc)  # (n_T, K)
+    E_b = _scaled_divided_difference(rates[None, :], -near_b[None, :] + 0j, Tc)  # λE₁, (n_T, K)
     E_x = exp_divided_difference(rates[None, :], near_x[None, :], Tc)
     E_c = exp_divided_difference(jnp.conj(rates)[None, :], near_c[None, :], Tc)
-    y = y + jnp.real((E_b * coefficients[None, :]) @ (mask_b.astype(dtype) @ rb))
+    y = y + jnp.real((E_b * coefficients[None, :]) @ (mask_b.astype(dtype) @ kb))
     y = y + 2.0 * jnp.real((E_x * (coefficients / 2)[None, :]) @ (mask_x.astype(cdtype) @ rx))
     y = y + 2.0 * jnp.real(
         (E_c * (jnp.conj(coefficients) / 2)[None, :]) @ (mask_c.astype(cdtype) @ rx)
@@ -432,7 +466,7 @@ def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
     """
     b0 = u[0] * prepared.rest_pressure
     xi0 = u[0] * prepared.rest_beam
-    beta_b, beta_x = prepared.input_pressure, prepared.input_beam
+    c, beta_x = prepared.rest_pressure, prepared.input_beam
     out_b, out_x, direct = prepared.out_pressure, prepared.out_beam, prepared.direct
 
     def output(b, xi, value):
@@ -446,7 +480,9 @@ def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
         b, xi = carry
         dt, u0, u1 = interval
         zb = -prepared.rates * dt
-        b = jnp.exp(zb) * b + beta_b * dt * (u0 * phi1(zb) + (u1 - u0) * phi2(zb))
+        # β dt φ₁(z) = −c z φ₁(z) = −c expm1(z) and β dt φ₂(z) = −c (φ₁(z) − 1), z = −λΔ:
+        # λ is never multiplied into a φ that carries 1/λ (see _pressure_transfer).
+        b = jnp.exp(zb) * b - c * (u0 * jnp.expm1(zb) + (u1 - u0) * (phi1(zb) - 1.0))
         zx = prepared.poles * dt
         xi = jnp.exp(zx) * xi + beta_x * dt * (u0 * phi1(zx) + (u1 - u0) * phi2(zx))
         return (b, xi), output(b, xi, u1)

@@ -341,3 +341,38 @@ def test_non_numeric_parameters_are_named():
         ej.Model(tau="abc", zeta=0.1)
     with pytest.raises(TypeError, match="Model.zeta must be a real number"):
         ej.Model(tau=1.0, zeta=None)
+
+
+def _tip_gradient(parameter, value, method="closed"):
+    T = jnp.linspace(0.0, 20.0, 41)
+
+    def tip(p):
+        kwargs = {"tau": 1e-2, "zeta": 0.11, parameter: p}
+        model = ej.Model(n_modes=N, n_pressure_modes=M, **kwargs)
+        return ej.response(model, ej.Step(1.0), T, method=method, fields="deflection").tip[20]
+
+    return float(jax.grad(tip)(jnp.asarray(value)))
+
+
+GRADIENT_CASES = [
+    ("tau", 1e-8, "closed"),
+    ("tau", 1e-12, "closed"),
+    ("tau", 1e-2, "closed"),
+    ("zeta", 0.999, "closed"),
+    ("tau", 1e-4, "lti"),
+]
+
+
+def test_float32_gradients_agree_with_float64(float32):
+    """∂tip/∂τ and ∂tip/∂ζ in float32 within 2e-3 relative of float64 (issue 12).
+
+    Before, ``λ c · 1/(s + λ)`` was differentiated as a product whose two terms (size 1/λ)
+    cancel; times ``dλ/dτ = −λ/τ`` that left ε/τ: 2.7e7 at τ = 1e-8 and 1.2e12 at τ = 1e-12
+    (float64: 0.095), and NaN for lti. Measured now: ≤ 1e-3 relative (ζ = 0.999 the worst).
+    """
+    values32 = [_tip_gradient(*case) for case in GRADIENT_CASES]
+    with jax.enable_x64(True):
+        values64 = [_tip_gradient(*case) for case in GRADIENT_CASES]
+    for case, g32, g64 in zip(GRADIENT_CASES, values32, values64, strict=True):
+        assert np.isfinite(g32), case
+        assert abs(g32 - g64) <= 2e-3 * abs(g64), (case, g32, g64)
