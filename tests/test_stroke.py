@@ -52,10 +52,11 @@ def test_stroke_floor_gradient_and_inactive_term():
         return objective(eqx.tree_at(lambda m: m.layout, BASE, param.constrain(theta)))
 
     theta = param.init("mode:2") + 0.05
-    grad = jax.grad(f)(theta)
+    grad = jax.jit(jax.grad(f))(theta)  # one compile instead of op-by-op dispatch
     direction = jnp.asarray(np.random.default_rng(2).standard_normal(theta.shape))
     h = 1e-5
-    fd = (f(theta + h * direction) - f(theta - h * direction)) / (2 * h)
+    fj = jax.jit(f)
+    fd = (fj(theta + h * direction) - fj(theta - h * direction)) / (2 * h)
     exact = float(jnp.dot(grad, direction))
     assert abs(exact - float(fd)) <= 1e-6 * abs(exact)
     # Feasible with λ = 0: the augmented term vanishes and the objective is the leakage's.
