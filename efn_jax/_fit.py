@@ -539,7 +539,7 @@ def fit(
                     f"{data.source}: no inlet given and the data have no P_in column: pass "
                     "inlet=Step(...)/SmoothedStep(...)/Release(...)/SmoothedRelease(...)"
                 )
-            inlet = Samples(data.T, data.P_in)
+            inlet = Samples(jnp.asarray(data.T), jnp.asarray(data.P_in))
         if not isinstance(inlet, Inlet):
             raise TypeError(f"inlet must be an efn_jax inlet, got {inlet!r}")
         if inlet.exponential_terms() is not None:

@@ -23,7 +23,11 @@ that obey ``B_m' = −λ_m B_m − c_m P_in'`` whatever M is:
   (``B_m ≡ 0``); the neglected part is ``K Σ_{m>M} B_m e_m(X)`` with
   ``e_m = d_m − Σ_{n≤N} j_nm R_n Ψ_n(X)`` (the pressure mode's quasi-static deflection less
   what the retained beam modes absorb), plus the ringing the equilibrated modes would have
-  excited in the retained beam modes. After a step this is the initial layer of duration
+  excited in the retained beam modes. That ringing is added in magnitude, mode by mode
+  (``Σ_{n≤N} |Ψ_n Re[Δq̂_n ρ_n]|``): its phase against the equilibrium part is only
+  approximated, and each retained mode rings with the error of the equilibrated pressure, so
+  at fixed M the true error can grow with N (a signed sum let it cancel the equilibrium part
+  and underestimated the tail 1.4–2× at the counts it chose). After a step this is the initial layer of duration
   ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first output time and a large τ
   demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
   ``B_m`` is extrapolated from the inlet's jumps and slope.
@@ -454,7 +458,10 @@ def _reverse_cumsum(a):
 
 
 def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None, B_share=None, forced=None):
-    """``max_{eval, X} |K Σ_{m>M} B_m e_m + ring|`` for every N and M in M_CANDIDATES.
+    """``max_{eval, X} (|K Σ_{m>M} B_m e_m| + Σ_{n≤N} |Ψ_n ring_n|)`` for every N and M.
+
+    The ringing of the retained modes is summed in magnitude (module docstring), so the tail
+    at fixed M does not fall below that of the signed equilibrium part as N grows.
 
     Args:
         B: ``(n, M_C)`` pressure coordinates per evaluation (time or frequency).
@@ -485,12 +492,13 @@ def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None, B_share=None, f
             share = share + np.real(np.einsum("ts,sn,snc->tnc", wave[sl], R_sig, G))
         if filt is not None:
             share = share * filt[sl, :, None]
-        H = -share
+        total = direct[:, :, None, :] - np.cumsum(psi[None, :, :, None] * share[:, None], axis=2)
+        total = np.abs(total)
         if ring is not None:
             rho, tail_q = ring
-            H = H + np.real(tail_q[None, :, M_CANDIDATES] * rho[sl, :, None])
-        total = direct[:, :, None, :] + np.cumsum(psi[None, :, :, None] * H[:, None], axis=2)
-        out = np.maximum(out, np.max(np.abs(total), axis=(0, 1)))
+            H = np.real(tail_q[None, :, M_CANDIDATES] * rho[sl, :, None])
+            total = total + np.cumsum(np.abs(psi[None, :, :, None] * H[:, None]), axis=2)
+        out = np.maximum(out, np.max(total, axis=(0, 1)))
     return out
 
 

@@ -75,7 +75,8 @@ def _style_axes(ax):
 def png_bytes(fig: Figure, dpi: int = 150) -> bytes:
     """The PNG encoding of ``fig`` at ``dpi`` (pixel size ``figsize × dpi``)."""
     buffer = io.BytesIO()
-    with plt.rc_context(STYLE):
+    # matplotlib's stubs want Literal rc keys; STYLE's keys are valid rcParams names
+    with plt.rc_context(STYLE):  # type: ignore[arg-type]
         fig.savefig(buffer, format="png", dpi=dpi)
     return buffer.getvalue()
 

@@ -268,6 +268,8 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
     Raises:
         SceneError: a value the library rejects, prefixed with the file and table.
     """
+    import jax.numpy as jnp
+
     import efn_jax as ej
 
     actuator = fluid = None
@@ -302,12 +304,12 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         amplitude = spec["pressure_pa"] / E
     try:
         if kind == "step":
-            inlet = ej.Step(amplitude)
+            inlet: ej.Inlet = ej.Step(amplitude)
         elif kind == "release":
             inlet = ej.Release(amplitude)
         elif kind == "smoothed_step":
             delta = nd_time("delta")
-            inlet = ej.SmoothedStep(amplitude, 0.1 if delta is None else delta)
+            inlet = ej.SmoothedStep(amplitude, jnp.asarray(0.1) if delta is None else delta)
         elif kind == "sine":
             nu = (
                 spec["frequency"]
@@ -317,7 +319,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
             inlet = ej.Sine(amplitude, nu, spec.get("phase", 0.0))
         elif kind == "bump":
             width = nd_time("width")
-            inlet = ej.Bump(amplitude, 0.1 if width is None else width)
+            inlet = ej.Bump(amplitude, jnp.asarray(0.1) if width is None else width)
         else:
             if "file" in spec:
                 times, values = _read_samples(source, spec["file"])
@@ -365,6 +367,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         content.append(float(nu.max()))
     if T is not None or snaps is not None:
         grid = T if T is not None else snaps
+        assert grid is not None
         dt = float(np.min(np.diff(grid))) if grid.size > 1 else float(grid[0] or 1.0)
         nyquist = math.pi / dt if dt > 0 else 1e3
         if isinstance(inlet, ej.Sine):
