@@ -36,11 +36,10 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _common import ZETA, bench, environment, peak_flops  # noqa: E402
-
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from _common import ZETA, bench, environment, peak_flops  # noqa: E402
 
 import efn_jax as ej  # noqa: E402
 
@@ -56,7 +55,7 @@ def _numpy_projections(model):
     """Coupling and tip operators of a model as numpy float64 (computed once, not timed)."""
     coupling = model.coupling()
     psi, i2phi, d, sines = model.output_operators(jnp.ones(1))
-    as_np = lambda a: np.asarray(a, np.float64)  # noqa: E731
+    as_np = lambda a: np.asarray(a, np.float64)
     return {
         "omega": as_np(coupling.omega),
         "lam": as_np(coupling.lam),
@@ -95,7 +94,9 @@ class NumpyStep:
         self.poles = pole
         self.q_b = C_b * beta_b / lam  # e^{−λT} coefficient: −β/μ with μ = −λ
         self.q_x = C_x * (-beta_x / pole)
-        self.constant = direct + np.sum(-C_b * beta_b / -lam) + 2 * np.real(np.sum(C_x * beta_x / -pole))
+        self.constant = (
+            direct + np.sum(-C_b * beta_b / -lam) + 2 * np.real(np.sum(C_x * beta_x / -pole))
+        )
 
     def __call__(self, T):
         decay = np.exp(-np.outer(T, self.rates)) @ self.q_b
@@ -268,7 +269,11 @@ def run_gradient(repeats):
     both = jax.jit(jax.value_and_grad(leakage))
     f, _ = bench(lambda: forward(theta), repeats=repeats)
     g, _ = bench(lambda: both(theta), repeats=repeats)
-    return {"forward_s": f["time_s"], "value_and_grad_s": g["time_s"], "ratio": g["time_s"] / f["time_s"]}
+    return {
+        "forward_s": f["time_s"],
+        "value_and_grad_s": g["time_s"],
+        "ratio": g["time_s"] / f["time_s"],
+    }
 
 
 MEMORY_SCRIPT = """

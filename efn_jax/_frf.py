@@ -26,6 +26,7 @@ from ._model import Model
 from ._poles import (
     FRF_FIELDS,
     PreparedModel,
+    _prepare,
     build_prepared,
     check_fields,
     evaluate_frf,
@@ -92,7 +93,8 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
         return _frf_prepared(model, nu)
     X = prepare_points(1.0 if X is None else X)
     if pressure == "modal":
-        return _frf_modal(model, nu, X, fields)
+        # Two compiled calls rather than one fused (see efn_jax._response._solve_closed).
+        return _frf_prepared(_prepare(model, X, fields), nu)
     return _frf(model, nu, X, pressure)
 
 

@@ -27,9 +27,9 @@ that obey ``B_m' = −λ_m B_m − c_m P_in'`` whatever M is:
   (``Σ_{n≤N} |Ψ_n Re[Δq̂_n ρ_n]|``): its phase against the equilibrium part is only
   approximated, and each retained mode rings with the error of the equilibrated pressure, so
   at fixed M the true error can grow with N (a signed sum let it cancel the equilibrium part
-  and underestimated the tail 1.4–2× at the counts it chose). After a step this is the initial layer of duration
-  ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first output time and a large τ
-  demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
+  and underestimated the tail 1.4–2× at the counts it chose). After a step this is the
+  initial layer of duration ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first
+  output time and a large τ demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
   ``B_m`` is extrapolated from the inlet's jumps and slope.
 
 The tails are evaluated as reverse cumulative sums over modes, in blocks of output times (or
@@ -497,7 +497,7 @@ def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None, B_share=None, f
         if ring is not None:
             rho, tail_q = ring
             H = np.real(tail_q[None, :, M_CANDIDATES] * rho[sl, :, None])
-            total = total + np.cumsum(np.abs(psi[None, :, :, None] * H[:, None]), axis=2)
+            total = total + np.abs(np.cumsum(psi[None, :, :, None] * H[:, None], axis=2))
         out = np.maximum(out, np.max(total, axis=(0, 1)))
     return out
 

@@ -31,6 +31,7 @@ from ._model import Model
 from ._poles import (
     FIELDS,
     PreparedModel,
+    _prepare,
     build_prepared,
     check_fields,
     closed_columns,
@@ -144,7 +145,9 @@ def _solve_closed(model, inlet, T, X, fields, **options):
     if isinstance(model, PreparedModel):
         _check_prepared_fields(model, fields)
         return _closed_prepared(model, inlet, T, uniform)
-    return _closed_model(model, inlet, T, X, fields, uniform)
+    # Two compiled calls, not one fused one: fused, XLA hoists the per-block quadrature of the
+    # coupling out of its loops (M = 5000 then peaks at 2.8 GB instead of 0.5 GB).
+    return _closed_prepared(_prepare(model, X, fields), inlet, T, uniform)
 
 
 def _check_prepared_fields(prepared, fields):
@@ -197,10 +200,10 @@ def _solve_lti(model, inlet, T, X, fields, max_step=None, **options):
     dtype = jnp.result_type(float)
     T = jnp.asarray(T_np, dtype)
     grid, keep = jnp.asarray(grid, dtype), jnp.asarray(keep)
-    if prepared is not None:
-        _check_prepared_fields(prepared, fields)
-        return _lti_prepared(prepared, inlet, grid, keep, T)
-    return _lti_model(model, inlet, grid, keep, T, X, fields)
+    if prepared is None:
+        prepared = _prepare(model, X, fields)
+    _check_prepared_fields(prepared, fields)
+    return _lti_prepared(prepared, inlet, grid, keep, T)
 
 
 def _hold_grid(inlet, T, max_step):
