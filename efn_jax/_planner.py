@@ -23,13 +23,14 @@ that obey ``B_m' = −λ_m B_m − c_m P_in'`` whatever M is:
   (``B_m ≡ 0``); the neglected part is ``K Σ_{m>M} B_m e_m(X)`` with
   ``e_m = d_m − Σ_{n≤N} j_nm R_n Ψ_n(X)`` (the pressure mode's quasi-static deflection less
   what the retained beam modes absorb), plus the ringing the equilibrated modes would have
-  excited in the retained beam modes. That ringing is added in magnitude, mode by mode
-  (``Σ_{n≤N} |Ψ_n Re[Δq̂_n ρ_n]|``): its phase against the equilibrium part is only
-  approximated, and each retained mode rings with the error of the equilibrated pressure, so
-  at fixed M the true error can grow with N (a signed sum let it cancel the equilibrium part
-  and underestimated the tail 1.4–2× at the counts it chose). After a step this is the
-  initial layer of duration ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first
-  output time and a large τ demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
+  excited in the retained beam modes. That ringing ``|Σ_{n≤N} Ψ_n Re[Δq̂_n ρ_n]|`` is added
+  to the equilibrium part in magnitude (triangle inequality): its phase against that part is
+  only approximated, and each retained mode rings with the error of the equilibrated
+  pressure, so at fixed M the true error can grow with N. A signed sum let the ringing cancel
+  the equilibrium part and underestimated the tail 1.4–2× (quasi-static step at M = 103,
+  Chebyshev layout under a sine at M = 2). After a step this is the initial layer of
+  duration ``τ/β_M²`` with its Gibbs error ``~0.2K/M``, so an early first output time and a
+  large τ demand many modes. Beyond the ``M_C`` computed modes, ``|e_m| ∝ 1/β_m`` and
   ``B_m`` is extrapolated from the inlet's jumps and slope.
 
 The tails are evaluated as reverse cumulative sums over modes, in blocks of output times (or
@@ -458,10 +459,10 @@ def _reverse_cumsum(a):
 
 
 def _pressure_tail(K, B, d, psi, coupling, filt=None, ring=None, B_share=None, forced=None):
-    """``max_{eval, X} (|K Σ_{m>M} B_m e_m| + Σ_{n≤N} |Ψ_n ring_n|)`` for every N and M.
+    """``max_{eval, X} (|K Σ_{m>M} B_m e_m| + |Σ_{n≤N} Ψ_n ring_n|)`` for every N and M.
 
-    The ringing of the retained modes is summed in magnitude (module docstring), so the tail
-    at fixed M does not fall below that of the signed equilibrium part as N grows.
+    The ringing of the retained modes is added to the equilibrium part in magnitude (module
+    docstring): the two must not cancel.
 
     Args:
         B: ``(n, M_C)`` pressure coordinates per evaluation (time or frequency).

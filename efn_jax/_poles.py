@@ -52,6 +52,8 @@ FIELDS = ("deflection", "elastic", "quasi_static", "pressure")
 FRF_FIELDS = (*FIELDS, "modal")
 # Entries of one exponential table (times × poles) evaluated at once; 2²¹ float64 = 16 MiB.
 _TABLE_ENTRIES = 2**21
+# Fewest poles for which a uniform grid is evaluated by blocked products (see _pole_sum).
+_BLOCKED_MIN_POLES = 32
 
 
 class PreparedModel(eqx.Module):
@@ -370,30 +372,57 @@ def _pole_sum(mu, weights, T, uniform, complex_poles):
     """``Σ_z w_z e^{μ_z T}`` (or ``2 Re`` of it for complex poles), shape ``(n_T, O)``.
 
     Uniform grids factor each exponential as an outer block times an inner offset; long grids
-    are processed in chunks (module docstring).
+    are processed in chunks (module docstring). Complex poles are evaluated in real arithmetic
+    (amplitude e^{Re μ T}, rotation by Im μ T): XLA's complex elementwise kernels on CPU are
+    several times slower than the equivalent real ones.
     """
     n, width = T.shape[0], mu.shape[0]
+    # Blocked products pay off for wide tables only: with a few poles (the beam's N) the
+    # (outer, inner, Z) products have too short a minor axis to vectorise (measured 3× slower
+    # than direct exponentials at Z = 10).
+    uniform = uniform and width >= _BLOCKED_MIN_POLES
     chunk, n_chunks, inner = _chunking(n, width, uniform)
+    rate = jnp.real(mu)
+    freq = jnp.imag(mu) if complex_poles else None
+
+    def factors(times):
+        """``(amplitude, cos, sin)`` of ``e^{μ t}`` at times ``(k,)``, each ``(k, Z)``."""
+        amplitude = jnp.exp(rate[None, :] * times[:, None])
+        if not complex_poles:
+            return amplitude, None, None
+        phase = freq[None, :] * times[:, None]
+        return amplitude, jnp.cos(phase), jnp.sin(phase)
+
     if uniform:
         start = T[0]
         step = (T[-1] - T[0]) / max(n - 1, 1)
-        offsets = jnp.exp(mu[None, :] * (step * jnp.arange(inner, dtype=T.dtype))[:, None])
+        offsets = factors(step * jnp.arange(inner, dtype=T.dtype))
 
     def table(index):
+        """``(Re, Im)`` of the exponential table of one chunk, ``(chunk, Z)`` each."""
         if uniform:
             first = start + step * (
                 index * chunk + inner * jnp.arange(chunk // inner, dtype=T.dtype)
             )
-            outer = jnp.exp(mu[None, :] * first[:, None])
-            return (outer[:, None, :] * offsets[None, :, :]).reshape(chunk, width)
+            a_o, c_o, s_o = factors(first)
+            a_i, c_i, s_i = offsets
+            amplitude = (a_o[:, None, :] * a_i[None, :, :]).reshape(chunk, width)
+            if not complex_poles:
+                return amplitude, None
+            cos = (c_o[:, None, :] * c_i[None] - s_o[:, None, :] * s_i[None]).reshape(chunk, width)
+            sin = (s_o[:, None, :] * c_i[None] + c_o[:, None, :] * s_i[None]).reshape(chunk, width)
+            return amplitude * cos, amplitude * sin
         times = jax.lax.dynamic_slice_in_dim(padded, index * chunk, chunk)
-        return jnp.exp(mu[None, :] * times[:, None])
+        amplitude, cos, sin = factors(times)
+        if not complex_poles:
+            return amplitude, None
+        return amplitude * cos, amplitude * sin
 
     def block(index):
-        E = table(index)
+        real, imag = table(index)
         if complex_poles:
-            return 2.0 * (jnp.real(E) @ jnp.real(weights) - jnp.imag(E) @ jnp.imag(weights))
-        return E @ weights
+            return 2.0 * (real @ jnp.real(weights) - imag @ jnp.imag(weights))
+        return real @ weights
 
     if not uniform:
         padded = jnp.concatenate([T, jnp.broadcast_to(T[-1], (n_chunks * chunk - n,))])
