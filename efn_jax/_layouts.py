@@ -251,6 +251,18 @@ class ModeIsolating(Layout):
         return self.scale * mode_shape(X, self.mode, derivative=2)[..., -1]
 
 
+def chebyshev_series(coefficients, X) -> jax.Array:
+    """``Σ_j c_j T_j(2X − 1)`` by the Clenshaw recurrence (stable for any degree), shape of X."""
+    X = _float_array(X)
+    y = 2.0 * X - 1.0
+    c = coefficients
+    b1 = jnp.zeros_like(y)
+    b2 = jnp.zeros_like(y)
+    for j in range(c.shape[0] - 1, 0, -1):
+        b1, b2 = 2.0 * y * b1 - b2 + c[j], b1
+    return y * b1 - b2 + c[0]
+
+
 class Chebyshev(Layout):
     """Smooth family for optimisation: ``Φ(X) = Σ_j c_j T_j(2X − 1)``.
 
@@ -269,15 +281,7 @@ class Chebyshev(Layout):
             )
 
     def __call__(self, X):
-        X = _float_array(X)
-        y = 2.0 * X - 1.0
-        # Clenshaw recurrence: stable for any degree.
-        c = self.coefficients
-        b1 = jnp.zeros_like(y)
-        b2 = jnp.zeros_like(y)
-        for j in range(c.shape[0] - 1, 0, -1):
-            b1, b2 = 2.0 * y * b1 - b2 + c[j], b1
-        return y * b1 - b2 + c[0]
+        return chebyshev_series(self.coefficients, X)
 
 
 class Sampled(Layout):

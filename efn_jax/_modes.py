@@ -95,21 +95,24 @@ def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
     return jnp.asarray(_eigenvalues_float64(n_modes), dtype=dtype or jnp.result_type(float))
 
 
-def _shape_from_alpha(X: jax.Array, alpha: jax.Array, derivative: int) -> jax.Array:
-    """``Ψ^{(k)}(X)`` for eigenvalue(s) ``alpha``, broadcasting ``X[..., None]`` against alpha."""
-    e1 = jnp.exp(-alpha)
-    denominator = 1.0 + 2.0 * e1 * jnp.sin(alpha) - e1 * e1
-    C = (1.0 + 2.0 * e1 * jnp.cos(alpha) + e1 * e1) / denominator
-    R1 = (jnp.sin(alpha) - jnp.cos(alpha) - e1) / denominator
+def _shape_from_alpha(X, alpha, derivative: int, xp=jnp):
+    """``Ψ^{(k)}(X)`` for eigenvalue(s) ``alpha``, broadcasting ``X[..., None]`` against alpha.
+
+    ``xp``: the array namespace (``jax.numpy``, or ``numpy`` for the planner's float64 estimates).
+    """
+    e1 = xp.exp(-alpha)
+    denominator = 1.0 + 2.0 * e1 * xp.sin(alpha) - e1 * e1
+    C = (1.0 + 2.0 * e1 * xp.cos(alpha) + e1 * e1) / denominator
+    R1 = (xp.sin(alpha) - xp.cos(alpha) - e1) / denominator
     R2 = 0.5 * (1.0 + C)
     phase = alpha * X
-    shift = derivative * (jnp.pi / 2.0)
+    shift = derivative * (xp.pi / 2.0)
     sign = 1.0 if derivative % 2 == 0 else -1.0
     value = (
-        R1 * jnp.exp(-(alpha - phase))
-        + sign * R2 * jnp.exp(-phase)
-        - jnp.cos(phase + shift)
-        + C * jnp.sin(phase + shift)
+        R1 * xp.exp(-(alpha - phase))
+        + sign * R2 * xp.exp(-phase)
+        - xp.cos(phase + shift)
+        + C * xp.sin(phase + shift)
     )
     return value * alpha**derivative
 

@@ -56,7 +56,7 @@ import numpy as np
 from ._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
 from ._layouts import DEFAULT_ORDER, Chebyshev, ModeIsolating, Sampled, Segments, Uniform
 from ._model import Model, default_panels
-from ._modes import _eigenvalues_float64
+from ._modes import _eigenvalues_float64, _shape_from_alpha
 from ._quadrature import _antiderivative_basis, _gauss_legendre
 
 __all__ = ["Plan", "cost_model", "plan"]
@@ -148,21 +148,7 @@ def cost_model(N, M, n_T, P=1):
 # -- modal data (numpy closed forms; no JAX) ------------------------------------------------
 def _shape(X, alpha, derivative):
     """``Ψ^{(k)}(X)`` in the overflow-free form of :mod:`efn_jax._modes`, numpy float64."""
-    e1 = np.exp(-alpha)
-    denominator = 1.0 + 2.0 * e1 * np.sin(alpha) - e1 * e1
-    C = (1.0 + 2.0 * e1 * np.cos(alpha) + e1 * e1) / denominator
-    R1 = (np.sin(alpha) - np.cos(alpha) - e1) / denominator
-    R2 = 0.5 * (1.0 + C)
-    phase = alpha * X
-    shift = derivative * (np.pi / 2.0)
-    sign = 1.0 if derivative % 2 == 0 else -1.0
-    value = (
-        R1 * np.exp(-(alpha - phase))
-        + sign * R2 * np.exp(-phase)
-        - np.cos(phase + shift)
-        + C * np.sin(phase + shift)
-    )
-    return value * alpha**derivative
+    return _shape_from_alpha(X, alpha, derivative, xp=np)
 
 
 def _layout_values(layout, x):

@@ -130,34 +130,30 @@ def _one_dimensional(name, value, what):
     return jnp.atleast_1d(array)
 
 
-def prepare_points(X):
-    """Output points X (scalar or ``(P,)``, in ``[0, 1]``) as a 1-D float array (traceable)."""
-    if is_concrete(X):
-        array = np.asarray(X, dtype=float) if not isinstance(X, jax.Array) else np.asarray(X)
+def _prepare_vector(name, value, high, closed_high, what):
+    """A scalar or 1-D array of values in ``[0, high]`` as a 1-D float array (traceable)."""
+    if is_concrete(value):
+        array = np.asarray(value) if isinstance(value, jax.Array) else np.asarray(value, float)
         if array.ndim == 0:
             array = array[None]
         if array.ndim != 1 or array.size == 0:
             raise ValueError(
-                f"X must be a scalar or a non-empty 1-D array, got shape {array.shape}"
+                f"{name} must be a scalar or a non-empty 1-D array, got shape {array.shape}"
             )
-        check_range("X", array, 0.0, 1.0, shape=None)
+        check_range(name, array, 0.0, high, closed_high=closed_high, shape=None)
         return jnp.asarray(array, dtype=_float_dtype())
-    X = _one_dimensional("X", X, "beam points in [0, 1]").astype(_float_dtype())
-    return checked_range("X", X, 0.0, 1.0)
+    array = _one_dimensional(name, value, what).astype(_float_dtype())
+    return checked_range(name, array, 0.0, high, closed_high=closed_high)
+
+
+def prepare_points(X):
+    """Output points X (scalar or ``(P,)``, in ``[0, 1]``) as a 1-D float array (traceable)."""
+    return _prepare_vector("X", X, 1.0, True, "beam points in [0, 1]")
 
 
 def prepare_frequencies(nu):
     """Frequencies ν (scalar or ``(F,)``, ``≥ 0``) as a 1-D float array (traceable)."""
-    if is_concrete(nu):
-        array = np.asarray(nu, dtype=float) if not isinstance(nu, jax.Array) else np.asarray(nu)
-        if array.ndim == 0:
-            array = array[None]
-        if array.ndim != 1 or array.size == 0:
-            raise ValueError(f"nu must be a scalar or non-empty 1-D array, got shape {array.shape}")
-        check_range("nu", array, 0.0, np.inf, closed_high=False, shape=None)
-        return jnp.asarray(array, dtype=_float_dtype())
-    nu = _one_dimensional("nu", nu, "frequencies >= 0").astype(_float_dtype())
-    return checked_range("nu", nu, 0.0, np.inf, closed_high=False)
+    return _prepare_vector("nu", nu, np.inf, False, "frequencies >= 0")
 
 
 def prepare_times(T):

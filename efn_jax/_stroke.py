@@ -47,7 +47,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from ._layouts import Layout, ModeIsolating, _float_array
+from ._layouts import Layout, ModeIsolating, _float_array, chebyshev_series
 from ._model import Model
 from ._modes import mode_shape
 
@@ -84,14 +84,7 @@ class TanhChebyshev(Layout):
             raise ValueError(f"TanhChebyshev.phi_max must be finite and > 0, got {self.phi_max}")
 
     def __call__(self, X):
-        X = _float_array(X)
-        y = 2.0 * X - 1.0
-        c = self.coefficients
-        b1 = jnp.zeros_like(y)
-        b2 = jnp.zeros_like(y)
-        for j in range(c.shape[0] - 1, 0, -1):  # Clenshaw
-            b1, b2 = 2.0 * y * b1 - b2 + c[j], b1
-        return self.phi_max * jnp.tanh(y * b1 - b2 + c[0])
+        return self.phi_max * jnp.tanh(chebyshev_series(self.coefficients, X))
 
 
 class BoundedChebyshev(eqx.Module):
