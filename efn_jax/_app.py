@@ -19,12 +19,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import equinox as eqx
 import numpy as np
 
 from . import _files, _scene
 from ._data import DataError, TimeSeries, read_data
 from ._design import design
-from ._fit import diagnose, fit
+from ._fit import data_warnings, diagnose, fit
 from ._inlets import Bump, Release, SmoothedRelease, SmoothedStep
 from ._objectives import Eliminate, Isolate
 from ._parametrisations import ChannelCounts, SmoothChebyshev
@@ -455,10 +456,14 @@ def run_fit_scene(
                 "[fit] release = 'smoothed'"
             )
         inlet = SmoothedStep(inlet.amplitude, spec["delta"])
+    suspicious: list[str] = []
     try:
         measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
         if isinstance(measured, TimeSeries) and measured.P_in is not None:
             inlet = None  # the file's own inlet samples
+        suspicious = data_warnings(measured, plan.actuator)
+        if strict and suspicious:
+            raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(suspicious)}")
         result = fit(
             measured,
             model,
@@ -476,6 +481,14 @@ def run_fit_scene(
         raise SceneError(str(error).splitlines()[0]) from None
     except ValueError as error:
         raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
+    except eqx.EquinoxRuntimeError as error:
+        # A run-time parameter check (equinox.error_if) fired: the solver stepped outside the
+        # model's valid range, which the data, not the code, caused.
+        reason = _runtime_reason(error)
+        hint = f" ({'; '.join(suspicious)})" if suspicious else ""
+        raise SceneError(
+            f"{source}: the fit left the model's valid range: {reason}{hint}; nothing was written"
+        ) from None
     summary = result.summary()
     summary["scene"] = {"source": source, "name": plan.name}
     bad = [n for n, v in result.estimates.items() if not np.isfinite(v)]
@@ -492,3 +505,12 @@ def run_fit_scene(
     with _files.RunFolder(out, command="fit", force=force, inputs=[path, data_path]) as run:
         files = {name.split(".")[0]: str(run.write(name, data)) for name, data in contents.items()}
     return {"summary": summary, "files": files, "result": result, "out": str(out)}
+
+
+def _runtime_reason(error) -> str:
+    """The message of an :func:`equinox.error_if` check, without the traceback banner."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    for line in lines:
+        if " must be " in line:
+            return line
+    return lines[-1] if lines else type(error).__name__

@@ -367,16 +367,24 @@ def diagnose(result: FitResult, actuator=None) -> list[str]:
                     f"range ({lo:g}, {hi:g}): the data do not determine it, or the model cannot "
                     "produce them"
                 )
-    data = result.data
+    return warnings + data_warnings(result.data, actuator, result.sigma)
+
+
+def data_warnings(data, actuator=None, sigma=None) -> list[str]:
+    """The warnings of :func:`diagnose` that concern the data alone (checked before fitting).
+
+    ``sigma``: the fit's residual σ, for the residual-versus-noise check (``None``: skipped).
+    """
+    warnings = []
     if isinstance(data, TimeSeries):
         scale = float(np.max(np.abs(data.D)))
         if scale == 0.0:
             warnings.append("the measured deflection is zero everywhere: there is nothing to fit")
         else:
             noise = noise_level(data.D)
-            if result.sigma > 10.0 * noise and result.sigma > 1e-3 * scale:
+            if sigma is not None and sigma > 10.0 * noise and sigma > 1e-3 * scale:
                 warnings.append(
-                    f"the residual σ = {result.sigma:.3g} is {result.sigma / max(noise, 1e-300):.3g}"
+                    f"the residual σ = {sigma:.3g} is {sigma / max(noise, 1e-300):.3g}"
                     f"× the noise level of the data ({noise:.3g}): the model does not describe "
                     "the data"
                 )

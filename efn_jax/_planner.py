@@ -67,7 +67,7 @@ M_HI = 400_000  # largest M considered
 T_EVAL = 1024  # most output times (or frequencies) an estimate is evaluated at
 TRANSCENDENTAL = 8.0  # flop-equivalents of one exp/sin/cos call in the cost model
 # Plans aim at MARGIN·tolerance: the tails are estimates, not bounds (on the test suite the
-# true error is 0.3–1.8× the estimate at the chosen counts, the most for slow inlets with
+# true error is 0.3–1.2× the estimate at the chosen counts, the most for slow inlets with
 # M ≤ 2, where the pressure modes' share in the beam is only approximated).
 MARGIN = 0.8
 REGIMES = ("inviscid", "coupled", "quasi-static")

@@ -286,9 +286,7 @@ def test_second_call_does_not_recompile(monkeypatch):
         traces.append(1)
         return original(*args, **kwargs)
 
-    import efn_jax._response as response_module
-
-    monkeypatch.setattr(response_module, "build_prepared", counting)
+    monkeypatch.setattr(_poles, "build_prepared", counting)
     for tau, zeta in [(0.1, 0.1), (0.2, 0.3), (5.0, 0.0)]:
         ej.response(
             ej.Model(tau=tau, zeta=zeta, n_modes=3, n_pressure_modes=7),
