@@ -479,6 +479,8 @@ def run_fit_scene(
         )
     except DataError as error:
         raise SceneError(str(error).splitlines()[0]) from None
+    except SceneError:
+        raise
     except ValueError as error:
         raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
     except eqx.EquinoxRuntimeError as error:
