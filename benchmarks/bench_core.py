@@ -89,11 +89,11 @@ class NumpyStep:
         C_b = p["psi"] @ (v + K * j) - K * p["d"]
         C_x = p["psi"]
         direct = K * (p["psi"] @ h) - K * (p["i2phi"] - p["d"] @ c)
-        # Step from rest: z(T) = β (e^{μT} − 1)/μ → constant + Σ Q_z e^{μ_z T}.
+        # Step from rest: z(T) = β (e^{μT} − 1)/μ → constant −Σ Cβ/μ + Σ (Cβ/μ) e^{μT}.
         self.rates = lam
         self.poles = pole
-        self.q_b = C_b * beta_b / lam  # e^{−λT} coefficient: −β/μ with μ = −λ
-        self.q_x = C_x * (-beta_x / pole)
+        self.q_b = -C_b * beta_b / lam  # e^{−λT} coefficient β/μ with μ = −λ
+        self.q_x = C_x * beta_x / pole
         self.constant = (
             direct + np.sum(-C_b * beta_b / -lam) + 2 * np.real(np.sum(C_x * beta_x / -pole))
         )
@@ -151,7 +151,8 @@ def run_step(repeats, peak):
         full, _ = bench(lambda: ej.response(model, step, T).tip, repeats=repeats)
         baseline = NumpyStep(_numpy_projections(model))
         numpy_s = _np_bench(lambda: baseline(T_np), repeats)
-        error = float(np.max(np.abs(np.asarray(tip) - baseline(T_np))))
+        # From T[1] on: at T = 0 efn_jax returns the rest state (u = 0), the baseline u = 1.
+        error = float(np.max(np.abs(np.asarray(tip) - baseline(T_np))[1:]))
         macs = STEP["n_T"] * (STEP["M"] + 2 * STEP["N"])
         bound_s = 2.0 * macs / peak
         rows.append(
@@ -277,14 +278,16 @@ def run_gradient(repeats):
 
 
 MEMORY_SCRIPT = """
-import resource, sys, time, jax
+import sys, time, jax
 jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp, efn_jax as ej
 model = ej.Model(tau=1e-2, zeta=0.11, n_modes=10, n_pressure_modes=5000)
 T = jnp.linspace(0.0, 1e4, 100_000)
 t0 = time.perf_counter()
 tip = ej.response(model, ej.Step(1.0), T, fields="deflection").tip.block_until_ready()
-print(time.perf_counter() - t0, float(tip[-1]), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+# VmHWM is this process's own peak: ru_maxrss would carry over the parent's peak across exec.
+peak_kb = next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:"))
+print(time.perf_counter() - t0, float(tip[-1]), peak_kb)
 """
 
 
