@@ -174,8 +174,8 @@ def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
     Example:
         >>> import jax.numpy as jnp, efn_jax as ej
         >>> prepared = ej.prepare(ej.Model(tau=1e-2, zeta=0.11), X=1.0, fields="deflection")
-        >>> tip = ej.response(prepared, ej.Step(1.0), jnp.linspace(0, 20, 201)).tip
-        >>> round(float(tip[-1]), 2)
+        >>> tip = ej.response(prepared, ej.Step(1.0), jnp.linspace(0, 200, 201), fields="deflection").tip
+        >>> round(float(tip[-1]), 6)  # settled at −K/2 (ζT = 22)
         -0.5
     """
     from ._model import Model
