@@ -549,6 +549,14 @@ def frf_from_columns(prepared, nu, columns) -> FrequencyResponse:
 
 def closed_columns(prepared: PreparedModel, inlet, T, uniform: bool) -> jax.Array:
     """All output columns ``(n_T, O)`` of the closed form, including ``D u(T)``."""
-    y = evaluate_exponential(prepared, inlet.exponential_terms(), inlet.initial_level, T, uniform)
+    level = jnp.asarray(inlet.initial_level, T.dtype)
+    y = evaluate_exponential(prepared, inlet.exponential_terms(), level, T, uniform)
+    # At T = 0 the state is the rest state exactly (the residue sums reproduce it only to
+    # rounding): D(X, 0) = 0 after a step, bit for bit.
+    rest = level * (
+        prepared.rest_pressure @ prepared.out_pressure
+        + 2.0 * jnp.real(prepared.rest_beam @ prepared.out_beam)
+    )
+    y = jnp.where((T == 0)[:, None], rest[None, :], y)
     u = inlet_values(inlet, T)
     return y + u[:, None] * prepared.direct[None, :]
