@@ -143,11 +143,16 @@ def run_step(repeats, peak):
         step = ej.Step(1.0)
         if LEGACY:
             stats, tip = bench(lambda: ej.response(model, step, T).tip, repeats=repeats)
+            kernel = stats
         else:
             prepared = ej.prepare(model, 1.0, fields="deflection")
             stats, tip = bench(
                 lambda: ej.response(prepared, step, T, fields="deflection").tip, repeats=repeats
             )
+            # The same evaluation inside the user's jax.jit (T a concrete constant, so still
+            # recognised as uniform): the compiled kernel without the eager call's checks.
+            jitted = jax.jit(lambda p: ej.response(p, step, T, fields="deflection").tip)
+            kernel, _ = bench(lambda: jitted(prepared), repeats=repeats)
         full, _ = bench(lambda: ej.response(model, step, T).tip, repeats=repeats)
         baseline = NumpyStep(_numpy_projections(model))
         numpy_s = _np_bench(lambda: baseline(T_np), repeats)
@@ -159,12 +164,15 @@ def run_step(repeats, peak):
             {
                 "tau": tau,
                 "efn_jax_s": stats["time_s"],
+                "kernel_s": kernel["time_s"],
                 "compile_s": stats["compile_s"],
                 "efn_jax_unprepared_all_fields_s": full["time_s"],
                 "numpy_s": numpy_s,
                 "speedup_vs_numpy": numpy_s / stats["time_s"],
+                "kernel_speedup_vs_numpy": numpy_s / kernel["time_s"],
                 "bound_s": bound_s,
                 "over_bound": stats["time_s"] / bound_s,
+                "kernel_over_bound": kernel["time_s"] / bound_s,
                 "max_abs_difference_vs_numpy": error,
             }
         )
@@ -182,11 +190,14 @@ def run_frf(repeats, peak):
         )
         if LEGACY:
             stats, tip = bench(lambda: ej.frf(model, nu).tip, repeats=repeats)
+            kernel = stats
         else:
             prepared = ej.prepare(model, 1.0, fields="deflection")
             stats, tip = bench(
                 lambda: ej.frf(prepared, nu, fields="deflection").tip, repeats=repeats
             )
+            jitted = jax.jit(lambda p, nu: ej.frf(p, nu, fields="deflection").tip)
+            kernel, _ = bench(lambda: jitted(prepared, nu), repeats=repeats)
         full, _ = bench(lambda: ej.frf(model, nu).tip, repeats=repeats)
         baseline = NumpyFRF(_numpy_projections(model))
         numpy_s = _np_bench(lambda: baseline(nu_np), repeats)
@@ -197,12 +208,15 @@ def run_frf(repeats, peak):
             {
                 "layout": name,
                 "efn_jax_s": stats["time_s"],
+                "kernel_s": kernel["time_s"],
                 "compile_s": stats["compile_s"],
                 "efn_jax_unprepared_all_fields_s": full["time_s"],
                 "numpy_s": numpy_s,
                 "speedup_vs_numpy": numpy_s / stats["time_s"],
+                "kernel_speedup_vs_numpy": numpy_s / kernel["time_s"],
                 "bound_s": bound_s,
                 "over_bound": stats["time_s"] / bound_s,
+                "kernel_over_bound": kernel["time_s"] / bound_s,
                 "max_abs_difference_vs_numpy": error,
             }
         )
@@ -322,27 +336,33 @@ def markdown(results, before=None) -> str:
     ]
     if "step" in results:
         lines += [
-            "| tip step response (2000 times, N=10, M=200) | efn_jax prepared (ms) | numpy (ms) |"
-            " × numpy | × bound | unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+            "| tip step response (2000 times, N=10, M=200) | efn_jax prepared, eager (ms) |"
+            " in jax.jit (ms) | numpy (ms) | × numpy (eager / jit) | × bound (eager / jit) |"
+            " unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in results["step"]:
             lines.append(
-                f"| τ = {r['tau']:g} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['numpy_s'] * 1e3)} | "
-                f"**{_f(r['speedup_vs_numpy'])}** | {_f(r['over_bound'])} | "
+                f"| τ = {r['tau']:g} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['kernel_s'] * 1e3)} | "
+                f"{_f(r['numpy_s'] * 1e3)} | **{_f(r['speedup_vs_numpy'])}** / "
+                f"**{_f(r['kernel_speedup_vs_numpy'])}** | {_f(r['over_bound'])} / "
+                f"{_f(r['kernel_over_bound'])} | "
                 f"{_f(r['efn_jax_unprepared_all_fields_s'] * 1e3)} | {_f(r['compile_s'])} | "
                 f"{_f(r['max_abs_difference_vs_numpy'])} |"
             )
         lines += [
             "",
-            "| tip FRF (1000 ν, N=20, M=200) | efn_jax prepared (ms) | numpy (30)–(31) (ms) |"
-            " × numpy | × bound | unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+            "| tip FRF (1000 ν, N=20, M=200) | efn_jax prepared, eager (ms) | in jax.jit (ms) |"
+            " numpy (30)–(31) (ms) | × numpy (eager / jit) | × bound (eager / jit) |"
+            " unprepared, all fields (ms) | compile (s) | max |Δ| vs numpy |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in results["frf"]:
             lines.append(
-                f"| {r['layout']} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['numpy_s'] * 1e3)} | "
-                f"**{_f(r['speedup_vs_numpy'])}** | {_f(r['over_bound'])} | "
+                f"| {r['layout']} | {_f(r['efn_jax_s'] * 1e3)} | {_f(r['kernel_s'] * 1e3)} | "
+                f"{_f(r['numpy_s'] * 1e3)} | **{_f(r['speedup_vs_numpy'])}** / "
+                f"**{_f(r['kernel_speedup_vs_numpy'])}** | {_f(r['over_bound'])} / "
+                f"{_f(r['kernel_over_bound'])} | "
                 f"{_f(r['efn_jax_unprepared_all_fields_s'] * 1e3)} | {_f(r['compile_s'])} | "
                 f"{_f(r['max_abs_difference_vs_numpy'])} |"
             )

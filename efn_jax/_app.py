@@ -151,7 +151,7 @@ def _linearity(plan):
     from ._validity import linearity_report
 
     method = plan.method if plan.method in ("closed", "lti") else "lti"
-    if method == "closed" and plan.inlet.exponential_terms() is None:
+    if method == "closed" and not plan.inlet.is_exponential:
         method = "lti"
     report = linearity_report(plan.model, plan.inlet, plan.T, plan.actuator, method=method)
     if mode == "error" and report.exceeded:

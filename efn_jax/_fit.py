@@ -550,7 +550,7 @@ def fit(
             inlet = Samples(jnp.asarray(data.T), jnp.asarray(data.P_in))
         if not isinstance(inlet, Inlet):
             raise TypeError(f"inlet must be an efn_jax inlet, got {inlet!r}")
-        if inlet.exponential_terms() is not None:
+        if inlet.is_exponential:
             kind = "closed"
         else:
             kind = "lti"

@@ -54,6 +54,14 @@ class Inlet(eqx.Module):
         """Steady inlet pressure held before ``T = 0`` (the state the actuator starts in)."""
         return 0.0
 
+    @property
+    def is_exponential(self) -> bool:
+        """Whether :meth:`exponential_terms` is a finite sum (the inlet admits ``closed``).
+
+        Decided by the class, without building the terms (no array operation).
+        """
+        return type(self).exponential_terms is not Inlet.exponential_terms
+
     def exponential_terms(self):
         """``(coefficients, rates)`` with ``P_in(T) = Re Σ c_k e^{s_k T}`` for ``T > 0``.
 

@@ -47,7 +47,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._layouts import DEFAULT_ORDER, DEFAULT_PANELS, Layout, Uniform, double_integral_from_nodes
-from ._modes import BeamBasis, EulerBernoulliBasis, _check_count, pressure_wavenumbers
+from ._modes import (
+    BeamBasis,
+    EulerBernoulliBasis,
+    _check_count,
+    pressure_mode_block,
+    pressure_wavenumbers,
+)
 from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
 from ._timoshenko import TimoshenkoBasis
 from ._validate import check_range, is_concrete, real_array
@@ -89,21 +95,24 @@ def _as_float(value):
 _BLOCK_ENTRIES = 2**21
 
 
-def _over_pressure_modes(block, beta, n_nodes):
-    """``block(β)`` ``(..., M)`` evaluated over blocks of pressure modes (memory bound).
+def _over_pressure_modes(block, n_modes: int, n_nodes: int):
+    """``block(first, count)`` — arrays ``(..., count)`` for modes ``first + 1 … first + count``
+    — evaluated over blocks of pressure modes (memory bound) and joined along the last axis.
 
-    ``β`` is padded with zeros (``sin(0·X_f) = 0`` gives zero columns), mapped block by block
-    with :func:`jax.lax.map`, and the padding dropped.
+    ``block`` may return a tuple of arrays. The last block is padded to the common size with
+    modes beyond ``M`` and the padding dropped.
     """
-    M = beta.shape[0]
     size = max(1, _BLOCK_ENTRIES // max(n_nodes, 1))
-    if M <= size:
-        return block(beta)
-    n_blocks = -(-M // size)
-    padded = jnp.concatenate([beta, jnp.zeros(n_blocks * size - M, beta.dtype)])
-    out = jax.lax.map(block, padded.reshape(n_blocks, size))  # (n_blocks, ..., size)
-    out = jnp.moveaxis(out, 0, -2)  # (..., n_blocks, size)
-    return out.reshape(out.shape[:-2] + (n_blocks * size,))[..., :M]
+    if n_modes <= size:
+        return block(0, n_modes)
+    n_blocks = -(-n_modes // size)
+    out = jax.lax.map(lambda index: block(index * size, size), jnp.arange(n_blocks))
+
+    def join(values):  # (n_blocks, ..., size) → (..., M)
+        values = jnp.moveaxis(values, 0, -2)
+        return values.reshape(values.shape[:-2] + (n_blocks * size,))[..., :n_modes]
+
+    return jax.tree_util.tree_map(join, out)
 
 
 class Coupling(eqx.Module):
@@ -318,24 +327,7 @@ class Model(eqx.Module):
             rule: the quadrature rule (default :meth:`rule`; pass it to share one between
                 :meth:`coupling` and :meth:`output_operators`).
         """
-        rule = rule or self.rule()
-        dtype = jnp.result_type(self.tau, rule.nodes)
-        alpha = self.basis.eigenvalues(dtype)  # √ω_n
-        beta = self.pressure_wavenumbers().astype(dtype)
-        phi = self.layout(rule.nodes)  # (K, Q)
-        # ⟨mode n, I₂[f]⟩ = ω_n⁻² ∫ f Θ_n' dX (Ψ_n'' for Euler–Bernoulli; module docstring).
-        curvature = self.basis.curvature(rule.nodes) / alpha[None, None, :] ** 4
-        weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
-        g = jnp.sum(weighted, axis=(0, 1))
-        X_f = self._nodes_channel_coordinate(rule)
-
-        def block(wavenumbers):
-            sines = jnp.sin(X_f[..., None] * wavenumbers[None, None, :])  # (K, Q, block)
-            return jnp.einsum("kqn,kqm->nm", weighted, sines)
-
-        j = _over_pressure_modes(block, beta, X_f.size)
-        c = 2.0 / beta
-        return Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
+        return self._operators(None, rule or self.rule())[0]
 
     def output_operators(self, X, rule=None):
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).
@@ -348,23 +340,50 @@ class Model(eqx.Module):
             ``(psi, i2phi, d, sines)``: ``Ψ_n(X)`` ``(P, N)``; ``I₂[Φ](X)`` ``(P,)``;
             ``d_m(X) = I₂[Φ sin(β_m X_f)](X)`` ``(P, M)``; ``sin(β_m X_f(X))`` ``(P, M)``.
         """
-        rule = rule or self.rule()
-        X = _as_float(X)
-        beta = self.pressure_wavenumbers().astype(X.dtype)
-        phi = self.layout(rule.nodes)
+        return self._operators(_as_float(X), rule or self.rule())[1]
+
+    def coupling_and_outputs(self, X, rule=None):
+        """``(coupling(), output_operators(X))`` from one pass over the pressure modes.
+
+        Both need ``sin(β_m X_f)`` at every quadrature node (``K·Q·M`` values, the dominant
+        cost of preparing a model); computed together, each block of modes is evaluated once.
+        """
+        return self._operators(_as_float(X), rule or self.rule())
+
+    def _operators(self, X, rule):
+        """Coupling and (when X is not None) output operators, sharing the node sines."""
+        dtype = jnp.result_type(self.tau, rule.nodes)
+        M = self.n_pressure_modes
+        alpha = self.basis.eigenvalues(dtype)  # √ω_n
+        beta = self.pressure_wavenumbers().astype(dtype)
+        phi = self.layout(rule.nodes)  # (K, Q)
+        # ⟨mode n, I₂[f]⟩ = ω_n⁻² ∫ f Θ_n' dX (Ψ_n'' for Euler–Bernoulli; module docstring).
+        curvature = self.basis.curvature(rule.nodes) / alpha[None, None, :] ** 4
+        weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
+        g = jnp.sum(weighted, axis=(0, 1))
         X_f_nodes = self._nodes_channel_coordinate(rule)
 
-        def block(wavenumbers):
-            modes = phi[..., None] * jnp.sin(X_f_nodes[..., None] * wavenumbers[None, None, :])
-            return double_integral_from_nodes(rule, modes, X)  # (P, block)
+        def block(first, count):
+            sines = pressure_mode_block(X_f_nodes, first, count)  # (K, Q, count)
+            j = jnp.einsum("kqn,kqm->nm", weighted, sines)
+            if X is None:
+                return (j,)
+            return j, double_integral_from_nodes(rule, phi[..., None] * sines, X)  # (P, count)
 
+        blocks = _over_pressure_modes(block, M, X_f_nodes.size)
+        j = blocks[0]
+        c = 2.0 / beta
+        coupling = Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
+        if X is None:
+            return coupling, None
         X_f = self.channel_coordinate(X, rule)
-        return (
+        outputs = (
             self.basis.shape(X),
             double_integral_from_nodes(rule, phi, X),
-            _over_pressure_modes(block, beta, X_f_nodes.size),
-            jnp.sin(X_f[:, None] * beta[None, :]),
+            blocks[1],
+            pressure_mode_block(X_f, 0, M),
         )
+        return coupling, outputs
 
     def static_deflection(self, X, pressure=1.0) -> jax.Array:
         """Steady deflection under a uniform pressure: ``D = −K I₂[Φ](X) P̄``.

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import abc
 import functools
+import math
 
 import equinox as eqx
 import jax
@@ -33,6 +34,7 @@ __all__ = [
     "cantilever_eigenvalues",
     "mode_shape",
     "pressure_mode",
+    "pressure_mode_block",
     "pressure_wavenumbers",
 ]
 
@@ -176,8 +178,41 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
     X_f = jnp.asarray(X_f)
     if not jnp.issubdtype(X_f.dtype, jnp.floating):
         X_f = X_f.astype(jnp.result_type(float))
-    beta = pressure_wavenumbers(n_modes, dtype=X_f.dtype).reshape((1,) * X_f.ndim + (n_modes,))
-    return jnp.sin(X_f[..., None] * beta)
+    n_modes = _check_count("n_modes", n_modes, maximum=10_000_000)
+    return pressure_mode_block(X_f, 0, n_modes)
+
+
+def pressure_mode_block(X_f, first, count: int) -> jax.Array:
+    """``sin(β_m X_f)`` for ``m = first + 1 … first + count``, shape ``X_f.shape + (count,)``.
+
+    By angle addition rather than one sine per entry: with ``m − first − 1 = aB + b``
+    (``B = ⌈√count⌉``), ``β_m X_f = θ_a + bπX_f`` with ``θ_a = (first + aB + ½)πX_f``, and
+
+        sin(θ_a + bπX_f) = sin θ_a cos(bπX_f) + cos θ_a sin(bπX_f),
+
+    so a node costs ``2(A + B) ≈ 4√count`` transcendental calls instead of ``count`` (sines are
+    the most expensive elementwise operation on CPU, ~20 ns each in float64) and every entry
+    one multiply–add. Each entry carries the rounding of two products of factors of modulus
+    ≤ 1 — no worse than ``sin(β_m X_f)`` itself, whose argument is rounded to ``β_m X_f ε``.
+
+    Args:
+        X_f: channel coordinate, any shape.
+        first: number of modes before the block (an integer, may be traced).
+        count: modes in the block (static).
+    """
+    dtype = X_f.dtype
+    inner = math.isqrt(max(count, 1) - 1) + 1
+    outer = -(-count // inner)
+    x = (np.pi * X_f)[..., None]
+    lead = (1,) * X_f.ndim
+    starts = jnp.asarray(first, dtype) + inner * jnp.arange(outer, dtype=dtype) + 0.5
+    theta = starts.reshape(lead + (outer,)) * x
+    phase = jnp.arange(inner, dtype=dtype).reshape(lead + (inner,)) * x
+    sines = (
+        jnp.sin(theta)[..., :, None] * jnp.cos(phase)[..., None, :]
+        + jnp.cos(theta)[..., :, None] * jnp.sin(phase)[..., None, :]
+    )
+    return sines.reshape(X_f.shape + (outer * inner,))[..., :count]
 
 
 class BeamBasis(eqx.Module):

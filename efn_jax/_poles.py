@@ -29,7 +29,7 @@ by every later call, which then pays only for its grid:
   become large and cancel. For every ``k`` the nearest pole of each family is therefore taken
   out of the residue sums and its contribution evaluated as the divided difference
   ``β c_k C (e^{s_k T} − e^{μT})/(s_k − μ)`` (``T e^{μT}`` in the confluent limit) by
-  :func:`efn_jax._system.exp_divided_difference`. Every remaining pair is separated by at least
+  :func:`_divided_difference`. Every remaining pair is separated by at least
   half the spacing of the poles, so no residue is amplified by more than ~M.
 * **first-order hold** (``lti``): the eigen-coordinates are propagated exactly between grid
   points and projected to the outputs inside the scan, so memory is ``O(G·O)``, not ``O(G·M)``.
@@ -44,7 +44,7 @@ import jax
 import jax.numpy as jnp
 
 from ._solution import FrequencyResponse, Response, inlet_values
-from ._system import exp_divided_difference, phi1, phi2
+from ._system import _factorial, _series, phi1, phi2
 
 __all__ = ["FIELDS", "FRF_FIELDS", "PreparedModel", "prepare"]
 
@@ -52,8 +52,6 @@ FIELDS = ("deflection", "elastic", "quasi_static", "pressure")
 FRF_FIELDS = (*FIELDS, "modal")
 # Entries of one exponential table (times × poles) evaluated at once; 2²¹ float64 = 16 MiB.
 _TABLE_ENTRIES = 2**21
-# Fewest poles for which a uniform grid is evaluated by blocked products (see _pole_sum).
-_BLOCKED_MIN_POLES = 32
 
 
 class PreparedModel(eqx.Module):
@@ -75,6 +73,8 @@ class PreparedModel(eqx.Module):
         input_beam: ``β^ξ_n``, shape ``(N,)`` complex.
         rest_pressure: pressure eigen-coordinates at rest under a unit inlet, ``(M,)``.
         rest_beam: beam eigen-coordinates at rest under a unit inlet, ``(N,)`` complex.
+        rest_output: the outputs at rest under a unit inlet, without the direct term,
+            ``(O,)``: what every response returns at ``T = 0`` (times the initial level).
         out_pressure: ``C^b``, shape ``(M, O)``; out_beam: ``C^ξ``, shape ``(N, O)`` complex;
         direct: ``D``, shape ``(O,)``. Columns: the fields' blocks of P (``modal``: N) columns.
         excitation_pressure: ``K j_nm``, shape ``(N, M)``; excitation_direct: ``K h_n``,
@@ -89,6 +89,7 @@ class PreparedModel(eqx.Module):
     input_beam: jax.Array
     rest_pressure: jax.Array
     rest_beam: jax.Array
+    rest_output: jax.Array
     out_pressure: jax.Array
     out_beam: jax.Array
     direct: jax.Array
@@ -195,8 +196,11 @@ def build_prepared(model, X, fields) -> PreparedModel:
     """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array)."""
     model = model.checked()
     rule = model.rule()
-    coupling = model.coupling(rule)
-    psi, i2phi, d, sines = model.output_operators(X, rule)
+    if fields == ("modal",):  # the modal amplitudes need no operator at the points
+        coupling = model.coupling(rule)
+        psi = i2phi = d = sines = None
+    else:
+        coupling, (psi, i2phi, d, sines) = model.coupling_and_outputs(X, rule)
     K, zeta = model.gain, model.zeta
     omega, lam, c, h, j = coupling.omega, coupling.lam, coupling.c, coupling.h, coupling.j
     omega2 = omega**2
@@ -239,6 +243,8 @@ def build_prepared(model, X, fields) -> PreparedModel:
         out_b.append(cb)
         out_xi.append(cx)
         direct.append(dd)
+    out_pressure = jnp.concatenate(out_b, axis=1)
+    out_beam = jnp.concatenate(out_xi, axis=1)
     return PreparedModel(
         model=model,
         X=X,
@@ -248,8 +254,9 @@ def build_prepared(model, X, fields) -> PreparedModel:
         input_beam=input_beam,
         rest_pressure=c,
         rest_beam=rest_beam,
-        out_pressure=jnp.concatenate(out_b, axis=1),
-        out_beam=jnp.concatenate(out_xi, axis=1),
+        rest_output=c @ out_pressure + 2.0 * jnp.real(rest_beam @ out_beam),
+        out_pressure=out_pressure,
+        out_beam=out_beam,
         direct=jnp.concatenate(direct),
         excitation_pressure=K * j,
         excitation_direct=K * h,
@@ -267,15 +274,14 @@ def _pressure_transfer(rates, nu):
     Written in ``x`` rather than as ``λ c/(λ + iν)``: the product ``λ · 1/(λ + iν)`` has a
     derivative in λ (hence in τ) made of two terms of size ``1/λ`` that cancel, and the
     cancellation, multiplied by ``dλ/dτ = −λ/τ``, is ``ε/τ`` — 6e4 in float32 at τ = 1e-12.
-    For ``x > 1`` the forms are taken in ``1/x`` so that ``x²`` never overflows.
+    ``x`` is clipped at ``√(max float)/2`` so that ``x²`` never overflows; beyond it ``a`` and
+    ``b`` are below ``1e-154`` (float64) or ``1e-19`` (float32) of the static value, and the
+    clipped values are as small. One division per entry (``x`` uses the rates' reciprocals).
     """
-    x = nu[:, None] / rates[None, :]
-    large = x > 1.0
-    y = 1.0 / jnp.where(large, x, 1.0)
-    x_small = jnp.where(large, 0.0, x)
-    a = jnp.where(large, y * y / (1.0 + y * y), 1.0 / (1.0 + x_small * x_small))
-    b = jnp.where(large, y / (1.0 + y * y), x_small / (1.0 + x_small * x_small))
-    return a, b
+    big = math.sqrt(jnp.finfo(nu.dtype).max) / 2.0
+    x = jnp.minimum(nu[:, None] * (1.0 / rates)[None, :], big)
+    a = 1.0 / (1.0 + x * x)
+    return a, x * a
 
 
 def _pressure_factor(s, rates, mask=None):
@@ -291,18 +297,23 @@ def _pressure_factor(s, rates, mask=None):
     return jnp.where(mask, 0.0, 1.0 / jnp.where(mask, 1.0, den))
 
 
-def _scaled_divided_difference(s, rates, T):
-    """``λ E₁(s, −λ; T) = λ(e^{sT} − e^{−λT})/(s + λ)``, shape ``(n_T, K)``.
+def _residue_rows(prepared: PreparedModel) -> jax.Array:
+    """``[C^b c; Re(C^ξ β^ξ); Im(C^ξ β^ξ)]``, shape ``(M + 2N, O)`` real.
 
-    ``ρ(s)(e^{sT} − e^{−λT})`` away from confluence, ``λT e^{−λT} φ₁((s + λ)T)`` near it: the
-    factor λ is never multiplied into a ``1/(s + λ)`` (see :func:`_pressure_transfer`).
+    With these rows every transfer sum is one real matrix product: for left factors
+    ``ρ`` (pressure), ``a = 1/(s − p)`` and ``ā' = 1/(s − p̄)`` (beam),
+    ``Σ ρ C^b c + Σ a R + Σ ā' R̄ = [ρ, a + ā', i(a − ā')] @ rows`` with ``R = C^ξ β^ξ``.
     """
-    w = (s + rates) * T
-    small = jnp.abs(w) < 0.1
-    den = jnp.where(small, 1.0, 1.0 + s / rates)
-    far = (jnp.exp(s * T) - jnp.exp(-rates * T)) / den
-    near = rates * T * jnp.exp(-rates * T) * phi1(jnp.where(small, w, 0.0))
-    return jnp.where(small, near, far)
+    residues = prepared.out_beam * prepared.input_beam[:, None]
+    kb = prepared.out_pressure * prepared.rest_pressure[:, None]
+    return jnp.concatenate([kb, jnp.real(residues), jnp.imag(residues)], axis=0)
+
+
+def _real_left_product(left, rows) -> jax.Array:
+    """``left @ rows`` for complex ``left (K, Z)`` and real ``rows (Z, O)``: one real product."""
+    K = left.shape[0]
+    stacked = jnp.concatenate([jnp.real(left), jnp.imag(left)], axis=0) @ rows  # (2K, O)
+    return stacked[:K] + 1j * stacked[K:]
 
 
 def transfer(prepared: PreparedModel, s, exclude=None):
@@ -314,8 +325,6 @@ def transfer(prepared: PreparedModel, s, exclude=None):
     ``exclude``: optional one-hot masks ``(mask_pressure (K, M), mask_beam (K, N),
     mask_conjugate (K, N))`` of pole pairs left out of the sum (evaluated exactly elsewhere).
     """
-    kb = prepared.out_pressure * prepared.rest_pressure[:, None]  # C^b c
-    rx = prepared.out_beam * prepared.input_beam[:, None]
     rho = _pressure_factor(s, prepared.rates, None if exclude is None else exclude[0])
     s = s[:, None]
     den_x = s - prepared.poles[None, :]
@@ -326,26 +335,44 @@ def transfer(prepared: PreparedModel, s, exclude=None):
         _, mx, mc = exclude
         inv_x = jnp.where(mx, 0.0, 1.0 / jnp.where(mx, 1.0, den_x))
         inv_c = jnp.where(mc, 0.0, 1.0 / jnp.where(mc, 1.0, den_c))
-    value = _complex_real_matmul(rho, kb) + inv_x @ rx + inv_c @ jnp.conj(rx)
-    return value, (rho, inv_x, inv_c)
+    left = jnp.concatenate([rho, inv_x + inv_c, 1j * (inv_x - inv_c)], axis=1)
+    return _real_left_product(left, _residue_rows(prepared)), (rho, inv_x, inv_c)
 
 
-def _complex_real_matmul(z, real):
-    """``z @ real`` for complex z and a real matrix: two real products."""
-    return jnp.real(z) @ real + 1j * (jnp.imag(z) @ real)
+def _beam_transfer(zeta, damped, nu):
+    """``1/(iν − p) + 1/(iν − p̄)`` and ``i(1/(iν − p) − 1/(iν − p̄))``, real and imaginary
+    parts, each ``(F, N)``, for ``p_n = −ζ_n + i ω_d,n`` (real arithmetic; ζ, ω_d ``(N,)``)."""
+    minus = nu[:, None] - damped[None, :]
+    plus = nu[:, None] + damped[None, :]
+    zeta = zeta[None, :]
+    inv_minus = 1.0 / (zeta * zeta + minus * minus)
+    inv_plus = 1.0 / (zeta * zeta + plus * plus)
+    # 1/(ζ + i(ν ∓ ω_d)) = (ζ − i(ν ∓ ω_d))/(ζ² + (ν ∓ ω_d)²)
+    x_re, x_im = zeta * inv_minus, -minus * inv_minus
+    c_re, c_im = zeta * inv_plus, -plus * inv_plus
+    return (x_re + c_re, x_im + c_im), (-(x_im - c_im), x_re - c_re)
 
 
 def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
-    """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring)."""
-    kb = prepared.out_pressure * prepared.rest_pressure[:, None]  # C^b c
-    rx = prepared.out_beam * prepared.input_beam[:, None]
+    """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring).
+
+    One real matrix product ``(2F, M + 2N) @ (M + 2N, O)`` of the left factors (real parts
+    stacked over imaginary parts) with :func:`_residue_rows`.
+    """
     re_w, im_w = _pressure_transfer(prepared.rates, nu)
-    pressure_part = re_w @ kb - 1j * (im_w @ kb)
-    iv = 1j * nu[:, None]
-    beam_part = (1.0 / (iv - prepared.poles[None, :])) @ rx + (
-        1.0 / (iv - jnp.conj(prepared.poles)[None, :])
-    ) @ jnp.conj(rx)
-    return prepared.direct[None, :] + pressure_part + beam_part
+    zeta = -jnp.real(prepared.poles)
+    damped = jnp.imag(prepared.poles)
+    (sum_re, sum_im), (diff_re, diff_im) = _beam_transfer(zeta, damped, nu)
+    left = jnp.concatenate(
+        [
+            jnp.concatenate([re_w, sum_re, diff_re], axis=1),
+            jnp.concatenate([-im_w, sum_im, diff_im], axis=1),
+        ],
+        axis=0,
+    )
+    stacked = left @ _residue_rows(prepared)  # (2F, O)
+    F = nu.shape[0]
+    return prepared.direct[None, :] + (stacked[:F] + 1j * stacked[F:])
 
 
 def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
@@ -360,89 +387,143 @@ def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
 # -- time responses ------------------------------------------------------------------------
 
 
-def _chunking(n, width, uniform):
-    """Static chunk layout ``(chunk, n_chunks, inner)`` for an ``(n, width)`` table."""
-    chunk = n if n * width <= _TABLE_ENTRIES else max(1, _TABLE_ENTRIES // max(width, 1))
-    inner = max(1, math.isqrt(chunk - 1) + 1) if uniform else 1
-    chunk = -(-chunk // inner) * inner
-    return chunk, -(-n // chunk), inner
+def _exponential_factors(mu_real, mu_complex, times):
+    """Columns ``[e^{μ_r t}, Re e^{μ_c t}, Im e^{μ_c t}]`` at times ``(k,)``, shape ``(k, Z)``.
 
-
-def _pole_sum(mu, weights, T, uniform, complex_poles):
-    """``Σ_z w_z e^{μ_z T}`` (or ``2 Re`` of it for complex poles), shape ``(n_T, O)``.
-
-    Uniform grids factor each exponential as an outer block times an inner offset; long grids
-    are processed in chunks (module docstring). Complex poles are evaluated in real arithmetic
-    (amplitude e^{Re μ T}, rotation by Im μ T): XLA's complex elementwise kernels on CPU are
-    several times slower than the equivalent real ones.
+    Complex poles are evaluated in real arithmetic (amplitude ``e^{Re μ t}`` times the cosine
+    and sine of ``Im μ t``): XLA's complex elementwise kernels on CPU are several times slower.
     """
-    n, width = T.shape[0], mu.shape[0]
-    # Blocked products pay off for wide tables only: with a few poles (the beam's N) the
-    # (outer, inner, Z) products have too short a minor axis to vectorise (measured 3× slower
-    # than direct exponentials at Z = 10).
-    uniform = uniform and width >= _BLOCKED_MIN_POLES
-    chunk, n_chunks, inner = _chunking(n, width, uniform)
-    rate = jnp.real(mu)
-    freq = jnp.imag(mu) if complex_poles else None
+    t = times[:, None]
+    amplitude = jnp.exp(jnp.real(mu_complex)[None, :] * t)
+    phase = jnp.imag(mu_complex)[None, :] * t
+    return jnp.concatenate(
+        [jnp.exp(mu_real[None, :] * t), amplitude * jnp.cos(phase), amplitude * jnp.sin(phase)],
+        axis=1,
+    )
 
-    def factors(times):
-        """``(amplitude, cos, sin)`` of ``e^{μ t}`` at times ``(k,)``, each ``(k, Z)``."""
-        amplitude = jnp.exp(rate[None, :] * times[:, None])
-        if not complex_poles:
-            return amplitude, None, None
-        phase = freq[None, :] * times[:, None]
-        return amplitude, jnp.cos(phase), jnp.sin(phase)
 
-    if uniform:
+def _outer_weights(mu_real, mu_complex, weights_real, weights_complex, times):
+    """``[w_r e^{μ_r t}, 2 Re(w_c e^{μ_c t}), −2 Im(w_c e^{μ_c t})]``, shape ``(k, Z, O)``.
+
+    With the right factor ``[e^{μ_r s}, Re e^{μ_c s}, Im e^{μ_c s}]`` its contraction over Z is
+    ``Σ w_r e^{μ_r(t + s)} + 2 Re Σ w_c e^{μ_c(t + s)}``.
+    """
+    t = times[:, None]
+    real = jnp.exp(mu_real[None, :] * t)[:, :, None] * weights_real[None]
+    amplitude = jnp.exp(jnp.real(mu_complex)[None, :] * t)
+    phase = jnp.imag(mu_complex)[None, :] * t
+    cos = (amplitude * jnp.cos(phase))[:, :, None]
+    sin = (amplitude * jnp.sin(phase))[:, :, None]
+    w_re, w_im = jnp.real(weights_complex)[None], jnp.imag(weights_complex)[None]
+    return jnp.concatenate(
+        [real, 2.0 * (cos * w_re - sin * w_im), -2.0 * (cos * w_im + sin * w_re)], axis=1
+    )
+
+
+def _pole_sum(mu_real, weights_real, mu_complex, weights_complex, T, uniform):
+    """``Σ_m w_m e^{μ_m T} + 2 Re Σ_n w_n e^{μ_n T}`` over real and complex poles, ``(n_T, O)``.
+
+    On a uniform grid ``T_i = T_0 + (bJ + j)Δ`` the sum factors through
+    ``e^{μ T_i} = e^{μ(T_0 + bJΔ)} · e^{μ jΔ}``:
+
+        y[bJ + j] = Σ_z (w_z e^{μ_z(T_0 + bJΔ)}) · e^{μ_z jΔ},
+
+    one matrix product ``(n_b, Z, O) × (J, Z)``: ``n_T·Z·O`` multiply–adds, the operation-count
+    bound, from only ``(n_b + J)·Z`` exponentials (``J ≈ √n_T``) and with no ``(n_T, Z)`` table.
+    Every pole has ``Re μ ≤ 0`` and both factors are taken at non-negative times, so neither
+    overflows and each term carries two roundings. Other grids evaluate the ``(n_T, Z)`` table
+    directly. Both are processed in chunks of at most ``_TABLE_ENTRIES`` table entries, so
+    memory stays ``O(_TABLE_ENTRIES + n_T·O)``.
+    """
+    n = T.shape[0]
+    width = mu_real.shape[0] + 2 * mu_complex.shape[0]
+    outputs = weights_real.shape[1]
+    if uniform and n >= 4:
+        inner = math.isqrt(n - 1) + 1
+        n_outer = -(-n // inner)
         start = T[0]
-        step = (T[-1] - T[0]) / max(n - 1, 1)
-        offsets = factors(step * jnp.arange(inner, dtype=T.dtype))
+        step = (T[-1] - T[0]) / (n - 1)
+        right = _exponential_factors(mu_real, mu_complex, step * jnp.arange(inner, dtype=T.dtype))
+        per_chunk = max(1, min(n_outer, _TABLE_ENTRIES // max(width * outputs, 1)))
+        n_chunks = -(-n_outer // per_chunk)
 
-    def table(index):
-        """``(Re, Im)`` of the exponential table of one chunk, ``(chunk, Z)`` each."""
-        if uniform:
-            first = start + step * (
-                index * chunk + inner * jnp.arange(chunk // inner, dtype=T.dtype)
+        def chunk(index):
+            blocks = index * per_chunk + jnp.arange(per_chunk, dtype=T.dtype)
+            left = _outer_weights(
+                mu_real, mu_complex, weights_real, weights_complex, start + (step * inner) * blocks
             )
-            a_o, c_o, s_o = factors(first)
-            a_i, c_i, s_i = offsets
-            amplitude = (a_o[:, None, :] * a_i[None, :, :]).reshape(chunk, width)
-            if not complex_poles:
-                return amplitude, None
-            cos = (c_o[:, None, :] * c_i[None] - s_o[:, None, :] * s_i[None]).reshape(chunk, width)
-            sin = (s_o[:, None, :] * c_i[None] + c_o[:, None, :] * s_i[None]).reshape(chunk, width)
-            return amplitude * cos, amplitude * sin
-        times = jax.lax.dynamic_slice_in_dim(padded, index * chunk, chunk)
-        amplitude, cos, sin = factors(times)
-        if not complex_poles:
-            return amplitude, None
-        return amplitude * cos, amplitude * sin
+            return jnp.einsum("kzo,jz->kjo", left, right)  # (blocks, J, O)
 
-    def block(index):
-        real, imag = table(index)
-        if complex_poles:
-            return 2.0 * (real @ jnp.real(weights) - imag @ jnp.imag(weights))
-        return real @ weights
-
-    if not uniform:
-        padded = jnp.concatenate([T, jnp.broadcast_to(T[-1], (n_chunks * chunk - n,))])
+        out = chunk(0) if n_chunks == 1 else jax.lax.map(chunk, jnp.arange(n_chunks))
+        return out.reshape(-1, outputs)[:n]
+    weights = jnp.concatenate(
+        [weights_real, 2.0 * jnp.real(weights_complex), -2.0 * jnp.imag(weights_complex)], axis=0
+    )
+    per_chunk = n if n * width <= _TABLE_ENTRIES else max(1, _TABLE_ENTRIES // max(width, 1))
+    n_chunks = -(-n // per_chunk)
     if n_chunks == 1:
-        return block(0)[:n]
-    out = jax.lax.map(block, jnp.arange(n_chunks))
-    return out.reshape(n_chunks * chunk, -1)[:n]
+        return _exponential_factors(mu_real, mu_complex, T) @ weights
+    padded = jnp.concatenate([T, jnp.broadcast_to(T[-1], (n_chunks * per_chunk - n,))])
+
+    def direct(index):
+        times = jax.lax.dynamic_slice_in_dim(padded, index * per_chunk, per_chunk)
+        return _exponential_factors(mu_real, mu_complex, times) @ weights
+
+    return jax.lax.map(direct, jnp.arange(n_chunks)).reshape(-1, outputs)[:n]
+
+
+def _exp_table(mu, T):
+    """``e^{μ_k T_i}``, shape ``(n_T, K)``, for a few rates ``μ (K,)`` (real or complex).
+
+    Evaluated directly, not by the uniform-grid factorisation of :func:`_pole_sum`: these
+    columns carry the confluent terms ``T e^{μT}``, which multiply the exponential's rounding
+    by T, and the factorised product (two rounded phases) then differs from the full-state
+    evaluation by ~1e-11 at T = 200 on an undamped resonance (measured; 8e-14 directly).
+    """
+    return jnp.exp(T[:, None] * mu[None, :])
+
+
+def _phi1_series(z):
+    """``φ₁(z)`` by its Taylor series, for ``|z| < 0.1`` only (error < 2e-20 there)."""
+    return _series(z, [1.0 / _factorial(k + 1) for k in range(11)])
+
+
+def _divided_difference(s, mu, exp_s, exp_mu, T, scale=None):
+    """``(e^{sT} − e^{μT})/(s − μ)`` from the tables ``exp_s``, ``exp_mu`` ``(n_T, K)``.
+
+    ``T e^{μT} φ₁((s − μ)T)`` where ``|(s − μ)T| < 0.1`` (no cancellation); ``scale``
+    (the pressure rate λ, with ``μ = −λ``) returns ``λ`` times it written as
+    ``(e^{sT} − e^{μT})/(1 + s/λ)`` — λ never multiplies a ``1/(s + λ)`` (see
+    :func:`_pressure_transfer`). Both branches are evaluated at safe arguments (finite
+    gradients).
+    """
+    w = (s - mu)[None, :] * T[:, None]
+    small = jnp.abs(w) < 0.1
+    if scale is None:
+        den = jnp.where(small, 1.0, (s - mu)[None, :])
+        near_factor = T[:, None]
+    else:
+        den = jnp.where(small, 1.0, (1.0 + s / scale)[None, :])
+        near_factor = scale[None, :] * T[:, None]
+    far = (exp_s - exp_mu) / den
+    near = near_factor * exp_mu * _phi1_series(jnp.where(small, w, 0.0))
+    return jnp.where(small, near, far)
 
 
 def _nearest(values, poles):
-    """One-hot ``(K, Z)`` mask of the pole nearest to each value."""
+    """Index ``(K,)`` and one-hot mask ``(K, Z)`` of the pole nearest to each value."""
     index = jnp.argmin(jnp.abs(values[:, None] - poles[None, :]), axis=1)
-    return jnp.arange(poles.shape[0])[None, :] == index[:, None]
+    return index, jnp.arange(poles.shape[0])[None, :] == index[:, None]
 
 
 def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool) -> jax.Array:
     """Outputs ``(n_T, O)`` for ``u = Re Σ_k c_k e^{s_k T}`` (``T > 0``) from rest at ``level``.
 
     Excludes the direct term ``D u(T)`` (added by the caller with the rest convention at
-    ``T = 0``). Module docstring: residues, nearest-pole divided differences, pole sums.
+    ``T = 0``). Module docstring: residues, nearest-pole divided differences, pole sums. Three
+    real matrix products: the transfer function at the inlet rates, the pole sum
+    (:func:`_pole_sum`) and the ``(n_T, 8K)`` table of the inlet's own exponentials and the
+    excluded pairs.
     """
     coefficients, rates = terms
     dtype = T.dtype
@@ -450,41 +531,56 @@ def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool
     coefficients = jnp.asarray(coefficients, cdtype)
     rates = jnp.asarray(rates, cdtype)
     level = jnp.asarray(level, dtype)
-    mu_b = -prepared.rates.astype(cdtype)
-    mask_b = _nearest(rates, mu_b)
-    mask_x = _nearest(rates, prepared.poles)
-    mask_c = _nearest(rates, jnp.conj(prepared.poles))
+    index_b, mask_b = _nearest(rates, -prepared.rates.astype(cdtype))
+    index_x, mask_x = _nearest(rates, prepared.poles)
+    index_c, mask_c = _nearest(rates, jnp.conj(prepared.poles))
     G, (rho, inv_x, inv_c) = transfer(prepared, rates, (mask_b, mask_x, mask_c))
-    forced = coefficients[:, None] * G  # (K, O): Re Σ_k forced_k e^{s_k T}
     beta_x = prepared.input_beam
     # Coefficients of the free exponentials e^{μ_z T}.
     c = prepared.rest_pressure
-    q_b = level * c - c * jnp.real(coefficients @ rho)
-    q_x = level * prepared.rest_beam - beta_x * (
-        (coefficients / 2) @ inv_x + (jnp.conj(coefficients) / 2) @ jnp.conj(inv_c)
+    k = coefficients[:, None]
+    q_b = level * c - c * jnp.real(jnp.sum(k * rho, axis=0))
+    q_x = level * prepared.rest_beam - beta_x * jnp.sum(
+        (k / 2) * inv_x + (jnp.conj(k) / 2) * jnp.conj(inv_c), axis=0
     )
-    weights_b = prepared.out_pressure * q_b[:, None]
-    weights_x = prepared.out_beam * q_x[:, None]
-    y = _pole_sum(-prepared.rates, weights_b, T, uniform, complex_poles=False)
-    y = y + _pole_sum(prepared.poles, weights_x, T, uniform, complex_poles=True)
-    phases = jnp.exp(T[:, None] * rates[None, :])  # (n_T, K)
-    y = y + jnp.real(phases @ forced)
-    # The pairs taken out of the residue sums, as exact divided differences.
-    kb = prepared.out_pressure * c[:, None]
-    rx = prepared.out_beam * beta_x[:, None]
-    Tc = T[:, None]
-    near_b = mask_b.astype(dtype) @ (-prepared.rates)  # (K,) the excluded pole of each k
-    near_x = mask_x.astype(cdtype) @ prepared.poles
-    near_c = mask_c.astype(cdtype) @ prepared.poles  # pole p_n whose conjugate is nearest
-    E_b = _scaled_divided_difference(rates[None, :], -near_b[None, :] + 0j, Tc)  # λE₁, (n_T, K)
-    E_x = exp_divided_difference(rates[None, :], near_x[None, :], Tc)
-    E_c = exp_divided_difference(jnp.conj(rates)[None, :], near_c[None, :], Tc)
-    y = y + jnp.real((E_b * coefficients[None, :]) @ (mask_b.astype(dtype) @ kb))
-    y = y + 2.0 * jnp.real((E_x * (coefficients / 2)[None, :]) @ (mask_x.astype(cdtype) @ rx))
-    y = y + 2.0 * jnp.real(
-        (E_c * (jnp.conj(coefficients) / 2)[None, :]) @ (mask_c.astype(cdtype) @ rx)
+    y = _pole_sum(
+        -prepared.rates,
+        prepared.out_pressure * q_b[:, None],
+        prepared.poles,
+        prepared.out_beam * q_x[:, None],
+        T,
+        uniform,
     )
-    return y
+    # The inlet's exponentials (weights c_k G(s_k)) and the pairs taken out of the residue
+    # sums, as exact divided differences ``β c_k C (e^{s_k T} − e^{μT})/(s_k − μ)``; for the
+    # beam pairs 2 Re(E c_k/2 C β) = Re(E c_k C β).
+    near_b = prepared.rates[index_b]  # (K,) the excluded pressure rate λ of each k
+    near_x = prepared.poles[index_x]
+    near_c = prepared.poles[index_c]  # the pole p_n whose conjugate is nearest
+    residues = prepared.out_beam * beta_x[:, None]
+    exp_s = _exp_table(rates, T)
+    exp_b = _exp_table(-near_b, T).astype(cdtype)
+    table = jnp.concatenate(
+        [
+            exp_s,
+            _divided_difference(rates, -near_b + 0j, exp_s, exp_b, T, scale=near_b),
+            _divided_difference(rates, near_x, exp_s, _exp_table(near_x, T), T),
+            _divided_difference(jnp.conj(rates), near_c, jnp.conj(exp_s), _exp_table(near_c, T), T),
+        ],
+        axis=1,
+    )  # (n_T, 4K) complex
+    weights = jnp.concatenate(
+        [
+            k * G,
+            k * (prepared.out_pressure * c[:, None])[index_b],
+            k * residues[index_x],
+            jnp.conj(k) * residues[index_c],
+        ],
+        axis=0,
+    )  # (4K, O) complex
+    real_table = jnp.concatenate([jnp.real(table), jnp.imag(table)], axis=1)
+    real_weights = jnp.concatenate([jnp.real(weights), -jnp.imag(weights)], axis=0)
+    return y + real_table @ real_weights
 
 
 def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
@@ -553,10 +649,6 @@ def closed_columns(prepared: PreparedModel, inlet, T, uniform: bool) -> jax.Arra
     y = evaluate_exponential(prepared, inlet.exponential_terms(), level, T, uniform)
     # At T = 0 the state is the rest state exactly (the residue sums reproduce it only to
     # rounding): D(X, 0) = 0 after a step, bit for bit.
-    rest = level * (
-        prepared.rest_pressure @ prepared.out_pressure
-        + 2.0 * jnp.real(prepared.rest_beam @ prepared.out_beam)
-    )
-    y = jnp.where((T == 0)[:, None], rest[None, :], y)
+    y = jnp.where((T == 0)[:, None], level * prepared.rest_output[None, :], y)
     u = inlet_values(inlet, T)
     return y + u[:, None] * prepared.direct[None, :]

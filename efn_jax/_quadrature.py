@@ -79,19 +79,24 @@ class PanelRule(eqx.Module):
         Exact when f is a polynomial of degree < Q on every sub-panel.
         """
         X = jnp.asarray(X)
+        shape = X.shape
+        X = X.reshape(-1)
         trailing = values.shape[2:]
         _, _, to_coefficients = _gauss_legendre(self.order)
         totals = self.integrate_panels(values)  # (K, ...)
         offsets = jnp.concatenate([jnp.zeros((1,) + trailing, totals.dtype), jnp.cumsum(totals, 0)])
         k, t, h = self._local(X)
+        # Legendre coefficients of the panels holding X only (not of all K panels): the cost
+        # is P·Q²·(...) instead of K·Q²·(...), which for one output point and M = 100 pressure
+        # modes was most of the time of the model's operators.
         coefficients = jnp.einsum(
-            "ji,ki...->kj...", jnp.asarray(to_coefficients, values.dtype), values
+            "ji,pi...->pj...", jnp.asarray(to_coefficients, values.dtype), values[k]
         )
-        basis = _antiderivative_basis(t, self.order)  # X.shape + (Q,)
+        basis = _antiderivative_basis(t, self.order)  # (P, Q)
         basis = basis.reshape(basis.shape + (1,) * len(trailing))
-        local = jnp.sum(basis * coefficients[k], axis=X.ndim)
+        local = jnp.sum(basis * coefficients, axis=1)
         scale = (0.5 * h).reshape(h.shape + (1,) * len(trailing))
-        return offsets[k] + scale * local
+        return (offsets[k] + scale * local).reshape(shape + trailing)
 
     def integrate_panels(self, values: jax.Array) -> jax.Array:
         """Per-sub-panel integrals, shape ``(K, ...)``."""

@@ -133,7 +133,7 @@ def response(
 
 
 def _solve_closed(model, inlet, T, X, fields, **options):
-    if inlet.exponential_terms() is None:
+    if not inlet.is_exponential:
         raise ValueError(
             f"method='closed' needs an inlet that is a sum of exponentials (Step, "
             f"SmoothedStep, Sine, Release); got {type(inlet).__name__}: use method='lti' "

@@ -402,7 +402,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         n_pm = int(solver["n_pressure_modes"])
         choices["n_pressure_modes"] = "given"
 
-    closed_ok = inlet.exponential_terms() is not None
+    closed_ok = inlet.is_exponential
     method = solver["method"]
     if method == "auto":
         method = "closed" if closed_ok else "lti"

@@ -86,7 +86,8 @@ class FrequencyResponse(eqx.Module):
 def _last_column(values: jax.Array | None, field: str) -> jax.Array:
     if values is None:
         raise ValueError(f"the {field} field was not computed (see the fields argument)")
-    return values[:, -1]
+    # One slice, not NumPy-style indexing (several dispatched operations when eager).
+    return jax.lax.index_in_dim(values, values.shape[1] - 1, axis=1, keepdims=False)
 
 
 def _float_dtype():
@@ -141,7 +142,10 @@ def _prepare_vector(name, value, high, closed_high, what):
                 f"{name} must be a scalar or a non-empty 1-D array, got shape {array.shape}"
             )
         check_range(name, array, 0.0, high, closed_high=closed_high, shape=None)
-        return jnp.asarray(array, dtype=_float_dtype())
+        dtype = _float_dtype()
+        if isinstance(value, jax.Array) and value.ndim == 1 and value.dtype == dtype:
+            return value  # already on the device: no second copy
+        return jnp.asarray(array, dtype=dtype)
     array = _one_dimensional(name, value, what).astype(_float_dtype())
     return checked_range(name, array, 0.0, high, closed_high=closed_high)
 
@@ -173,7 +177,10 @@ def prepare_times(T):
             uniform = bool(
                 span > 0 and np.all(np.abs(spacing - span / (array.size - 1)) <= 1e-12 * span)
             )
-        return jnp.asarray(array, dtype=_float_dtype()), uniform
+        dtype = _float_dtype()
+        if isinstance(T, jax.Array) and T.ndim == 1 and T.dtype == dtype:
+            return T, uniform  # already on the device: no second copy
+        return jnp.asarray(array, dtype=dtype), uniform
     T = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
     T = checked_range("T", T, 0.0, np.inf, closed_high=False)
     T = eqx.error_if(T, jnp.any(T[1:] < T[:-1]), "T must be non-decreasing (traced value)")

@@ -103,3 +103,33 @@ def test_run_tiny_writes_well_formed_output(tmp_path):
         assert heading in text
     assert (tmp_path / "out" / "accuracy.csv").read_text().startswith("tau,method,label")
     assert (tmp_path / "out" / "error_vs_time.png").stat().st_size > 0
+
+
+def test_core_numpy_baselines_equal_the_library(common):
+    """bench_core's numpy step and FRF baselines compute the same truncated model.
+
+    Reference: efn_jax's closed form and FRF (tested elsewhere against DiagonalSystem, mpmath
+    and (30)–(31)); a baseline that computed something else would make every ratio in
+    RESULTS.md meaningless. Tolerance 1e-12: both sum the same ~40 residues in float64.
+    """
+    sys.path.insert(0, str(BENCH))
+    try:
+        from bench_core import NumpyFRF, NumpyStep, _numpy_projections
+    finally:
+        sys.path.remove(str(BENCH))
+    model = ej.Model(
+        tau=0.1,
+        zeta=0.11,
+        layout=ej.Chebyshev(jnp.asarray([1.0, -0.5, 0.2])),
+        n_modes=4,
+        n_pressure_modes=30,
+    )
+    projections = _numpy_projections(model)
+    T = np.linspace(0.0, 3.0, 31)
+    closed = np.asarray(ej.response(model, ej.Step(1.0), T).tip)
+    # From T[1] on: at T = 0 the library returns the rest state, the baseline its limit u = 1.
+    np.testing.assert_allclose(NumpyStep(projections)(T)[1:], closed[1:], rtol=0, atol=1e-12)
+    nu = np.linspace(0.0, 50.0, 7)
+    np.testing.assert_allclose(
+        NumpyFRF(projections)(nu), np.asarray(ej.frf(model, nu).tip), rtol=0, atol=1e-12
+    )
