@@ -22,16 +22,20 @@ from typing import Any
 import equinox as eqx
 import numpy as np
 
-from . import _files, _scene
+from . import _files, _scene, _studies
 from ._data import DataError, TimeSeries, read_data
-from ._design import design
 from ._fit import data_warnings, diagnose, fit
-from ._inlets import Bump, Release, SmoothedRelease, SmoothedStep
-from ._objectives import Eliminate, Isolate
-from ._parametrisations import ChannelCounts, SmoothChebyshev
+from ._inlets import Release, SmoothedRelease, SmoothedStep
 from ._schema import SCHEMA, SceneError
 
-__all__ = ["load_design_scene", "run_design_scene", "run_fit_scene", "run_scene", "scene_hash"]
+__all__ = [
+    "load_design_scene",
+    "load_study",
+    "run_design_scene",
+    "run_fit_scene",
+    "run_scene",
+    "scene_hash",
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -269,52 +273,37 @@ def _write_run(run, plan, results) -> list[str]:
 # design scenes: the [design] table (its keys: efn_jax._schema.SCHEMA["design"])
 
 
-def _objects_from_spec(spec, model):
-    bump = None if spec["band"] is not None else Bump(1.0, spec["bump_width"])
-    inviscid = spec["regime"] == "inviscid"
-    if spec["objective"] == "isolate":
-        objective = Isolate(
-            spec["mode"], band=spec["band"], bump=bump, inviscid=inviscid, log=spec["log"]
-        )
-    else:
-        objective = Eliminate(
-            spec["mode"],
-            keep_stroke=spec["keep_stroke"],
-            penalty=spec["penalty"],
-            band=spec["band"],
-            bump=bump,
-            inviscid=inviscid,
-        )
-    if spec["parametrisation"] == "chebyshev":
-        parametrisation = SmoothChebyshev(spec["degree"], spec["normalise"])
-    else:
-        parametrisation = ChannelCounts(spec["n_segments"], spec["c_max"], spec["c_ref"])
-    objective.check(model)
-    return objective, parametrisation
-
-
 #: ``[design]`` keys that may change between a run and its ``--resume`` (not in the hash).
 RESUMABLE_KEYS = ("steps", "checkpoint_every", "verify", "figures", "tol", "target")
 
 
 def scene_hash(tables: dict, spec: dict) -> str:
     """SHA-256 of what defines a design problem: the validated tables and ``[design]`` less
-    :data:`RESUMABLE_KEYS` (a checkpoint of one problem cannot continue another)."""
+    :data:`RESUMABLE_KEYS` (a checkpoint of one problem cannot continue another).
+
+    ``[fabrication]`` and ``[output]`` are not part of the problem: they only say what is
+    drawn and written from its result.
+    """
     import hashlib
 
     problem = {
-        "tables": tables,
+        "tables": {k: v for k, v in tables.items() if k not in ("fabrication", "output")},
         "design": {k: v for k, v in spec.items() if k not in RESUMABLE_KEYS + ("scene_hash",)},
     }
     text = json.dumps(problem, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def load_design_scene(path, overrides: Sequence[str] = ()):
-    """Read a design scene: ``(model, objective, parametrisation, spec, source)``.
+def load_study(path, overrides: Sequence[str] = ()) -> _studies.Study:
+    """Read a design scene into a :class:`efn_jax._studies.Study`.
 
-    The non-design tables (``[model]``/``[actuator]``+``[fluid]``, ``[solver]``, …) are read
-    by :mod:`efn_jax._scene`; an absent ``[inlet]`` defaults to the design's bump.
+    The non-design tables (``[model]``/``[actuator]``+``[fluid]``, ``[solver]``, ``[layout]``,
+    …) are read by :mod:`efn_jax._scene`; an absent ``[inlet]`` defaults to the design's bump.
+    ``[front]`` makes it a front, ``[[network]]`` a several-network design, ``[fabrication]``
+    adds the chamber drawings (:mod:`efn_jax._studies`).
+
+    Raises:
+        SceneError: one line per problem (file, table, key, value and what is allowed).
     """
     data, source, base = _scene.read_scene(path, overrides)
     if "design" not in data:
@@ -325,13 +314,55 @@ def load_design_scene(path, overrides: Sequence[str] = ()):
     spec = tables.pop("design")
     for key, entry in SCHEMA["design"].items():
         spec.setdefault(key, entry.default)
+    _studies.check_study(tables, spec, source)
+    front = tables.pop("front", None)
+    fabrication = tables.pop("fabrication", None)
+    networks = tables.pop("network", None)
     plan = _scene.build(tables, source, name=Path(source).stem)
+    tables.update({k: v for k, v in (("front", front), ("network", networks)) if v is not None})
     spec["scene_hash"] = scene_hash(tables, spec)
+    reference = float(plan.actuator.phi_bar) if plan.actuator is not None else 1.0
+    geometry = _studies.geometry_of(plan, fabrication)
+    phi_max = spec["phi_max"]
+    if phi_max is None:
+        phi_max = geometry.phi_max if geometry is not None else 2.0 * reference
     try:
-        objective, parametrisation = _objects_from_spec(spec, plan.model)
+        objective, measure, parametrisation = _studies.objects(
+            spec, plan.model, reference, float(phi_max)
+        )
     except ValueError as e:
         raise _scene._prefix(source, "[design]", e) from None
-    return plan.model, objective, parametrisation, spec, source
+    kind = "front" if front is not None else "networks" if networks is not None else "design"
+    return _studies.Study(
+        kind=kind,
+        source=source,
+        plan=plan,
+        spec=spec,
+        front=front,
+        fabrication=fabrication,
+        networks=networks,
+        objective=objective,
+        measure=measure,
+        parametrisation=parametrisation,
+        reference=reference,
+        phi_max=float(phi_max),
+        geometry=geometry,
+        fingerprint=spec["scene_hash"],
+    )
+
+
+def load_design_scene(path, overrides: Sequence[str] = ()):
+    """Read a design scene: ``(model, objective, parametrisation, spec, source)``
+    (:func:`load_study` has everything)."""
+    study = load_study(path, overrides)
+    return study.model, study.objective, study.parametrisation, study.spec, study.source
+
+
+def _has_checkpoint(out_dir: Path) -> bool:
+    return any(
+        (out_dir / name).is_file()
+        for name in ("checkpoint.eqx", _studies.FRONT_CHECKPOINT, "network1_checkpoint.eqx")
+    )
 
 
 def run_design_scene(
@@ -339,8 +370,10 @@ def run_design_scene(
 ):
     """Run a design scene (what ``efn-jax design SCENE [--out DIR] [--resume]`` calls).
 
-    The run is written through a :class:`efn_jax._files.RunFolder`: checkpoints in place,
-    the results when the run is complete.
+    One optimisation (:func:`efn_jax._design.design`), a front (``[front]``), several
+    networks (``[[network]]``), each optionally with its chamber drawings (``[fabrication]``;
+    :mod:`efn_jax._studies`). The run is written through a :class:`efn_jax._files.RunFolder`:
+    checkpoints in place, the results when the run is complete.
 
     Returns:
         The summary dict (also written to ``out_dir/summary.json``; default out dir:
@@ -351,40 +384,20 @@ def run_design_scene(
     """
     out_dir = Path(out_dir) if out_dir is not None else Path("design_out") / Path(path).stem
     _files.check_out(out_dir, force=force, resume=resume)
-    if resume and not (out_dir / "checkpoint.eqx").is_file():
+    if resume and not _has_checkpoint(out_dir):
         raise _files.CheckpointError(
-            f"--resume: no checkpoint in {out_dir} (checkpoint.eqx not found); run without "
-            "--resume to start the design"
+            f"--resume: no checkpoint in {out_dir} (checkpoint.eqx, {_studies.FRONT_CHECKPOINT} "
+            "or network1_checkpoint.eqx not found); run without --resume to start the design"
         )
-    model, objective, parametrisation, spec, source = load_design_scene(path, overrides)
+    study = load_study(path, overrides)
     with _files.RunFolder(
         out_dir, command="design", force=force, resume=resume, inputs=[path]
     ) as run:
-        result = design(
-            objective,
-            model,
-            parametrisation,
-            spec["start"],
-            out_dir=run,
-            resume=resume,
-            verify=spec["verify"],
-            figures=spec["figures"],
-            optimizer=spec["optimizer"],
-            learning_rate=spec["learning_rate"],
-            steps=spec["steps"],
-            tol=spec["tol"],
-            target=spec["target"],
-            budget=spec["budget"],
-            rounding=spec["rounding"],
-            checkpoint_every=spec["checkpoint_every"],
-            fingerprint=spec["scene_hash"],
-        )
-        if result.status == "interrupted":
-            raise KeyboardInterrupt
-        result.summary["scene"] = str(source)
-        result.summary["out_dir"] = str(out_dir)
-        run.write_json("summary.json", result.summary)
-    return result.summary
+        summary = _studies.run_study(run, study, resume)
+        summary["scene"] = str(study.source)
+        summary["out_dir"] = str(out_dir)
+        run.write_json("summary.json", summary)
+    return summary
 
 
 # --------------------------------------------------------------------------------------------

@@ -106,22 +106,22 @@ def _model_for(base, parametrisation, budget, theta, layout=None):
     return eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, tau))
 
 
-def _save_checkpoint(out_dir, theta, state, step, history, status, fingerprint=None):
+def _save_checkpoint(out_dir, theta, state, step, history, status, fingerprint=None, prefix=""):
     import io
 
     target = _files.store(out_dir)
     buffer = io.BytesIO()
     eqx.tree_serialise_leaves(buffer, (theta, state, jnp.asarray(step)))
-    target.write_live("checkpoint.eqx", buffer.getvalue())
+    target.write_live(f"{prefix}checkpoint.eqx", buffer.getvalue())
     record = {"step": step, "history": history, "status": status, "scene_hash": fingerprint}
-    target.write_live("history.json", _files.json_text(record))
+    target.write_live(f"{prefix}history.json", _files.json_text(record))
 
 
 #: Statuses of a run that is over: ``--resume`` returns it unchanged instead of stepping on.
 _FINISHED = ("converged", "target", "nonfinite", "stopped by callback")
 
 
-def _load_checkpoint(out_dir, theta, state, fingerprint=None):
+def _load_checkpoint(out_dir, theta, state, fingerprint=None, prefix=""):
     """``(theta, state, step, history, status)`` from a checkpoint folder.
 
     Raises:
@@ -129,7 +129,8 @@ def _load_checkpoint(out_dir, theta, state, fingerprint=None):
             written for another scene (``fingerprint`` differs from the stored one).
     """
     folder = _files.store(out_dir).folder
-    checkpoint, record_file = folder / "checkpoint.eqx", folder / "history.json"
+    checkpoint = folder / f"{prefix}checkpoint.eqx"
+    record_file = folder / f"{prefix}history.json"
     redo = "delete it, or start again without --resume (with --force)"
     for path in (checkpoint, record_file):
         if not path.is_file():
@@ -230,6 +231,7 @@ def optimise(
     progress: bool = True,
     callback: Callable | None = None,
     fingerprint: str | None = None,
+    checkpoint_prefix: str = "",
 ) -> DesignResult:
     """Minimise ``objective(model(constrain(θ)))`` over θ with optax.
 
@@ -252,6 +254,8 @@ def optimise(
         callback: ``callback(step, value)`` after each step; raise StopIteration to stop.
         fingerprint: a hash of the problem (the scene) stored in the checkpoint; a resume
             with another fingerprint is refused (:class:`efn_jax._files.CheckpointError`).
+        checkpoint_prefix: prepended to the checkpoint's file names (several designs in one
+            folder, e.g. ``"network1_"``: ``network1_checkpoint.eqx``).
 
     Ctrl-C (SIGINT) stops the loop after the current step with status ``"interrupted"``; the
     checkpoint is saved first. Resuming a finished run (converged, target, non-finite)
@@ -307,7 +311,9 @@ def optimise(
     done = 0
     status = "max_steps"
     if out_dir is not None and resume:
-        theta, state, done, history, stored = _load_checkpoint(out_dir, theta, state, fingerprint)
+        theta, state, done, history, stored = _load_checkpoint(
+            out_dir, theta, state, fingerprint, checkpoint_prefix
+        )
         if stored.startswith(_FINISHED):
             status = stored
 
@@ -348,7 +354,16 @@ def optimise(
                 if callback is not None:
                     callback(done, value)
                 if out_dir is not None and done % checkpoint_every == 0:
-                    _save_checkpoint(out_dir, theta, state, done, history, "running", fingerprint)
+                    _save_checkpoint(
+                        out_dir,
+                        theta,
+                        state,
+                        done,
+                        history,
+                        "running",
+                        fingerprint,
+                        checkpoint_prefix,
+                    )
                 if target is not None and value <= target:
                     status = "target"
                     break
@@ -368,9 +383,13 @@ def optimise(
     if status.startswith("nonfinite"):
         # The iterate of the failed step is discarded; the checkpoint on disk stays the last good.
         if out_dir is not None:
-            _save_checkpoint(out_dir, theta, state, done, history, status, fingerprint)
+            _save_checkpoint(
+                out_dir, theta, state, done, history, status, fingerprint, checkpoint_prefix
+            )
     elif out_dir is not None:
-        _save_checkpoint(out_dir, theta, state, done, history, status, fingerprint)
+        _save_checkpoint(
+            out_dir, theta, state, done, history, status, fingerprint, checkpoint_prefix
+        )
     wall = time.perf_counter() - start_time
     layout = parametrisation.constrain(theta)
     return DesignResult(

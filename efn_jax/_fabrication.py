@@ -398,7 +398,13 @@ class ChamberPattern:
         return path
 
     def to_dxf(self, path) -> Path:
-        """Write the top view as DXF R2010 in millimetres (needs ``ezdxf``: extra ``cad``).
+        """Write :meth:`dxf` to ``path``."""
+        path = Path(path)
+        path.write_text(self.dxf(), encoding="utf-8")
+        return path
+
+    def dxf(self) -> str:
+        """The top view as DXF R2010 text in millimetres (needs ``ezdxf``: extra ``cad``).
 
         Layers: ``OUTLINE`` (beam), ``CHAMBERS_NEAR``, ``CHAMBERS_FAR`` (dashed), ``CHANNEL``
         (the serpentine's centre line), ``DIMENSIONS`` (L, w and a chain of chamber pitches).
@@ -462,9 +468,11 @@ class ChamberPattern:
             height=3.0,
             dxfattribs={"layer": "DIMENSIONS"},
         ).set_placement((0, -24))
-        path = Path(path)
-        doc.saveas(path)
-        return path
+        import io
+
+        buffer = io.StringIO()
+        doc.write(buffer)
+        return buffer.getvalue()
 
     def write(self, out_dir, stem: str = "chambers") -> dict:
         """Write ``<stem>.csv``, ``<stem>.svg`` and ``<stem>.dxf`` (DXF if ezdxf is present)."""

@@ -39,6 +39,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "build",
+    "build_inlet",
     "default_scene_text",
     "execute",
     "load_scene",
@@ -262,34 +263,19 @@ def _read_samples(source, path, columns=2):
     return array[:, 0], array[:, 1]
 
 
-def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Scene:
-    """Library objects and grids for validated tables (see :func:`validate`).
+def build_inlet(spec: dict, source: str = "<scene>", actuator=None, where: str = "[inlet]"):
+    """The inlet of a validated ``[inlet]`` table (SI keys need the ``actuator``).
 
     Raises:
-        SceneError: a value the library rejects, prefixed with the file and table.
+        SceneError: a value the library rejects, prefixed with the file and ``where``.
     """
     import jax.numpy as jnp
 
     import efn_jax as ej
 
-    actuator = fluid = None
-    omega = None
-    if "model" not in tables:
-        spec = {k: v for k, v in tables["actuator"].items() if k != "preset"}
-        try:
-            actuator = ej.Actuator.gamus2018(**spec)
-        except (ValueError, TypeError) as e:
-            raise _prefix(source, "[actuator]", e) from None
-        f = tables["fluid"]
-        try:
-            fluid = ej.fluid(f["name"] if "name" in f else f["viscosity"])
-        except (ValueError, TypeError) as e:
-            raise _prefix(source, "[fluid]", e) from None
-        omega = float(actuator.omega)
-        E = float(actuator.E)
-
-    # inlet
-    spec = tables["inlet"]
+    omega = E = None
+    if actuator is not None:
+        omega, E = float(actuator.omega), float(actuator.E)
     kind = spec["kind"]
 
     def nd_time(key):
@@ -299,7 +285,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
             return spec[key + "_s"] * omega
         return None
 
-    amplitude = spec.get("amplitude")
+    amplitude: Any = spec.get("amplitude")
     if "pressure_pa" in spec:
         amplitude = spec["pressure_pa"] / E
     try:
@@ -335,7 +321,37 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
     except SceneError:
         raise  # already names the file and the key
     except (ValueError, TypeError) as e:
-        raise _prefix(source, f"[inlet] ({kind})", e) from None
+        raise _prefix(source, f"{where} ({kind})", e) from None
+    return inlet
+
+
+def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Scene:
+    """Library objects and grids for validated tables (see :func:`validate`).
+
+    Raises:
+        SceneError: a value the library rejects, prefixed with the file and table.
+    """
+
+    import efn_jax as ej
+
+    actuator = fluid = None
+    omega = None
+    if "model" not in tables:
+        spec = {k: v for k, v in tables["actuator"].items() if k != "preset"}
+        try:
+            actuator = ej.Actuator.gamus2018(**spec)
+        except (ValueError, TypeError) as e:
+            raise _prefix(source, "[actuator]", e) from None
+        f = tables["fluid"]
+        try:
+            fluid = ej.fluid(f["name"] if "name" in f else f["viscosity"])
+        except (ValueError, TypeError) as e:
+            raise _prefix(source, "[fluid]", e) from None
+        omega = float(actuator.omega)
+
+    # inlet
+    kind = tables["inlet"]["kind"]
+    inlet = build_inlet(tables["inlet"], source, actuator)
 
     # outputs
     out = tables["output"]

@@ -149,6 +149,10 @@ class Key:
                 if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                     raise _Invalid(f"{k}: expected a finite number, got {show(v)}")
             return dict(value)
+        if t == "table":
+            if not isinstance(value, dict):
+                raise _Invalid(f"expected a table {{key = value, ...}}, got {show(value)}")
+            return dict(value)
         if t == "band":
             if not (isinstance(value, list) and len(value) == 2):
                 raise _Invalid(f"expected [lo, hi] (two numbers), got {show(value)}")
@@ -231,6 +235,8 @@ FIT_PARAMETERS = ("zeta", "gain", "tau", "delta", "t0")
 INLET_KINDS = ("step", "smoothed_step", "release", "sine", "bump", "samples")
 LAYOUT_KINDS = ("uniform", "segments", "mode_isolating", "chebyshev", "sampled")
 SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
+DESIGN_OBJECTIVES = ("isolate", "eliminate", "peak_at", "match_magnitude")
+PARAMETRISATIONS = ("chebyshev", "segments", "bounded_chebyshev", "fixed")
 FLUID_NAMES = ("air", "water", "glycerol", "air_paper", "water_paper", "glycerol_paper")
 
 #: The scene schema: table → key → spec. Unknown tables and keys are errors.
@@ -342,7 +348,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "design": {
         "objective": Key(
-            "choice", "what to do with `mode`", "isolate", choices=("isolate", "eliminate")
+            "choice",
+            "isolate or eliminate `mode`, or shape the FRF: a peak at nu_star, or match a target",
+            "isolate",
+            choices=DESIGN_OBJECTIVES,
         ),
         "mode": Key("integer", "the mode k to isolate or eliminate", 2, low=1, high=2000),
         "regime": Key(
@@ -356,7 +365,62 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "number", "width of the impulse-like Bump inlet (when no band)", 0.1, low=1e-6, high=1e3
         ),
         "parametrisation": Key(
-            "choice", "smooth or manufacturable", "chebyshev", choices=("chebyshev", "segments")
+            "choice",
+            "smooth, manufacturable, smooth with |Φ| ≤ phi_max, or the scene's [layout] as given",
+            "chebyshev",
+            choices=PARAMETRISATIONS,
+        ),
+        "phi_max": _positive(
+            "bounded_chebyshev: the density bound Φ_max (default: the actuator's, from its "
+            "chambers and [fabrication] min_wall_mm; 2 for a [model] scene)"
+        ),
+        "stroke_floor": Key(
+            "number",
+            "keep the stroke fraction f ≥ this (uniform layout = 1; a penalty ρ max(0, c)²/2)",
+            low=0.0,
+            low_open=True,
+            high=10.0,
+        ),
+        "stroke_rho": _positive("stroke_floor: the penalty weight ρ", 1e4),
+        "nu_star": Key(
+            "number", "peak_at: the target ν* (default ω_mode = α_mode²)", low=0.0, high=1e6
+        ),
+        "resonance_bound": Key(
+            "number",
+            "peak_at: the other resonances stay below this fraction of |H(ν*)|",
+            0.1,
+            low=0.0,
+            low_open=True,
+            high=1.0,
+        ),
+        "peak_penalty": _positive("peak_at: the weight μ of the resonance bound", 100.0),
+        "frf_X": Key(
+            "number",
+            "peak_at, match_magnitude: the output point X",
+            1.0,
+            low=0.0,
+            low_open=True,
+            high=1.0,
+        ),
+        "target_nu": Key(
+            "numbers", "match_magnitude: ν of the target curve's points (increasing)", low=0.0
+        ),
+        "target_db": Key(
+            "numbers", "match_magnitude: the target in dB at target_nu (linear in between)"
+        ),
+        "target_reference": Key(
+            "choice",
+            "match_magnitude: target_db is absolute (dB re 1 per unit P̄) or relative to the "
+            "uniform layout's |H|",
+            "absolute",
+            choices=("absolute", "uniform"),
+        ),
+        "n_frequencies": Key(
+            "integer",
+            "match_magnitude: points of the fitted ν grid over band",
+            40,
+            low=2,
+            high=100_000,
         ),
         "degree": Key("integer", "chebyshev: polynomial degree", 12, low=0, high=200),
         "normalise": Key(
@@ -388,6 +452,91 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "checkpoint_every": Key("integer", "steps between checkpoints", 10, low=1),
         "verify": Key("bool", "recompute the leakage from a time response", True),
         "figures": Key("bool", "write PNG figures", True),
+    },
+    "front": {
+        "floors": Key(
+            "numbers",
+            "stroke floors f_min in the order of continuation (e.g. 1, 0.6, 0.3, 0.1)",
+            low=0.0,
+            low_open=True,
+            high=10.0,
+        ),
+        "taus": Key(
+            "numbers",
+            "one front per τ (default: the model's τ)",
+            low=0.0,
+            low_open=True,
+            high=1e6,
+        ),
+        "steps": Key("integer", "L-BFGS steps per round (at most)", 40, low=1, high=100_000),
+        "rounds": Key("integer", "augmented-Lagrangian rounds per floor", 3, low=1, high=1000),
+        "rho": _positive("augmented-Lagrangian penalty ρ", 100.0),
+        "constraint": Key(
+            "choice",
+            "hold the stroke at the floor (traces the front) or at least at it",
+            "equality",
+            choices=("equality", "inequality"),
+        ),
+        "warm_start": Key(
+            "bool", "start each point from the previous one (else every point from start)", True
+        ),
+        "report_at": Key(
+            "numbers",
+            "floors reported in summary.json, verified in time and compared with Ψ_k'' "
+            "(default: those of 0.1, 0.3, 1 that are floors)",
+            low=0.0,
+            low_open=True,
+        ),
+    },
+    "fabrication": {
+        "min_wall_mm": Key(
+            "number",
+            "least wall between chambers and at the ends, mm (default: h_f)",
+            low=0.0,
+            low_open=True,
+            high=1e6,
+        ),
+        "chamber_width_mm": Key(
+            "number",
+            "a chamber's width along the beam, mm (default: channel_aspect · h_f)",
+            low=0.0,
+            low_open=True,
+            high=1e6,
+        ),
+        "n_chambers": Key(
+            "auto_int",
+            "chambers per design: 'auto' is the layout's own budget φ* L ∫|Φ|, capped at "
+            "the most that fit",
+            "auto",
+            low=1,
+            high=100_000,
+        ),
+        "write": Key(
+            "names",
+            "drawings and table to write",
+            ["csv", "svg", "dxf"],
+            choices=("csv", "svg", "dxf"),
+        ),
+        "floors": Key(
+            "numbers",
+            "with [front]: the floors whose designs are built (default: report_at)",
+            low=0.0,
+            low_open=True,
+        ),
+    },
+    "network": {
+        "mode": Key("integer", "the mode this network's inlet drives", low=1, high=2000),
+        "tau": _positive("this network's τ (its channel length and fluid; default the model's)"),
+        "gain": _number("this network's gain K (default the model's)"),
+        "side": Key(
+            "choice",
+            "side of the neutral plane: 'far' flips the sign of Φ",
+            "near",
+            choices=("near", "far"),
+        ),
+        "start": Key("start", "designed network: 'uniform' or 'mode:K' (default [design] start)"),
+        "layout": Key("table", "a fixed layout, keys as [layout] (then not optimised)"),
+        "inlet": Key("table", "this network's inlet, keys as [inlet] (default a unit step)"),
     },
     "fit": {
         "params": Key(
@@ -423,7 +572,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
 }
 
 #: Tables that only some commands read; their defaults are filled in only when present.
-OPTIONAL_TABLES = ("design", "fit")
+OPTIONAL_TABLES = ("design", "fit", "front", "fabrication")
+#: Arrays of tables (``[[network]]``): a list of entries, each checked against its keys.
+ARRAY_TABLES = ("network",)
 
 # Keys of which at most one may be given (per table).
 _EXCLUSIVE: dict[str, list[tuple[str, ...]]] = {
@@ -483,13 +634,15 @@ def validate(data: dict, source: str, base: Path) -> dict:
     def err(where, message):
         problems.append(f"{source}: {where}: {message}")
 
-    out = {}
+    out: dict[str, Any] = {}
     keys_given: dict[str, set] = {}
     for table, content in data.items():
         if table not in SCHEMA:
             hint = suggest(table, SCHEMA, form="[{}]")
             err(f"[{table}]", f"unknown table{hint}; valid tables: {', '.join(SCHEMA)}")
             continue
+        if table in ARRAY_TABLES:
+            continue  # checked below, once [model]/[actuator] is known
         if not isinstance(content, dict):
             err(f"[{table}]", f"expected a table, got {show(content)}")
             continue
@@ -598,11 +751,17 @@ def validate(data: dict, source: str, base: Path) -> dict:
             if k not in params:
                 err(f"[fit] initial.{k}", f"{k!r} is not fitted (params = {params})")
 
+    for table in ARRAY_TABLES:
+        if table in data:
+            out[table] = _validate_array(table, data[table], physical, source, base, problems)
+
     if problems:
         raise SceneError(problems)
 
     # defaults
     for table, specs in SCHEMA.items():
+        if table in ARRAY_TABLES:
+            continue
         if table in ("model", *OPTIONAL_TABLES) and table not in out:
             continue
         section = out.setdefault(table, {})
@@ -625,3 +784,50 @@ def validate(data: dict, source: str, base: Path) -> dict:
         if "name" not in out["fluid"] and "viscosity" not in out["fluid"]:
             out["fluid"]["name"] = "water"
     return out
+
+
+def _validate_array(table, content, physical, source, base, problems) -> list[dict]:
+    """Check an array of tables (``[[network]]``): each entry's keys, and its ``inlet`` and
+    ``layout`` sub-tables against ``[inlet]`` and ``[layout]``; defaults filled in.
+
+    Problems are appended to ``problems`` as ``source: [[network]] 2: [inlet] kind: …``.
+    """
+    where = f"[[{table}]]"
+    if not (isinstance(content, list) and content and all(isinstance(c, dict) for c in content)):
+        problems.append(
+            f"{source}: {where}: expected an array of tables ([[{table}]] entries), got "
+            f"{show(content)}"
+        )
+        return []
+    specs = SCHEMA[table]
+    entries = []
+    for number, entry in enumerate(content, start=1):
+        label = f"{where} {number}"
+        checked: dict[str, Any] = {}
+        for key, value in entry.items():
+            if key not in specs:
+                problems.append(f"{source}: {label} {key}: unknown key{suggest(key, specs)}")
+                continue
+            try:
+                checked[key] = specs[key].check(value)
+            except _Invalid as e:
+                problems.append(f"{source}: {label} {key}: {e}")
+        for key in ("inlet", "layout"):
+            if key not in checked and key == "layout":
+                continue
+            stub: dict[str, Any] = {} if physical else {"model": {"tau": 1.0}}
+            stub[key] = checked.get(key, {})
+            try:
+                checked[key] = validate(stub, source, base)[key]
+            except SceneError as error:
+                for line in error.problems:
+                    problems.append(
+                        line.replace(f"{source}: [{key}]", f"{source}: {label}: [{key}]")
+                    )
+        if "mode" not in checked and "mode" not in entry:
+            problems.append(f"{source}: {label} mode: missing (the mode this network drives)")
+        for key, spec in specs.items():
+            if key not in checked and spec.default is not None:
+                checked[key] = copy.deepcopy(spec.default)
+        entries.append(checked)
+    return entries

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import math
 import time
 from pathlib import Path
@@ -56,6 +57,8 @@ __all__ = [
     "FrontPoint",
     "StrokeFloor",
     "TanhChebyshev",
+    "front_figure",
+    "front_table",
     "mode_isolating_reference",
     "stroke_fraction",
     "trace_front",
@@ -256,7 +259,9 @@ def trace_front(
     steps: int = 60,
     tol: float = 1e-9,
     constraint: str = "equality",
+    warm_start: bool = True,
     progress: bool = False,
+    callback=None,
 ) -> list[FrontPoint]:
     """The Pareto front ``L_k`` vs stroke by continuation over the floor (module docstring).
 
@@ -276,6 +281,11 @@ def trace_front(
             such; a point whose floor is slack then repeats the previous design). Points
             dominated by an earlier one (more stroke and less leakage) are flagged
             ``dominated``.
+        warm_start: start each point from the previous optimum (the continuation; default);
+            ``False`` starts every point from ``start``.
+        progress: print one line per point.
+        callback: ``callback(index, point)`` after each point (0-based; a checkpoint, a
+            progress line); an exception it raises stops the front.
 
     Returns:
         One :class:`FrontPoint` per floor.
@@ -319,7 +329,9 @@ def trace_front(
     theta = parametrisation.init(start)
     points: list[FrontPoint] = []
     t0 = time.perf_counter()
-    for floor in floors:
+    for index, floor in enumerate(floors):
+        if index > 0 and not warm_start:
+            theta = parametrisation.init(start)
         lam, spent = 0.0, 0
         f_arr = jnp.asarray(floor)
         for _ in range(rounds):
@@ -353,6 +365,8 @@ def trace_front(
                 f"{time.perf_counter() - t0:.1f} s)",
                 flush=True,
             )
+        if callback is not None:
+            callback(index, points[-1])
     return points
 
 
@@ -376,32 +390,50 @@ def mode_isolating_reference(measure, base: Model, mode: int, phi_max, reference
     }
 
 
+def front_table(fronts: dict) -> str:
+    """Fronts ``{label: [FrontPoint, ...]}`` as CSV text, one row per point (17 digits)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(
+        ["label", "floor", "stroke_fraction", "leakage", "steps", "multiplier", "dominated"]
+    )
+    for label, points in fronts.items():
+        for p in points:
+            writer.writerow(
+                [
+                    label,
+                    repr(float(p.floor)),
+                    repr(float(p.stroke)),
+                    repr(float(p.leakage)),
+                    p.steps,
+                    repr(float(p.multiplier)),
+                    int(p.dominated),
+                ]
+            )
+    return buffer.getvalue()
+
+
 def write_front(path, fronts: dict) -> Path:
-    """Write fronts ``{label: [FrontPoint, ...]}`` as CSV, one row per point."""
+    """Write fronts ``{label: [FrontPoint, ...]}`` as CSV (:func:`front_table`)."""
     path = Path(path)
-    with open(path, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(
-            ["label", "floor", "stroke_fraction", "leakage", "steps", "multiplier", "dominated"]
-        )
-        for label, points in fronts.items():
-            for p in points:
-                writer.writerow(
-                    [
-                        label,
-                        repr(p.floor),
-                        repr(p.stroke),
-                        repr(p.leakage),
-                        p.steps,
-                        repr(p.multiplier),
-                        int(p.dominated),
-                    ]
-                )
+    path.write_text(front_table(fronts), encoding="utf-8")
     return path
 
 
 def plot_front(path, fronts: dict, references: dict | None = None) -> Path:
-    """Leakage vs stroke (log y), one curve per label; ``references``: {label: (f_max, L)}."""
+    """Write :func:`front_figure` as a PNG (150 dpi)."""
+    import matplotlib.pyplot as plt
+
+    fig = front_figure(fronts, references)
+    path = Path(path)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
+
+
+def front_figure(fronts: dict, references: dict | None = None, mode: int = 2):
+    """Leakage vs stroke (log y), one curve per label; ``references``: {label: (f_max, L)}
+    (``Ψ_k''`` at the density bound: dashed up to its largest stroke). Returns the figure."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -419,10 +451,7 @@ def plot_front(path, fronts: dict, references: dict | None = None) -> Path:
         del i
     ax.set_yscale("log")
     ax.set_xlabel("stroke fraction $f$ (uniform layout = 1)")
-    ax.set_ylabel("leakage $L_2$")
-    ax.set_title("leakage–stroke fronts (dashed: $\\Psi_2''$ at the density bound)")
+    ax.set_ylabel(f"leakage $L_{mode}$")
+    ax.set_title(f"leakage–stroke fronts (dashed: $\\Psi_{mode}''$ at the density bound)")
     ax.legend(fontsize=8)
-    path = Path(path)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return fig

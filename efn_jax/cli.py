@@ -166,10 +166,19 @@ def _cmd_design(args) -> int:
         args.scene, out, resume=args.resume, overrides=args.set, force=args.force
     )
     print(f"efn-jax design: {args.scene} → {out}")
+    from ._studies import headline
+
+    if result.get("kind", "design") != "design":
+        print(f"  {result['kind']} done in {result['wall_s']:.1f} s")
+        for line in headline(result):
+            print(line)
+        return 0
     print(
         f"  status {result['status']} after {result['steps']} steps "
         f"({result['wall_time_s']:.1f} s, of which compile {result['compile_time_s']:.1f} s)"
     )
+    for line in headline(result) if "fabrication" in result else ():
+        print(line)
     for stage in ("initial", "final", "mode_isolating_reference"):
         if stage in result:
             values = ", ".join(
