@@ -340,7 +340,8 @@ def verify_leakage(
     limit the inviscid objective describes).
 
     Returns:
-        ``{"closed": L_closed, "time": L_time, "relative_difference": …}``.
+        ``{"closed": L_closed, "time": L_time, "relative_difference": …}`` (``inf`` when
+        ``L_closed = 0`` but ``L_time`` is not).
     """
     from ._response import response
 
@@ -371,7 +372,10 @@ def verify_leakage(
     return {
         "closed": closed,
         "time": timed,
-        "relative_difference": abs(timed - closed) / abs(closed),
+        # An exact isolator (closed = 0) has no relative difference: inf unless both vanish.
+        "relative_difference": abs(timed - closed) / abs(closed)
+        if closed != 0
+        else (0.0 if timed == 0 else float("inf")),
         "method": method,
         "n_times": n + 1,
     }

@@ -117,7 +117,10 @@ def check_study(tables: dict, spec: dict, source: str) -> None:
                 f"a front isolates a mode: needs [design] objective = 'isolate', not {objective!r}",
             )
         if param != "bounded_chebyshev":
-            err("[front]", "needs [design] parametrisation = 'bounded_chebyshev' (|Φ| ≤ phi_max)")
+            err(
+                "[front]",
+                "needs [design] parametrisation = 'bounded_chebyshev' (Φ bounded by phi_max)",
+            )
         if spec.get("stroke_floor") is not None:
             err("[design] stroke_floor", "give the floors in [front] floors, not stroke_floor")
         floors = front.get("floors", [])

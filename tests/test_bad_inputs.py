@@ -333,6 +333,112 @@ def _(f):
     return ["design", _scene(f, DESIGN), "--out", str(f / "o"), "--resume"]
 
 
+# -- design studies (issue 14): fronts, networks, FRF shaping, fabrication -------------------
+
+FRONT = DESIGN.replace("degree = 4", "degree = 4\nparametrisation = 'bounded_chebyshev'") + (
+    "[front]\nfloors = [1.0, 0.5]\n"
+)
+ACTUATOR_FIXED = (
+    "[actuator]\npreset = 'gamus2018'\n[fluid]\nname = 'water'\n[layout]\nkind = "
+    "'mode_isolating'\nmode = 2\n[solver]\nn_modes = 5\nn_pressure_modes = 8\n[design]\n"
+    "band = [0.0, 91.0]\nregime = 'inviscid'\nparametrisation = 'fixed'\nverify = false\n"
+    "[fabrication]\n"
+)
+NETWORKS = DESIGN + "[[network]]\nmode = 1\n[[network]]\nmode = 2\n"
+
+
+@case(
+    "study-objective-typo", "[design] objective: unknown value 'peak_a' (did you mean 'peak_at'?)"
+)
+def _(f):
+    return ["design", _scene(f, DESIGN), "--out", str(f / "o"), "--set", "design.objective=peak_a"]
+
+
+@case("study-stroke-floor-negative", "[design] stroke_floor: must be > 0, got -0.1")
+def _(f):
+    return ["design", _scene(f, DESIGN), "--out", str(f / "o"), "--set", "design.stroke_floor=-0.1"]
+
+
+@case("study-resonance-bound-range", "[design] resonance_bound: must be <= 1, got 2")
+def _(f):
+    argv = ["design", _scene(f, DESIGN), "--out", str(f / "o")]
+    return [*argv, "--set", "design.objective=peak_at", "--set", "design.resonance_bound=2"]
+
+
+@case("study-nu-star-beyond-n", "[design]: nu_star = 500 is not below the model's highest")
+def _(f):
+    argv = ["design", _scene(f, DESIGN), "--out", str(f / "o")]
+    return [*argv, "--set", "design.objective=peak_at", "--set", "design.nu_star=500"]
+
+
+@case("study-match-target-length", "[design] target_db: has 2 values but target_nu has 3")
+def _(f):
+    text = DESIGN.replace("mode = 2", "objective = 'match_magnitude'") + (
+        "target_nu = [0.0, 10.0, 91.0]\ntarget_db = [0.0, -3.0]\n"
+    )
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case("study-phi-max-below-reference", "[design]: phi_max = 0.5 must exceed the uniform")
+def _(f):
+    text = FRONT.replace("[front]", "phi_max = 0.5\n[front]")
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case("study-front-key-typo", "[front] flors: unknown key (did you mean 'floors'?)")
+def _(f):
+    text = FRONT.replace("floors = [1.0, 0.5]", "floors = [1.0, 0.5]\nflors = [0.3]")
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case("study-front-floor-range", "[front] floors: entry 1: must be <= 10, got 20")
+def _(f):
+    return ["design", _scene(f, FRONT), "--out", str(f / "o"), "--set", "front.floors=[1.0, 20]"]
+
+
+@case("study-front-needs-bounded", "[front]: needs [design] parametrisation = 'bounded_chebyshev'")
+def _(f):
+    text = FRONT.replace("parametrisation = 'bounded_chebyshev'", "parametrisation = 'chebyshev'")
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case("study-front-report-not-a-floor", "[front] report_at: 0.3 is not one of the floors")
+def _(f):
+    return ["design", _scene(f, FRONT), "--out", str(f / "o"), "--set", "front.report_at=[0.3]"]
+
+
+@case("study-fabrication-needs-actuator", "[fabrication]: needs a physical [actuator]")
+def _(f):
+    return ["design", _scene(f, DESIGN + "[fabrication]\n"), "--out", str(f / "o")]
+
+
+@case("study-fabrication-wall-zero", "[fabrication] min_wall_mm: must be > 0, got 0")
+def _(f):
+    argv = ["design", _scene(f, ACTUATOR_FIXED), "--out", str(f / "o")]
+    return [*argv, "--set", "fabrication.min_wall_mm=0"]
+
+
+@case("study-fabrication-write-typo", "[fabrication] write: unknown parameter 'dfx' (did you mean")
+def _(f):
+    argv = ["design", _scene(f, ACTUATOR_FIXED), "--out", str(f / "o")]
+    return [*argv, "--set", 'fabrication.write=["csv", "dfx"]']
+
+
+@case("study-network-not-an-array", "[[network]]: expected an array of tables")
+def _(f):
+    return ["design", _scene(f, DESIGN + "[network]\nmode = 1\n"), "--out", str(f / "o")]
+
+
+@case("study-network-key-typo", "[[network]] 2 sied: unknown key (did you mean 'side'?)")
+def _(f):
+    return ["design", _scene(f, NETWORKS + "sied = 'far'\n"), "--out", str(f / "o")]
+
+
+@case("study-network-inlet-kind", "[[network]] 2: [inlet] kind: unknown value 'stpe'")
+def _(f):
+    return ["design", _scene(f, NETWORKS + "inlet = { kind = 'stpe' }\n"), "--out", str(f / "o")]
+
+
 # -- fit ---------------------------------------------------------------------------------------
 
 

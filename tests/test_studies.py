@@ -1,0 +1,292 @@
+"""Design studies from scene files (issue 14): fronts, networks, FRF shaping, drawings.
+
+Every scene kind runs in process through the CLI (``efn_jax.cli.main``) at tiny sizes, and
+what it wrote is checked against an independent evaluation:
+
+* a front's points: the layouts rebuilt from ``front_layouts.json`` give the CSV's leakage and
+  stroke (:meth:`efn_jax.Isolate.leakage`, :func:`efn_jax.stroke_fraction`) to 1e-12; the
+  stroke again from the settled tip of an lti step response (``ej.response``), the leakage
+  again from an lti bump response (the summary's time-domain check, within 1 %); a resumed
+  front (its checkpoint cut after one point) writes the same bytes as the uninterrupted one;
+* a chamber table read back (:func:`efn_jax.read_chamber_table`) gives the layout whose
+  leakage and static tip the summary reports, to 1e-12; the SVG and DXF list the same
+  chambers; the built layout's lti step response settles at the reported tip;
+* each network's cross-leakage recomputed from its layout with :func:`efn_jax.leakage`;
+* an FRF objective's numbers recomputed with :func:`efn_jax.frf`, and |H(ν*)| against an lti
+  sine response.
+
+The runs compile their own optimisers (tens of seconds each on two shared cores), so they are
+marked slow; the quick checks of the scene schema are in ``test_bad_inputs.py``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import efn_jax as ej
+from efn_jax.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+STUDIES = sorted((ROOT / "design").glob("0[5-8]_*.toml"))
+
+FRONT = """\
+[model]
+tau = 0.1
+zeta = 0.11
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "isolate"
+mode = 2
+regime = "viscous"
+parametrisation = "bounded_chebyshev"
+degree = 4
+verify = true
+[front]
+floors = [1.0, 0.5]
+taus = [0.1]
+steps = 10
+rounds = 2
+report_at = [1.0, 0.5]
+"""
+
+FABRICATE = """\
+[actuator]
+preset = "gamus2018"
+[fluid]
+name = "water"
+tau_source = "paper"
+[layout]
+kind = "mode_isolating"
+mode = 2
+[solver]
+n_modes = 6
+n_pressure_modes = 12
+[design]
+objective = "isolate"
+mode = 2
+regime = "inviscid"
+band = [0.0, 91.0]
+parametrisation = "fixed"
+verify = false
+[fabrication]
+n_chambers = 25
+"""
+
+NETWORKS = """\
+[model]
+tau = 1.0e-6
+zeta = 0.11
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "isolate"
+regime = "inviscid"
+band = [0.0, 91.0]
+degree = 4
+steps = 12
+verify = true
+figures = false
+[[network]]
+mode = 1
+inlet = { kind = "step" }
+[[network]]
+mode = 2
+side = "far"
+tau = 1.0e-5
+inlet = { kind = "sine", amplitude = 0.5, frequency = 22.0 }
+"""
+
+PEAK = """\
+[model]
+tau = 1.0e-2
+zeta = 0.11
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "peak_at"
+mode = 2
+resonance_bound = 0.1
+parametrisation = "bounded_chebyshev"
+degree = 4
+steps = 12
+verify = true
+figures = false
+"""
+
+
+def design(scene: Path, out: Path, *extra) -> dict:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["design", str(scene), "--out", str(out), *map(str, extra)])
+    assert code == 0, err.getvalue()
+    return json.loads((out / "summary.json").read_text())
+
+
+def _write(folder: Path, text: str, name: str = "s.toml") -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_every_study_scene_is_valid():
+    # The scene files of design/ 05–08 pass the schema and the cross-table checks (quick:
+    # nothing is built).
+    from efn_jax import _scene, _studies
+
+    kinds = {}
+    for path in STUDIES:
+        data, source, base = _scene.read_scene(path)
+        tables = _scene.validate(data, source, base)
+        spec = tables.pop("design")
+        _studies.check_study(tables, spec, source)
+        kinds[path.stem] = "front" if "front" in tables else "network" in tables
+    assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] is True
+    assert len(kinds) == 7
+
+
+@pytest.mark.slow
+def test_every_study_scene_loads():
+    # ... and build their objects (models, objectives, parametrisations; no optimisation).
+    from efn_jax._app import load_study
+
+    kinds = {p.stem: load_study(p).kind for p in STUDIES}
+    assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] == "networks"
+    assert kinds["07_fabricate_psi2"] == "design" and kinds["08_peak_at_omega2"] == "design"
+    assert len(kinds) == 7
+
+
+@pytest.mark.slow
+def test_front_scene_points_reevaluate_and_resume(tmp_path):
+    scene = _write(tmp_path, FRONT)
+    out = tmp_path / "front"
+    s = design(scene, out)
+    rows = list(csv.DictReader((out / "front.csv").open()))
+    assert [float(r["floor"]) for r in rows] == [1.0, 0.5]
+    saved = json.loads((out / "front_layouts.json").read_text())["tau=0.1"]
+    base = ej.Model(tau=0.1, zeta=0.11, n_modes=4, n_pressure_modes=8)
+    iso = ej.Isolate(2).check(base)
+    param = ej.BoundedChebyshev(4, phi_max=s["phi_max"], level=1.0)
+    for row, layout in zip(rows, saved):
+        model = eqx.tree_at(lambda m: m.layout, base, param.constrain(layout["coefficients"]))
+        leak, stroke = float(iso.leakage(model)), float(ej.stroke_fraction(model))
+        assert abs(leak - float(row["leakage"])) <= 1e-12 * leak
+        assert abs(stroke - float(row["stroke_fraction"])) <= 1e-12
+        # an independent path: the settled tip of an lti step response (ζT = 33)
+        r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
+        assert float(r.tip[-1]) / -0.5 == pytest.approx(stroke, rel=1e-9)
+        report = s["fronts"]["tau=0.1"]["report"][f"{float(row['floor']):g}"]
+        check = report["time_domain"]["leakage"]
+        assert check["time"] == pytest.approx(leak, rel=1e-2), check
+    # less stroke asked, less leakage; the key numbers are the rows
+    assert float(rows[1]["leakage"]) < float(rows[0]["leakage"])
+    numbers = s["key_numbers"]["leakage_at_stroke"]["tau=0.1"]
+    assert numbers["0.5"] == float(rows[1]["leakage"]) and numbers["1"] == float(rows[0]["leakage"])
+    assert (out / "front.png").stat().st_size > 1000
+    # Resume after a kill that left one point in the checkpoint: the same front, byte for byte.
+    cut = tmp_path / "cut"
+    shutil.copytree(out, cut)
+    record = json.loads((cut / "front_checkpoint.json").read_text())
+    record["fronts"]["tau=0.1"] = record["fronts"]["tau=0.1"][:1]
+    (cut / "front_checkpoint.json").write_text(json.dumps(record))
+    design(scene, cut, "--resume", "--set", "design.verify=false")
+    assert (cut / "front.csv").read_bytes() == (out / "front.csv").read_bytes()
+    assert (cut / "front_layouts.json").read_bytes() == (out / "front_layouts.json").read_bytes()
+
+
+@pytest.mark.slow
+def test_fabrication_scene_round_trip_and_drawings(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
+    scene = _write(tmp_path, FABRICATE)
+    out = tmp_path / "fab"
+    s = design(scene, out)
+    built = s["fabrication"][0]
+    assert built["files"] == ["chambers.csv", "chambers.svg", "chambers.dxf"]
+    pattern = ej.read_chamber_table(out / "chambers.csv")
+    assert pattern.n_chambers == 25 and pattern.summary()["side_changes"] == 1
+    act = ej.Actuator.gamus2018()
+    base = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=6, n_pressure_modes=12)
+    model = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
+    leak = ej.leakage(model, 2, band=(0.0, 91.0), inviscid=True)
+    reported = built["loss"]["buildable"]
+    assert abs(leak - reported["leakage"]) <= 1e-12 * reported["leakage"]
+    tip = float(model.static_deflection(1.0))
+    assert abs(tip - reported["static_tip"]) <= 1e-12 * abs(tip)
+    assert built["round_trip"] == {"static_tip_difference": 0.0, "leakage_difference": 0.0}
+    # the same pattern as the library builds from Ψ₂'' directly (25 chambers, 2 mm walls)
+    direct = ej.chamber_pattern(ej.ModeIsolating(2), ej.ChamberGeometry.from_actuator(act), 25)
+    np.testing.assert_allclose(pattern.x_mm, direct.x_mm, rtol=0, atol=1e-12)
+    # time domain: the built layout settles at the reported static tip
+    r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
+    assert float(r.tip[-1]) == pytest.approx(reported["static_tip"], rel=1e-9)
+    # the drawings list the same chambers
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    root = ET.parse(out / "chambers.svg").getroot()
+    assert len(root.findall(".//s:g[@id='chambers']/s:rect", ns)) == 25
+    doc = ezdxf.readfile(out / "chambers.dxf")
+    msp = doc.modelspace()
+    rects = list(msp.query("LWPOLYLINE[layer=='CHAMBERS_NEAR']")) + list(
+        msp.query("LWPOLYLINE[layer=='CHAMBERS_FAR']")
+    )
+    centres = sorted(np.mean([p[0] for p in e.get_points()]) for e in rects)
+    np.testing.assert_allclose(centres, pattern.x_mm, atol=1e-9)
+    key = s["key_numbers"]["fabrication"]["design"]
+    assert key["leakage_buildable"] == reported["leakage"] and key["leakage_continuous"] < 1e-20
+
+
+@pytest.mark.slow
+def test_networks_scene_cross_leakage_and_resume(tmp_path):
+    scene = _write(tmp_path, NETWORKS)
+    out = tmp_path / "nets"
+    s = design(scene, out)
+    base = ej.Model(tau=1e-6, zeta=0.11, n_modes=4, n_pressure_modes=8)
+    for i, (entry, cross) in enumerate(zip(s["networks"], s["cross_leakage"])):
+        layout = ej.Chebyshev(entry["layout"]["coefficients"])
+        if entry["side"] == "far":
+            layout = ej.Chebyshev(-np.asarray(entry["layout"]["coefficients"]))
+        model = eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, jnp.asarray(entry["tau"])))
+        assert ej.leakage(model, i + 1, band=(0.0, 91.0), inviscid=True) == pytest.approx(
+            cross, rel=1e-10
+        )
+        assert entry["static_tip"] == pytest.approx(float(model.static_deflection(1.0)), rel=1e-12)
+        assert cross < 1e-3
+    sup = s["superposition"]
+    assert sup["max_abs_difference"] <= 1e-3 * sup["scale"], sup
+    for check in s["time_domain_leakage"]:
+        assert check["relative_difference"] < 5e-2, check
+    # a resume of the finished run takes no step and gives the same layouts
+    again = design(scene, out, "--resume", "--set", "design.verify=false")
+    assert [n["layout"] for n in again["networks"]] == [n["layout"] for n in s["networks"]]
+    assert [n["steps"] for n in again["networks"]] == [n["steps"] for n in s["networks"]]
+
+
+@pytest.mark.slow
+def test_peak_at_scene_against_frf_and_time(tmp_path):
+    scene = _write(tmp_path, PEAK)
+    out = tmp_path / "peak"
+    s = design(scene, out)
+    coefficients = json.loads((out / "layout.json").read_text())["coefficients"]
+    layout = ej.BoundedChebyshev(4, phi_max=s["phi_max"]).constrain(jnp.asarray(coefficients))
+    model = ej.Model(tau=1e-2, zeta=0.11, n_modes=4, n_pressure_modes=8, layout=layout)
+    omega = np.asarray(ej.cantilever_eigenvalues(4)) ** 2
+    H = np.abs(np.asarray(ej.frf(model, omega).tip))
+    final = s["final"]
+    assert H[1] == pytest.approx(final["amplitude_at_target"], rel=1e-12)
+    assert max(H[[0, 2, 3]]) / H[1] == pytest.approx(final["worst_ratio"], rel=1e-12)
+    assert final["amplitude_at_target"] > 2 * s["uniform"]["amplitude_at_target"]
+    timed = s["verification"]["points"][0]
+    assert timed["relative_difference"] < 1e-2, timed
