@@ -675,8 +675,8 @@ def run_front(run, study: Study, resume: bool) -> dict:
     front, spec = study.front, study.spec
     assert front is not None
     floors = [float(f) for f in front["floors"]]
-    taus = [float(t) for t in (front["taus"] or [float(study.model.tau)])]
-    report_at = front["report_at"]
+    taus = [float(t) for t in (front.get("taus") or [float(study.model.tau)])]
+    report_at = front.get("report_at")
     if report_at is None:
         report_at = [f for f in (0.1, 0.3, 1.0) if f in floors]
     measure, param = study.measure, study.parametrisation
@@ -739,7 +739,7 @@ def run_front(run, study: Study, resume: bool) -> dict:
     references, per_tau, key_numbers, builds = {}, {}, {}, []
     fab_floors = None
     if study.fabrication is not None:
-        fab_floors = study.fabrication["floors"] or report_at
+        fab_floors = study.fabrication.get("floors") or report_at
     for tau in taus:
         label = _label(tau)
         base = _with(study.model, tau=tau)

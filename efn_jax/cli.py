@@ -177,7 +177,7 @@ def _cmd_design(args) -> int:
         f"  status {result['status']} after {result['steps']} steps "
         f"({result['wall_time_s']:.1f} s, of which compile {result['compile_time_s']:.1f} s)"
     )
-    for line in headline(result) if "fabrication" in result else ():
+    for line in headline(result):
         print(line)
     for stage in ("initial", "final", "mode_isolating_reference"):
         if stage in result:
@@ -185,7 +185,7 @@ def _cmd_design(args) -> int:
                 f"{k} {v:.3g}" for k, v in result[stage].items() if isinstance(v, int | float)
             )
             print(f"  {stage}: {values}")
-    if "verification" in result:
+    if "closed" in result.get("verification", {}):
         check = result["verification"]
         print(
             f"  leakage from a {check['method']} time response: {check['time']:.3g} "
