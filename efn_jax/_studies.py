@@ -995,6 +995,11 @@ def headline(summary: dict) -> list[str]:
             f"{k} {v:.3g}" for k, v in summary["final"].items() if isinstance(v, int | float)
         )
         lines.append(f"  layout as given: {values}")
+    for point in summary.get("verification", {}).get("points", []):
+        lines.append(
+            f"  |H(ν = {point['nu']:.4g})| from an lti sine response: {point['time']:.6g} "
+            f"(FRF {point['frf']:.6g}, relative difference {point['relative_difference']:.1e})"
+        )
     for label, row in summary.get("key_numbers", {}).get("fabrication", {}).items():
         if "leakage_buildable" in row:
             lines.append(
