@@ -290,3 +290,65 @@ def test_peak_at_scene_against_frf_and_time(tmp_path):
     assert final["amplitude_at_target"] > 2 * s["uniform"]["amplitude_at_target"]
     timed = s["verification"]["points"][0]
     assert timed["relative_difference"] < 1e-2, timed
+
+
+MATCH = """\
+[actuator]
+preset = "gamus2018"
+[fluid]
+name = "water"
+tau_source = "paper"
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "match_magnitude"
+band = [0.5, 40.0]
+n_frequencies = 12
+target_reference = "uniform"
+target_nu = [0.5, 2.5, 3.5, 4.5, 40.0]
+target_db = [0.0, -3.0, -6.0, -3.0, 0.0]
+stroke_floor = 0.8
+parametrisation = "bounded_chebyshev"
+degree = 4
+steps = 10
+verify = false
+figures = false
+[fabrication]
+write = ["csv"]
+"""
+
+
+@pytest.mark.slow
+def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
+    scene = _write(tmp_path, MATCH)
+    out = tmp_path / "match"
+    s = design(scene, out)
+    act = ej.Actuator.gamus2018()
+    phi_bar = float(act.phi_bar)
+    coefficients = json.loads((out / "layout.json").read_text())["coefficients"]
+    param = ej.BoundedChebyshev(4, phi_max=s["phi_max"], level=phi_bar)
+    layout = param.constrain(jnp.asarray(coefficients))
+    base = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8)
+    model = eqx.tree_at(lambda m: m.layout, base, layout)
+    # the target, rebuilt: the uniform layout's dB plus the notch, linear between the knots
+    nu = np.linspace(0.5, 40.0, 12)
+    uniform = eqx.tree_at(lambda m: m.layout, base, ej.Uniform(phi_bar))
+    target = 20 * np.log10(np.abs(np.asarray(ej.frf(uniform, nu).tip))) + np.interp(
+        nu, [0.5, 2.5, 3.5, 4.5, 40.0], [0.0, -3.0, -6.0, -3.0, 0.0]
+    )
+    error = 20 * np.log10(np.abs(np.asarray(ej.frf(model, nu).tip))) - target
+    rms = float(np.sqrt(np.mean(error**2)))
+    assert rms == pytest.approx(s["stroke_floor"]["measure_final"]["rms_error_db"], rel=1e-10)
+    assert rms < s["initial"]["rms_error_db"]
+    # the floor: the stroke fraction from the static tip, held to about 1/ρ
+    stroke = float(model.static_deflection(1.0)) / (-float(base.gain) * phi_bar / 2)
+    assert stroke == pytest.approx(s["stroke_floor"]["stroke"], rel=1e-12)
+    assert stroke >= 0.8 * (1 - 1e-2)
+    # the drawing of the optimised design reads back to the reported static tip
+    built = s["fabrication"][0]
+    assert built["files"] == ["chambers.csv"] and not (out / "chambers.svg").exists()
+    pattern = ej.read_chamber_table(out / "chambers.csv")
+    rebuilt = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
+    tip = float(rebuilt.static_deflection(1.0))
+    assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
