@@ -383,8 +383,13 @@ def mode_isolating_reference(measure, base: Model, mode: int, phi_max, reference
     # I₂[s Ψ_k''](1) = s Ψ_k(1): choose the sign of s for a stroke in the uniform layout's sense.
     scale = math.copysign(float(phi_max) / peak, tip * reference)
     model = _model_with(base, ModeIsolating(mode, scale))
+    # One compiled evaluation instead of an op-by-op dispatch of the viscous energies (the
+    # measure's frequency rule is set up outside the trace).
+    if hasattr(measure, "check"):
+        measure.check(model)
+    leakage = eqx.filter_jit(lambda m: measure.leakage(m))(model)
     return {
-        "leakage": float(measure.leakage(model)),
+        "leakage": float(leakage),
         "max_stroke": float(stroke_fraction(model, reference)),
         "scale": scale,
     }

@@ -768,7 +768,7 @@ def run_front(run, study: Study, resume: bool) -> dict:
             "points": [{**_point_record(p), "dominated": p.dominated} for p in points],
             "report": rows,
             "mode_isolating_reference": ref,
-            "uniform_leakage": float(measure.leakage(uniform)),
+            "uniform_leakage": float(eqx.filter_jit(lambda m: measure.leakage(m))(uniform)),
         }
         key_numbers[label] = {k: v["leakage"] for k, v in rows.items()}
         key_numbers[label]["psi_at_density_bound"] = ref["leakage"]
