@@ -513,7 +513,7 @@ def run_single(run, study: Study, resume: bool) -> dict:
     """One optimisation through :func:`efn_jax.design` (or a fixed layout), then the FRF and
     stroke checks and the drawings. Returns the summary (also staged as summary.json)."""
     from . import _plot
-    from ._design import design
+    from ._design import _model_for, design
     from ._objectives import Isolate
     from ._parametrisations import ChannelCounts
     from ._stroke import StrokeFloor, mode_isolating_reference
@@ -562,7 +562,9 @@ def run_single(run, study: Study, resume: bool) -> dict:
         layout = result.layout
         if isinstance(study.parametrisation, ChannelCounts):
             layout = study.parametrisation.rounded_layout(result.params)
-            model = eqx.tree_at(lambda m: m.layout, model, layout)
+            model = _model_for(
+                study.model, study.parametrisation, spec["budget"], result.params, layout=layout
+            )  # the rounded design (τ per the budget)
         if spec["parametrisation"] == "bounded_chebyshev" or isinstance(
             study.objective, StrokeFloor
         ):
