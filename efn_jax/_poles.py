@@ -197,10 +197,9 @@ def build_prepared(model, X, fields) -> PreparedModel:
     model = model.checked()
     rule = model.rule()
     if fields == ("modal",):  # the modal amplitudes need no operator at the points
-        coupling = model.coupling(rule)
-        psi = i2phi = d = sines = None
+        coupling, operators = model.coupling(rule), None
     else:
-        coupling, (psi, i2phi, d, sines) = model.coupling_and_outputs(X, rule)
+        coupling, operators = model.coupling_and_outputs(X, rule)
     K, zeta = model.gain, model.zeta
     omega, lam, c, h, j = coupling.omega, coupling.lam, coupling.c, coupling.h, coupling.j
     omega2 = omega**2
@@ -225,6 +224,9 @@ def build_prepared(model, X, fields) -> PreparedModel:
     blocks = _column_plan(fields, P, N)
     out_b, out_xi, direct = [], [], []
     for name, _, _ in blocks:
+        if name != "modal":
+            assert operators is not None  # prepared for point fields
+            psi, i2phi, d, sines = operators
         if name in ("elastic", "deflection"):
             cb = beam_from_pressure.T @ psi.T
             cx = psi.T + 0j

@@ -920,7 +920,7 @@ def run_networks(run, study: Study, resume: bool) -> dict:
         # Superposition in time: every inlet at once (lti) against the sum of the
         # single-network closed-form responses.
         T = jnp.linspace(0.0, 10.0, 201)
-        if all(u.exponential_terms() is not None for u in inlets):
+        if all(u.is_exponential for u in inlets):
             # The hold must resolve every inlet: 200 steps per period of a sine, 40 per rise
             # time of a smoothed step, and at most 0.01.
             steps = [0.01]
