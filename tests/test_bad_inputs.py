@@ -84,9 +84,12 @@ def _file(name, content):
 CASES = []
 
 
-def case(ident, expected):
+def case(ident, expected, slow=False):
+    """Register a case; ``slow`` for the few that must compute a whole scene to fail."""
+
     def register(make):
-        CASES.append(pytest.param(make, expected, id=ident))
+        marks = (pytest.mark.slow,) if slow else ()
+        CASES.append(pytest.param(make, expected, id=ident, marks=marks))
         return make
 
     return register
@@ -279,7 +282,7 @@ def _(f):
 # -- computations that cannot give a result ------------------------------------------------
 
 
-@case("gain-1e308-non-finite", "non-finite values")
+@case("gain-1e308-non-finite", "non-finite values", slow=True)
 def _(f):
     return ["run", _scene(f, MODEL), "--out", str(f / "o"), "--set", "model.gain=1e308", *TINY]
 
@@ -473,7 +476,7 @@ def _(f):
     return [*argv, "--out", str(f / "README.md" / "sub")]
 
 
-@case("fit-mm-labelled-si-strict", "implausible for '# units: si'")
+@case("fit-mm-labelled-si-strict", "implausible for '# units: si'", slow=True)
 def _(f):
     data = _mm_data(f)
     return ["fit", _scene(f, SI_FIT), "--data", str(data), "--out", str(f / "o"), "--strict"]

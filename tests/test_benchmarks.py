@@ -31,6 +31,7 @@ def common():
         sys.path.remove(str(BENCH))
 
 
+@pytest.mark.slow
 def test_state_space_matches_closed_form(common):
     """x' = Ax + Bu with the library's outputs reproduces the closed form (eig superposition)."""
     sys.path.insert(0, str(BENCH))

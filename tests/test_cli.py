@@ -82,6 +82,7 @@ def test_run_default_writes_files(default_run):
     assert summary["wall_s"]["total"] > 0
 
 
+@pytest.mark.slow
 def test_csv_matches_python_api(default_run):
     with open(default_run / "response.csv") as handle:
         header = next(csv.reader(handle))
@@ -102,6 +103,7 @@ def test_csv_matches_python_api(default_run):
     np.testing.assert_allclose(data[:, 4], np.angle(f[:, 1]), rtol=1e-9, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_existing_output_folder(default_run):
     result = efn("run", "--out", default_run, *SMALL)
     assert result.returncode == 2
@@ -170,6 +172,7 @@ def test_internal_error_exits_1(monkeypatch, capsys, tmp_path):
 @pytest.mark.parametrize(
     "path", [None, *EXAMPLES], ids=lambda p: "default" if p is None else p.stem
 )
+@pytest.mark.slow
 def test_every_scene_runs(path, tmp_path):
     # In-process (shares the jit cache); small grids, few modes, no figures or error estimate.
     args = [
@@ -210,6 +213,7 @@ def test_reproduce(tmp_path):
     assert note["max_relative_difference"] < 1e-2
 
 
+@pytest.mark.slow
 def test_fit_command_recovers_the_example_and_rejects_bad_data(tmp_path):
     scene = ROOT / "examples" / "data" / "release_water.toml"
     data = ROOT / "examples" / "data" / "release_water_si.csv"

@@ -71,6 +71,7 @@ def test_closed_equals_full_state_on_every_inlet(inlet, grid):
     "layout",
     [pytest.param(name, marks=() if name == "chebyshev" else pytest.mark.slow) for name in LAYOUTS],
 )
+@pytest.mark.slow
 def test_closed_equals_full_state_on_every_layout(layout):
     model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS[layout], n_modes=N, n_pressure_modes=M)
     for inlet in (INLETS["step"], INLETS["sine"]):
@@ -89,6 +90,7 @@ def test_long_horizon_and_undamped():
         assert _max_difference(r, _reference(model, inlet, T, X)) < 1e-11
 
 
+@pytest.mark.slow
 def test_prepared_reuse_and_fields():
     model = ej.Model(tau=0.1, zeta=0.2, layout=LAYOUTS["chebyshev"], n_modes=N, n_pressure_modes=M)
     prepared = ej.prepare(model, X)
@@ -145,6 +147,7 @@ def test_confluent_smoothed_step_pressure_pole():
     assert _max_difference(r, _reference(model, inlet, T_UNIFORM, X)) < 1e-12
 
 
+@pytest.mark.slow
 def test_undamped_resonance_grows_linearly():
     """ζ = 0, Sine at ν = ω_1: mode 1 grows like T sin; the closed form stays exact."""
     model = ej.Model(tau=1e-6, zeta=0.0, n_modes=N, n_pressure_modes=M)
@@ -361,6 +364,7 @@ GRADIENT_CASES = [
 ]
 
 
+@pytest.mark.slow
 def test_float32_gradients_agree_with_float64(float32):
     """∂tip/∂τ and ∂tip/∂ζ in float32 within 2e-3 relative of float64 (issue 12).
 

@@ -46,6 +46,7 @@ def test_mode_isolating_layout_has_no_inviscid_leakage():
     np.testing.assert_allclose(d._inviscid_g(model), model.coupling().g, rtol=1e-10, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_viscous_energies_reduce_to_inviscid_as_tau_vanishes():
     nu, w = d.frequency_rule(np.asarray(ej.cantilever_eigenvalues(6)) ** 2, 0.11, band=BAND)
     model = _model(tau=1e-7, n_pressure_modes=24)
@@ -65,6 +66,7 @@ def test_frequency_rule_integrates_a_resonance():
     np.testing.assert_allclose(np.sum(w * np.abs(H(nu)) ** 2), ref, rtol=1e-7)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tau", [None, 0.1])
 def test_verify_leakage_time_domain_agrees_with_closed_form(tau):
     # Second path: lti response to a Bump, deflection projected on the modes by GL quadrature.
@@ -96,6 +98,7 @@ def _fd_check(objective, base, parametrisation, theta, weight=0.0, budget="fixed
     assert abs(exact - fd) <= 1e-5 * abs(exact), (float(exact), float(fd))
 
 
+@pytest.mark.slow
 def test_gradients_match_central_differences():
     cheb = d.SmoothChebyshev(5)
     theta = cheb.init("uniform") + 0.1 * jnp.arange(6.0)
@@ -124,6 +127,7 @@ def test_gradients_match_central_differences():
 # -- the loop --------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_inviscid_isolation_from_uniform_without_recompiling():
     """Study 1 (N = 10, degree 9): leakage <= 1e-6 and Φ ∝ Ψ_2''; one trace only."""
     before = d.TRACE_COUNT["step"]
@@ -142,6 +146,7 @@ def test_inviscid_isolation_from_uniform_without_recompiling():
     assert _corr(result.layout) >= 0.999
 
 
+@pytest.mark.slow
 def test_elimination_matches_the_analytic_optimum():
     """Max stroke with ∫Φ² = 1 and ⟨Φ, Ψ_1''⟩ = 0 in P_J: f* = 2 sqrt(1/3 − ⟨u,v⟩²/‖P_J v‖²).
 
@@ -164,6 +169,7 @@ def test_elimination_matches_the_analytic_optimum():
     np.testing.assert_allclose(report["stroke_fraction"], f_star, rtol=2e-3)
 
 
+@pytest.mark.slow
 def test_manufacturable_counts_are_rounded_integers():
     counts = d.ChannelCounts(25, 3)
     result = d.design(
@@ -185,6 +191,7 @@ def test_manufacturable_counts_are_rounded_integers():
     assert result.summary["rounded"]["leakage"] < 0.1 * result.summary["initial"]["leakage"]
 
 
+@pytest.mark.slow
 def test_checkpoint_resume_continues_the_same_run(tmp_path):
     objective = d.Isolate(2, band=BAND, inviscid=True)
     par = d.SmoothChebyshev(4)
@@ -197,6 +204,7 @@ def test_checkpoint_resume_continues_the_same_run(tmp_path):
     np.testing.assert_allclose(resumed.params, full.params, rtol=1e-12, atol=1e-14)
 
 
+@pytest.mark.slow
 def test_nonfinite_step_stops_and_keeps_last_good(tmp_path):
     def blows_up(model):
         c0 = model.layout.coefficients[0]
@@ -228,6 +236,7 @@ def test_nonfinite_step_stops_and_keeps_last_good(tmp_path):
     np.testing.assert_allclose(again.params, result.params)
 
 
+@pytest.mark.slow
 def test_keyboard_interrupt_saves(tmp_path):
     def callback(step, value):
         if step == 3:
@@ -285,6 +294,7 @@ def test_scene_errors_name_file_and_key(tmp_path):
         d.run_design_scene(path, tmp_path / "out")
 
 
+@pytest.mark.slow
 def test_run_design_scene_writes_outputs(tmp_path):
     path = tmp_path / "tiny.toml"
     path.write_text(

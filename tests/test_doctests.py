@@ -20,9 +20,32 @@ MODULES = sorted(
     for _, name, _ in pkgutil.walk_packages(efn_jax.__path__, prefix="efn_jax.")
     if not name.endswith("__main__")
 )
+#: Modules whose examples compile whole models or solvers (10–40 s each on a 2-core CPU):
+#: run with the slow tests (CI runs both), so that the default run stays within 5 minutes.
+HEAVY = {
+    "efn_jax._frf",
+    "efn_jax._ode",
+    "efn_jax._pressure",
+    "efn_jax._response",
+    "efn_jax._sharding",
+    "efn_jax._timoshenko",
+    "efn_jax._validity",
+    "efn_jax._fd",
+    "efn_jax._design",
+    "efn_jax._fit",
+    "efn_jax._stroke",
+    "efn_jax._shaping",
+    "efn_jax._networks",
+    "efn_jax._fabrication",
+    "efn_jax._objectives",
+    "efn_jax._studies",
+}
 
 
-@pytest.mark.parametrize("name", MODULES)
+@pytest.mark.parametrize(
+    "name",
+    [pytest.param(m, marks=(pytest.mark.slow,) if m in HEAVY else ()) for m in MODULES],
+)
 def test_docstring_examples(name):
     module = importlib.import_module(name)
     finder = doctest.DocTestFinder(exclude_empty=True)

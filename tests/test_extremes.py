@@ -16,6 +16,7 @@ Model sizes are small (N = 6, M = 32) and shapes are fixed so each dtype compile
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -70,6 +71,7 @@ def test_eigenvalues_finite_increasing_asymptotic(n):
     assert np.all(np.abs(alpha[k > 12] - ((2 * k - 1) * np.pi / 2)[k > 12]) < 1e-12 * alpha[k > 12])
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(n=st.integers(1, 2000))
 def test_mode_shape_boundary_conditions(n):
@@ -87,6 +89,7 @@ def test_mode_shape_boundary_conditions(n):
 @settings(
     max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
+@pytest.mark.slow
 @given(n=st.integers(1, 2000), x=st.floats(0.0, 1.0))
 def test_mode_shape_float32_finite_bounded(float32, n, x):
     values = np.asarray(ej.mode_shape(jnp.asarray([x], jnp.float32), n))
@@ -106,12 +109,14 @@ def _check_response(tau, zeta, horizon, kind, rtol_zero):
     np.testing.assert_allclose(d0, expected, atol=rtol_zero)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas, horizon=horizons, kind=inlet_kinds)
 def test_response_finite_and_at_rest_float64(log_tau, zeta, horizon, kind):
     _check_response(10.0**log_tau, zeta, horizon, kind, 1e-12)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas, horizon=horizons, kind=inlet_kinds)
 def test_response_finite_and_at_rest_float32(float32, log_tau, zeta, horizon, kind):
@@ -135,6 +140,7 @@ def test_steady_state(log_tau, zeta, kind):
     )
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas)
 def test_frf_tends_to_static(log_tau, zeta):
@@ -148,6 +154,7 @@ def test_frf_tends_to_static(log_tau, zeta):
     np.testing.assert_allclose(np.asarray(f.deflection[1]), static, rtol=1e-7, atol=1e-12)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas)
 def test_frf_tends_to_static_float32(float32, log_tau, zeta):
@@ -171,6 +178,7 @@ def _tip_grad(tau, zeta, gain, T, kind):
     return jax.grad(tip)(jnp.asarray([tau, zeta, gain], dtype=jnp.result_type(float)))
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas, T=horizons, kind=inlet_kinds)
 def test_gradients_finite_float64(log_tau, zeta, T, kind):
@@ -178,6 +186,7 @@ def test_gradients_finite_float64(log_tau, zeta, T, kind):
     assert np.all(np.isfinite(g)), (log_tau, zeta, T, kind, g)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_tau, zeta=zetas, T=horizons, kind=inlet_kinds)
 def test_gradients_finite_float32(float32, log_tau, zeta, T, kind):
@@ -186,6 +195,7 @@ def test_gradients_finite_float32(float32, log_tau, zeta, T, kind):
 
 
 # -- regressions ----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_large_pressure_mode_count_resolved_by_quadrature():
     # Regression: a fixed 64-panel rule aliased sin(β_m X_f) for m ≳ 500; the default panel
     # count now grows with M.

@@ -52,6 +52,7 @@ def test_geometry_of_table_one():
     np.testing.assert_allclose(pattern.x_mm, 8.0 * (np.arange(25) + 0.5), rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_uniform_pattern_has_the_uniform_stroke():
     # Uniform Φ̄ = 8/(φ* L): 8 chambers at (i − ½)L/8; Σ(1 − X_i)/n = ½, so the built layout's
     # static tip is exactly the continuous −K Φ̄/2.
@@ -65,6 +66,7 @@ def test_uniform_pattern_has_the_uniform_stroke():
     assert tip == pytest.approx(-0.5 * phi_bar, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_box_chambers_static_tip_in_closed_form(built):
     pattern, loss = built
     X = pattern.x_mm / GEOM.L_mm
@@ -112,6 +114,7 @@ def test_isotonic_regression_against_brute_force():
     np.testing.assert_allclose(fit, [1.625] * 4 + [3.75] * 2, rtol=1e-15)
 
 
+@pytest.mark.slow
 def test_round_trip_gives_the_reported_leakage_and_stroke(tmp_path, built):
     pattern, loss = built
     back = ej.read_chamber_table(pattern.to_csv(tmp_path / "chambers.csv"))
@@ -135,6 +138,7 @@ def test_round_trip_gives_the_reported_leakage_and_stroke(tmp_path, built):
     )
 
 
+@pytest.mark.slow
 def test_built_design_settles_at_the_reported_stroke_in_time(built):
     # Independent evaluation: an lti step response of the built layout; with ζ = 0.3 every
     # beam mode has decayed by e^{−0.3·150} ≈ 3e-20 at T = 150 and τ = 1e-2 the pressure too.
@@ -144,6 +148,7 @@ def test_built_design_settles_at_the_reported_stroke_in_time(built):
     assert float(r.tip[-1]) == pytest.approx(loss["buildable"]["static_tip"], rel=1e-9)
 
 
+@pytest.mark.slow
 def test_svg_drawing_is_dimensioned_xml(tmp_path, built):
     pattern, _ = built
     root = ET.parse(pattern.to_svg(tmp_path / "c.svg")).getroot()
@@ -160,6 +165,7 @@ def test_svg_drawing_is_dimensioned_xml(tmp_path, built):
     assert root.find(".//s:text[@class='dim-L']", ns).text == "L = 60.00"
 
 
+@pytest.mark.slow
 def test_dxf_drawing_reads_back(tmp_path, built):
     ezdxf = pytest.importorskip("ezdxf")
     pattern, _ = built

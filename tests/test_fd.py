@@ -55,6 +55,7 @@ def _tip_error(model, inlet, T, n_grid, **options):
     return float(np.max(np.abs(np.asarray(fd.tip - ref.tip)))), fd, ref
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tau", TAUS)
 def test_convergence_against_closed(tau):
     errors = []
@@ -98,6 +99,7 @@ def test_release_starts_in_steady_state():
     np.testing.assert_allclose(r.elastic[0], 0.0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_steady_state_long_run():
     # ζ = 0.5: transients decay like e^{−ζT} = e^{−20} by T = 40.
     model = _model(1e-2, zeta=0.5, gain=2.0)
@@ -110,6 +112,7 @@ def test_steady_state_long_run():
     np.testing.assert_allclose(r.pressure[0], 0.3, rtol=1e-8)
 
 
+@pytest.mark.slow
 def test_corrected_vs_homogeneous_boundary_conditions():
     """The free-end conditions of D = D_e + D_p: D''(1) = −KΦP, D'''(1) = −K(ΦP)'.
 
@@ -172,6 +175,7 @@ def test_segments_layout():
     np.testing.assert_allclose(fd.deflection[-1, -1], static[-1], rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_segments_steady_state():
     layout = ej.Segments([1.0, -0.5, 2.0])
     model = ej.Model(tau=1e-2, zeta=0.5, layout=layout, n_modes=5, n_pressure_modes=20)
@@ -182,6 +186,7 @@ def test_segments_steady_state():
     np.testing.assert_allclose(r.deflection[0, -1], static[-1], rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_tiny_tau_pressure_quasi_uniform():
     """τ = 1e-8: backward Euler damps every pressure mode within a step (L-stable)."""
     model = _model(1e-8)
@@ -198,6 +203,7 @@ def test_crank_nicolson_large_tau():
     assert err_cn < 2e-3
 
 
+@pytest.mark.slow
 def test_parts_add_up():
     X = np.array([0.4, 1.0])
     r = ej.response(_model(1.0), ej.Sine(1.0, 3.0), np.linspace(0, 2, 5), X, method="fd", n_grid=16)
@@ -205,6 +211,7 @@ def test_parts_add_up():
     assert r.method == "fd"
 
 
+@pytest.mark.slow
 def test_float32_finite(float32):
     for tau in (1e-8, 1.0):
         model = ej.Model(tau=tau, zeta=0.11, n_modes=5, n_pressure_modes=20)

@@ -65,6 +65,7 @@ def step_tau1():
     return clean
 
 
+@pytest.mark.slow
 def test_step_tau_1_recovered(step_tau1):
     data = TimeSeries(T_GRID, _noisy(step_tau1, 0))
     result = fit(data, _start(1.0), ej.Step(1.0))
@@ -75,6 +76,7 @@ def test_step_tau_1_recovered(step_tau1):
     assert np.allclose(np.diag(result.correlation), 1.0)
 
 
+@pytest.mark.slow
 def test_step_tau_small_and_frf():
     tau = 1e-2
     clean = np.asarray(ej.response(_model(tau), ej.Step(1.0), T_GRID).tip)
@@ -103,6 +105,7 @@ def fd_release():
     return np.asarray(r.tip)
 
 
+@pytest.mark.slow
 def test_release_smoothed_fd_data(fd_release):
     """fd (independent of the modal solution) release data → ζ, K, τ, δ by the closed form.
 
@@ -123,6 +126,7 @@ def test_release_smoothed_fd_data(fd_release):
     assert sharp.rss > 1.5 * result.rss
 
 
+@pytest.mark.slow
 def test_smoothed_release_is_steady_minus_smoothed_step():
     model = _model(0.5)
     T = np.linspace(0, 5, 30)
@@ -132,6 +136,7 @@ def test_smoothed_release_is_steady_minus_smoothed_step():
     np.testing.assert_allclose(rel, steady - step, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_sampled_inlet_from_file_si(tmp_path):
     """A file with a p_in column (SI) → Samples inlet, exact first-order hold (lti)."""
     act = ej.Actuator.gamus2018()
@@ -177,6 +182,7 @@ def test_sampled_inlet_from_file_si(tmp_path):
     assert (tmp_path / "out" / "fit.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_time_offset():
     """A step applied at T₀ = 0.37 on the data clock: fit T₀ with ζ, K, τ."""
     clean = np.asarray(ej.response(_model(1.0), ej.Step(1.0), np.maximum(T_GRID - 0.37, 0)).tip)
@@ -285,6 +291,7 @@ def test_fit_table_errors():
     assert "[fit] release: unknown value 'smooth' (did you mean 'smoothed'?)" in lines[2]
 
 
+@pytest.mark.slow
 def test_run_fit_scene(tmp_path, step_tau1):
     scene = tmp_path / "s.toml"
     scene.write_text(

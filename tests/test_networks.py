@@ -36,6 +36,7 @@ def test_one_network_is_todays_model():
     np.testing.assert_allclose(q1[..., 0], q0, rtol=0, atol=1e-14)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("c", [2.0, -1.0])
 def test_superposition_against_one_combined_network(c):
     phi = ej.Chebyshev([1.0, 0.5, -0.2])
@@ -62,6 +63,7 @@ def test_superposition_against_one_combined_network(c):
     np.testing.assert_allclose(fr.deflection.sum(-1), ref_f, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_each_network_pressure_is_its_own():
     a = ej.Chebyshev([1.0, 0.5])
     nets1 = ej.Networks.from_layouts(BASE, [a, ej.Uniform(1.0)], taus=[0.05, 0.01])
@@ -75,6 +77,7 @@ def test_each_network_pressure_is_its_own():
     np.testing.assert_array_equal(f1.deflection[..., 0], f2.deflection[..., 0])
 
 
+@pytest.mark.slow
 def test_two_networks_drive_one_mode_each():
     # Ψ_1'' from inlet 1, Ψ_2'' from inlet 2: inviscid cross-leakage at quadrature level.
     nets = ej.Networks.from_layouts(

@@ -42,6 +42,7 @@ SLOW = pytest.mark.slow
         pytest.param(100.0, marks=SLOW),
     ],
 )
+@pytest.mark.slow
 def test_ode_matches_closed_step(tau):
     # Same truncation (N = 5, M = 200) on both sides, so the only difference is the time
     # integration: the target is 1e-6 of the steady tip; measured (N = 10) 3e-9 (τ ≤ 1e-2) to
@@ -62,6 +63,7 @@ def test_ode_matches_closed_step(tau):
 @pytest.mark.parametrize(
     "inlet", [ej.SmoothedStep(1.0, 0.3), ej.Sine(1.0, 3.0, 0.4)], ids=["smoothed", "sine"]
 )
+@pytest.mark.slow
 def test_ode_matches_closed_other_inlets(inlet):
     # Sine with phase 0.4 also jumps at T = 0 (to sin 0.4). Tolerance as above.
     T = jnp.linspace(0.0, 5.0, 51)
@@ -73,6 +75,7 @@ def test_ode_matches_closed_other_inlets(inlet):
     assert err < 1e-6
 
 
+@pytest.mark.slow
 def test_ode_steady_state():
     # Heavily damped (ζ = 0.9: transient ~ e^{-0.9·30} ≈ 2e-12) so that T = 30 is steady:
     # D → −K X²/2 (the analytic steady state, independent of any modal truncation).
@@ -87,6 +90,7 @@ def test_ode_steady_state():
 # -- ode vs lti (inlets without a closed form) --------------------------------------------------
 
 
+@pytest.mark.slow
 def test_ode_matches_lti_samples():
     # lti is exact for piecewise-linear samples; the late first sample (T = 0.5) is a jump
     # from 0, the interior samples are kinks (both passed to jump_ts).
@@ -100,6 +104,7 @@ def test_ode_matches_lti_samples():
     assert err < 1e-6
 
 
+@pytest.mark.slow
 @SLOW
 def test_ode_matches_lti_bump():
     # lti holds the inlet linearly between grid points: its error is O(Δ²) — with
@@ -116,6 +121,7 @@ def test_ode_matches_lti_bump():
 # -- extremes -----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @SLOW
 @pytest.mark.parametrize("tau, zeta", [(1e-8, 0.11), (1e6, 0.11), (1e-2, 0.0)])
 def test_ode_extremes(tau, zeta):
@@ -141,6 +147,7 @@ def test_ode_release():
     assert max_error(r, ej.response(m, inlet, T, X3, method="closed")) < 1e-6
 
 
+@pytest.mark.slow
 def test_ode_max_steps_errors():
     m = model(1e-2)
     # Up-front estimate (T·ω_N/3 ≈ 3e6 steps for T = 1e4).
@@ -172,6 +179,7 @@ class _CountingStep(ej.Inlet):
         return ej.Step(self.amplitude)(T)
 
 
+@pytest.mark.slow
 def test_ode_no_recompilation():
     T = jnp.linspace(0.0, 1.0, 11)
     ej.response(model(1e-2, n_modes=3), _CountingStep(1.0), T, method="ode")
@@ -187,6 +195,7 @@ def test_ode_no_recompilation():
 # -- gradients ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @SLOW
 def test_ode_gradients_vs_finite_differences():
     # d(tip at T = 0.5, 1, 2)/d(τ, ζ, K, Chebyshev coefficients) by reverse mode through
@@ -229,6 +238,7 @@ def test_ode_gradients_vs_finite_differences():
 # -- float32 ------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_ode_float32(float32):
     T = jnp.linspace(0.0, 2.0, 21)
     m = model(1e-2, n_modes=4, n_pressure_modes=100)

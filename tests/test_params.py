@@ -74,6 +74,7 @@ def test_q1_square_matches_double_series():
     assert abs(q1 - 0.035) < 5e-4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("aspect", [0.25, 0.5, 2.0, 3.0, 10.0])
 def test_q1_rectangles_match_double_series(aspect):
     q1 = float(rectangular_channel_conductance(aspect))

@@ -281,6 +281,7 @@ def test_planner_binds_no_jax_primitive(monkeypatch):
         (ej.Sampled([0.0, 0.4, 1.0], [1.0, 0.2, 0.8]), 0.0),
     ],
 )
+@pytest.mark.slow
 def test_numpy_modal_data_matches_model(layout, length_ratio):
     """The planner's numpy layout integrals equal the Model's JAX quadrature (a second rule)."""
     from efn_jax._planner import _modal_data
@@ -309,6 +310,7 @@ def test_numpy_modal_data_matches_model(layout, length_ratio):
 @pytest.mark.parametrize(
     "inlet", [ej.Step(0.7), ej.SmoothedStep(1.0, 0.4), ej.Sine(1.0, 3.0, 0.5), ej.Release(1.0)]
 )
+@pytest.mark.slow
 def test_closed_drive_matches_first_order_hold(inlet):
     """The closed-form modal drive equals exact propagation of the inlet sampled finely.
 
@@ -328,6 +330,7 @@ def test_closed_drive_matches_first_order_hold(inlet):
     assert np.all(closed[0] == 0)  # T = 0 is the rest state
 
 
+@pytest.mark.slow
 def test_estimate_of_given_counts_bounds_the_error():
     """For a fixed (N, M) the a-priori estimate is an upper estimate of the true error that is
     not vacuous: reference N = 30, M = 256 (converged to ≪ 1e-5 of S₀ for this scene)."""

@@ -267,6 +267,7 @@ def test_float32(float32):
     ],
     ids=["step", "smoothed", "sine"],
 )
+@pytest.mark.slow
 def test_gradient_tau(f):
     """∂P/∂τ by autodiff vs a central difference (relative step 1e−5, error O(h²) ~ 1e−10) at
     t = 1e−8, 1e−5 (points X = 2√t, inside the diffusion layer) and t = 1e3."""

@@ -4,10 +4,12 @@ import pathlib
 import re
 
 import numpy as np
+import pytest
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 
 
+@pytest.mark.slow
 def test_quick_start_runs():
     text = README.read_text()
     block = re.search(r"```python\n(.*?)```", text, re.S).group(1)

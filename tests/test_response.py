@@ -75,6 +75,7 @@ def test_default_model_settles_at_minus_one_half():
     np.testing.assert_allclose(float(r.tip[1]), -0.5, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_steady_state_is_minus_K_X2_over_2():
     X = np.linspace(0, 1, 7)
     model = ej.Model(tau=1.0, zeta=0.11, gain=2.5, n_modes=10)
@@ -84,6 +85,7 @@ def test_steady_state_is_minus_K_X2_over_2():
     np.testing.assert_allclose(r.pressure[1], 0.2, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_coupling_matches_paper_projections():
     """g_n = G_n (24a) and −(2/β_m) j_nm = J_nm (24b) for the uniform layout."""
     N, M = 6, 40
@@ -122,6 +124,7 @@ def test_closed_form_reproduces_printed_equations_25_to_27(tau):
     assert err < 1e-10
 
 
+@pytest.mark.slow
 def test_inviscid_limit_28_holds_with_plus_sign():
     """(28) as printed has −ζ/ω_d; the derivation (and (25) at τ → 0) gives +ζ/ω_d."""
     N, zeta = 10, 0.11
@@ -192,6 +195,7 @@ def _expm_reference(model, segments, T):
     return out[:, :N], out[:, 2 * N :]
 
 
+@pytest.mark.slow
 def test_closed_against_scipy_expm_for_a_chebyshev_layout():
     layout = ej.Chebyshev(jnp.array([0.3, 1.0, -0.4]))
     model = ej.Model(tau=0.5, zeta=0.11, gain=1.3, layout=layout, n_modes=6, n_pressure_modes=30)
@@ -210,6 +214,7 @@ def test_closed_against_scipy_expm_for_a_chebyshev_layout():
     assert err < 1e-10
 
 
+@pytest.mark.slow
 def test_lti_is_exact_for_piecewise_linear_samples():
     model = ej.Model(tau=0.3, zeta=0.11, gain=1.0, n_modes=6, n_pressure_modes=30)
     times = np.array([0.0, 0.5, 1.2, 2.0, 4.0, 6.0])
@@ -233,6 +238,7 @@ def test_lti_is_exact_for_piecewise_linear_samples():
     assert err < 1e-11
 
 
+@pytest.mark.slow
 def test_lti_equals_closed_for_a_step_and_release_is_steady_minus_step():
     model = ej.Model(tau=1e-2, zeta=0.11, gain=1.0, n_modes=10)
     T = jnp.linspace(0, 20, 401)
@@ -245,6 +251,7 @@ def test_lti_equals_closed_for_a_step_and_release_is_steady_minus_step():
     assert float(release.tip[0]) == pytest.approx(steady, abs=1e-14)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tau", TAUS)
 def test_frf_peaks_at_alpha_squared(tau):
     zeta = 1e-3
@@ -258,6 +265,7 @@ def test_frf_peaks_at_alpha_squared(tau):
         assert abs(peak - w) <= 2 * (nu[1] - nu[0]), (tau, w, peak)
 
 
+@pytest.mark.slow
 def test_frf_matches_stepped_sine_steady_state_and_static_limit():
     model = ej.Model(tau=0.3, zeta=0.11, gain=1.0, layout=ej.ModeIsolating(2), n_modes=8)
     for nu in [0.7, 3.3, 22.0]:
@@ -270,6 +278,7 @@ def test_frf_matches_stepped_sine_steady_state_and_static_limit():
     np.testing.assert_allclose(complex(static), float(model.static_deflection(1.0)), atol=1e-14)
 
 
+@pytest.mark.slow
 def test_frf_modal_pressure_converges_to_exact_field():
     model = ej.Model(tau=1.0, zeta=0.11, gain=1.0, n_modes=10, n_pressure_modes=400)
     nu = jnp.geomspace(0.1, 300.0, 40)
@@ -283,6 +292,7 @@ def test_frf_modal_pressure_converges_to_exact_field():
     assert float(jnp.max(jnp.abs(P_modal - P_exact))) < 1e-3  # the sine series itself: O(1/M)
 
 
+@pytest.mark.slow
 def test_mode_isolation_inviscid_and_its_degradation_with_tau(capsys):
     layout = ej.ModeIsolating(2)
     inviscid = ej.Model(tau=1e-12, zeta=0.11, layout=layout, n_modes=20)
@@ -310,6 +320,7 @@ def _fd_check(f, x0, h, rtol):
     np.testing.assert_allclose(g, fd, rtol=rtol, atol=rtol * np.max(np.abs(fd)))
 
 
+@pytest.mark.slow
 def test_gradients_of_tip_deflection_match_finite_differences():
     T = jnp.array([0.5, 3.0, 10.0])
 
@@ -326,6 +337,7 @@ def test_gradients_of_tip_deflection_match_finite_differences():
         np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(fd)))
 
 
+@pytest.mark.slow
 def test_gradients_of_frf_match_finite_differences():
     nu = jnp.array([0.5, 3.5, 20.0])
 
@@ -343,6 +355,7 @@ def test_gradients_of_frf_match_finite_differences():
         np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6 * np.max(np.abs(fd)))
 
 
+@pytest.mark.slow
 def test_second_call_does_not_recompile(caplog):
     nu = jnp.linspace(0, 30, 50)
     T = jnp.linspace(0, 5, 50)
@@ -385,6 +398,7 @@ def test_extreme_tau_is_finite_and_correct(tau):
         )
 
 
+@pytest.mark.slow
 def test_zero_damping_and_long_horizon():
     model = ej.Model(tau=1e-2, zeta=0.0, gain=1.0, n_modes=10)
     T = jnp.linspace(0, 1e4, 2001)
@@ -396,6 +410,7 @@ def test_zero_damping_and_long_horizon():
     np.testing.assert_allclose(damped.tip[-1], -0.5, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_float32_response(float32):
     model = ej.Model(tau=1e-2, zeta=0.11, gain=1.0, n_modes=10)
     T = jnp.linspace(0, 20, 101, dtype=jnp.float32)
@@ -443,6 +458,7 @@ def test_bad_response_arguments():
         ej.SmoothedStep(1.0, 0.0)
 
 
+@pytest.mark.slow
 def test_model_from_table_one_actuator():
     act = ej.Actuator.gamus2018()
     paper = ej.Model.from_actuator(act, "water", tau_source="paper")

@@ -61,6 +61,7 @@ def _copy(completed, tmp_path):
     return scene, target
 
 
+@pytest.mark.slow
 def test_resume_of_a_completed_run_returns_it_unchanged(completed, tmp_path, capsys):
     scene, out = _copy(completed, tmp_path)
     before = json.loads((out / "summary.json").read_text())
@@ -97,6 +98,7 @@ def test_unreadable_checkpoint_exits_2_naming_the_file(completed, tmp_path, caps
     assert (out / "summary.json").read_bytes() == summary  # the old results are untouched
 
 
+@pytest.mark.slow
 def test_resume_after_changing_the_scene_is_refused(completed, tmp_path, capsys):
     scene, out = _copy(completed, tmp_path)
     changed = tmp_path / "tiny.toml"

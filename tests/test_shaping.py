@@ -38,6 +38,7 @@ def _objective_of_theta(objective):
     ],
     ids=["peak", "match"],
 )
+@pytest.mark.slow
 def test_gradients_match_central_differences(make):
     # Tolerance 1e-6 relative: h = 1e-5 gives an O(h²) ≈ 1e-10 truncation and ~1e-11/h
     # rounding on objectives of order 1–100.

@@ -34,6 +34,7 @@ def test_bounded_parametrisation_and_uniform_stroke():
     assert corr > 0.99
 
 
+@pytest.mark.slow
 def test_mode_isolating_reference_stroke_is_analytic():
     iso = ej.Isolate(2, band=(0.0, 40.0), inviscid=True)
     ref = ej.mode_isolating_reference(iso, BASE, 2, phi_max=2.0, reference=1.0)
@@ -43,6 +44,7 @@ def test_mode_isolating_reference_stroke_is_analytic():
     assert ref["leakage"] < 1e-20  # inviscid Ψ_2'' is exact
 
 
+@pytest.mark.slow
 def test_stroke_floor_gradient_and_inactive_term():
     iso = ej.Isolate(2, band=(0.0, 40.0))
     param = ej.BoundedChebyshev(4, phi_max=2.0)

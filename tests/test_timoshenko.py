@@ -220,6 +220,7 @@ def test_shape_interface_and_errors():
         ej.response(model, ej.Step(1.0), jnp.linspace(0, 1, 3), method="fd")
 
 
+@pytest.mark.slow
 def test_float32(float32):
     from efn_jax._timoshenko import _terms
 
@@ -244,6 +245,7 @@ def timoshenko_model(r2s2=TABLE_I, **kw):
     return ej.Model(beam="timoshenko", rotary_inertia=r2, shear_flexibility=s2, **kw)
 
 
+@pytest.mark.slow
 def test_steady_state_equals_euler_bernoulli():
     layout = ej.Chebyshev(jnp.array([0.6, -0.3, 0.2]))
     model = timoshenko_model(THICK, layout=layout, n_modes=8, n_pressure_modes=30)
@@ -330,6 +332,7 @@ def fe_tip(T, n_el, r2, s2, gain, tau, zeta, delta, n_p=100):
     return ((y[..., 0] + y_p.sum(-1)) @ V.T)[:, tip]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("h_over_L", [0.06, 0.15])
 def test_time_response_against_finite_elements(h_over_L):
     r2, s2 = groups(h_over_L)
@@ -386,6 +389,7 @@ def test_gradients_against_central_differences():
     np.testing.assert_allclose(grad, fd, rtol=1e-6, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_from_actuator_and_isolation_leakage_of_psi2():
     """Φ = Ψ₂'' no longer isolates mode 2 on the Timoshenko beam (inviscid forcing K g_n)."""
     act = ej.Actuator.gamus2018()

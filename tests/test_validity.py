@@ -31,6 +31,7 @@ def test_uniform_layout_is_a_circular_arc():
     np.testing.assert_allclose(shape.tip_error, expected, rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_general_layout_and_pressure_against_solve_ivp():
     layout = ej.Chebyshev(jnp.array([0.5, -0.4, 0.3]))
     model = ej.Model(tau=1.0, zeta=0.1, gain=2.0, layout=layout, n_pressure_modes=8)
@@ -107,6 +108,7 @@ def test_tip_slope_quasi_static():
         linearity_report(model, ej.Step(1.0), T)
 
 
+@pytest.mark.slow
 def test_beam_theory_error_estimate_brackets_the_real_difference():
     act = ej.Actuator.gamus2018(zeta=0.03)
     groups = act.beam_parameters()
@@ -126,6 +128,7 @@ def test_beam_theory_error_estimate_brackets_the_real_difference():
     assert short["frequency_shift"] == pytest.approx(0.00312, abs=1e-5)
 
 
+@pytest.mark.slow
 def test_linearity_in_summary_and_cli_warning(tmp_path):
     """Table I, 10 bar: |d|/L ≈ 1.7 (> 0.1) → one warning line; ``linearity=error`` → exit 2.
 
