@@ -53,8 +53,8 @@ LEGACY = False
 
 def _numpy_projections(model):
     """Coupling and tip operators of a model as numpy float64 (computed once, not timed)."""
-    coupling = model.coupling()
-    psi, i2phi, d, sines = model.output_operators(jnp.ones(1))
+    # Compiled (eager, every operation would dispatch and compile on its own).
+    coupling, (psi, i2phi, d, sines) = jax.jit(lambda m: m.coupling_and_outputs(jnp.ones(1)))(model)
     as_np = lambda a: np.asarray(a, np.float64)
     return {
         "omega": as_np(coupling.omega),

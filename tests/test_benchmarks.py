@@ -106,6 +106,7 @@ def test_run_tiny_writes_well_formed_output(tmp_path):
     assert (tmp_path / "out" / "error_vs_time.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_core_numpy_baselines_equal_the_library(common):
     """bench_core's numpy step and FRF baselines compute the same truncated model.
 

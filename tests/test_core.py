@@ -54,7 +54,11 @@ def _max_difference(response, reference):
     return max(float(jnp.max(jnp.abs(getattr(response, f) - reference[f]))) for f in FIELDS)
 
 
-@pytest.mark.parametrize("inlet", list(INLETS))
+# The default run keeps the step on the uniform grid; the other inlets and the geometric grid
+# (each compiles its own full-state reference) run with the slow tests.
+@pytest.mark.parametrize(
+    "inlet", [pytest.param(k, marks=() if k == "step" else pytest.mark.slow) for k in INLETS]
+)
 @pytest.mark.parametrize("grid", ["uniform", pytest.param("geometric", marks=pytest.mark.slow)])
 def test_closed_equals_full_state_on_every_inlet(inlet, grid):
     """Tolerance 1e-13 absolute on outputs of size O(1): both are float64 closed forms."""
@@ -160,6 +164,7 @@ def test_undamped_resonance_grows_linearly():
     assert 3.0 < float(envelope) < 12.0  # linear growth: ≈ 200/40
 
 
+@pytest.mark.slow
 def test_lti_equals_full_state_hold():
     model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS["segments"], n_modes=N, n_pressure_modes=M)
     samples = ej.Samples(jnp.linspace(0.0, 5.0, 11), jnp.sin(jnp.linspace(0.0, 5.0, 11)))
