@@ -304,7 +304,14 @@ def test_second_call_does_not_recompile(monkeypatch):
     assert len(traces) == 1
 
 
-@pytest.mark.parametrize("parameter", ["tau", "zeta", "gain"])
+@pytest.mark.parametrize(
+    "parameter",
+    [
+        "tau",
+        pytest.param("zeta", marks=pytest.mark.slow),
+        pytest.param("gain", marks=pytest.mark.slow),
+    ],
+)
 def test_gradients_match_central_differences(parameter):
     """∂ tip(T)/∂p by reverse mode vs a central difference (h = 1e-6 relative, error O(h²))."""
     base = {"tau": 0.05, "zeta": 0.11, "gain": 1.0}

@@ -38,6 +38,7 @@ def _corr(layout, mode=2):
 # -- measures against independent references ---------------------------------------------
 
 
+@pytest.mark.slow
 def test_mode_isolating_layout_has_no_inviscid_leakage():
     # Ψ_k'' orthogonality: g_n ∝ ∫Ψ_2''Ψ_n'' = α⁴δ — zero leakage up to quadrature.
     model = _model(layout=ej.ModeIsolating(2))

@@ -129,6 +129,7 @@ def test_response_finite_and_at_rest_float32(float32, log_tau, zeta, horizon, ki
     zeta=st.floats(0.05, 0.99),
     kind=st.sampled_from(["step", "smoothed"]),
 )
+@pytest.mark.slow
 def test_steady_state(log_tau, zeta, kind):
     tau = 10.0**log_tau
     T_end = 1e4

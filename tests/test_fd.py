@@ -91,6 +91,7 @@ def test_rest_state_at_zero():
     assert np.all(np.isfinite(np.asarray(r.deflection)))
 
 
+@pytest.mark.slow
 def test_release_starts_in_steady_state():
     model = _model(1e-2, gain=1.7)
     X = np.array([0.3, 0.77, 1.0])
@@ -233,9 +234,10 @@ def test_forward_mode_derivative():
     np.testing.assert_allclose(slope, fd_slope, rtol=1e-4)
 
 
-# Two grids in the default run, three in the slow one (the explicit scheme's cost grows like
+# Two grids and three, both with the slow tests (the explicit scheme's cost grows like
 # n_grid³, so n_grid = 64 costs more than the other two together); same assertion.
-@pytest.mark.parametrize("grids", [(16, 32), pytest.param((16, 32, 64), marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("grids", [(16, 32), (16, 32, 64)])
 def test_second_order_for_a_smooth_inlet(grids):
     """With a smoothed step (no mode left unresolved by the grid) the scheme shows order 2."""
     model = _model(1.0)
