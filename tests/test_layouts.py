@@ -119,6 +119,7 @@ def test_channel_coordinate_is_monotone_and_normalised():
     assert np.all(np.diff(x_f) > 0)
 
 
+@pytest.mark.slow
 def test_arc_length_gradient_is_finite_and_correct_through_zeros():
     def total(c):
         return ej.Chebyshev(c).arc_length(0.9)
