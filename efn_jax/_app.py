@@ -116,6 +116,8 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
                 "method": plan.method,
                 "n_modes": plan.n_modes,
                 "n_pressure_modes": plan.n_pressure_modes,
+                "beam": plan.model.beam,
+                "beam_choice": plan.beam,
                 "frf_pressure": tables["solver"]["frf_pressure"],
                 "options": plan.options,
                 "choices": plan.choices,

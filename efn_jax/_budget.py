@@ -1,17 +1,77 @@
-"""Resource guards: estimate memory from the static sizes before allocating anything.
+"""Resource guards: estimate memory and work from the static sizes before running anything.
 
-A request whose working set would exceed the budget is refused with one line that gives the
-estimate and the knob to turn, instead of asking XLA for terabytes. The budget is half of the
-machine's physical memory, or ``EFN_JAX_MEMORY_BUDGET`` (bytes, or with a unit: ``"2GB"``,
-``"512MiB"``).
+A request whose working set or run time would exceed the budget is refused with one line that
+gives the estimate and the knob to turn (:class:`ResourceError`, a ``ValueError``: the CLI
+exits 2), instead of asking XLA for terabytes or running for hours.
+
+* Memory: half of the machine's physical memory, or ``EFN_JAX_MEMORY_BUDGET`` (bytes, or with
+  a unit: ``"2GB"``, ``"512MiB"``).
+* Work: ``EFN_JAX_WORK_BUDGET`` seconds (default 300; ``"90"``, ``"90s"``, ``"5min"``,
+  ``"1h"``), or flop-equivalents with the unit ``flop`` (``"1e12flop"``). Estimated run times
+  are flop-equivalent counts (transcendental calls weighted ``TRANSCENDENTAL``, as in the
+  planner's cost model) at ``FLOP_RATE`` per second, plus ``STEP_OVERHEAD_S`` per step of a
+  sequential time loop (lti's scan, the diffrax solvers, fd). The constants are conservative
+  for one loaded CPU core; on an accelerator the flop rate is ``ACCELERATOR_FLOP_RATE``.
+
+:func:`check_response` and :func:`check_frf` are called once at the top of
+:func:`efn_jax.response` and :func:`efn_jax.frf`; they read only shapes, mode counts and (for
+the step counts of lti, ode, pde and fd) the concrete last time and options. Estimates per
+method (``N`` beam modes, ``M`` pressure modes, ``Q`` quadrature nodes, ``P`` points, ``O``
+output columns, ``n_T`` times, ``F`` frequencies):
+
+* preparing a model (closed, lti, frf): the layout integrals ``j_nm`` and output operators,
+  ``2NMQ + 2PMQ`` flops and ``2MQ`` sines; memory ``N·M``, ``P·M`` tables, the curvature
+  ``Q·N`` and the blocked sines (``_BLOCK`` entries);
+* closed / frf: the pole–residue sum, ``n_T·(M + 2N)·2O`` flops and ``n_T·(M + N)`` transcendental
+  calls, chunked to ``_TABLE`` entries; memory the chunk and the ``n_T × O`` outputs;
+* lti: ``G`` hold intervals (output times, inlet breakpoints and ``T[-1]/max_step``), each a
+  scan step with ``M + 2N`` exponentials projected to O outputs; memory ``G·(O + 10)`` words;
+* ode: the explicit beam solve takes ``~1.4 T ω_N`` Dormand–Prince-8 steps (the measured table
+  of :mod:`efn_jax._ode`), each ``13`` stages of ``O(N M)``; the L-stable pressure solve is
+  refused when it is stiff (below);
+* pde: the coupled implicit solve (Kvaerno5) rings with the beam: ``~2 T ω_N`` steps, each a
+  dense factorisation of the ``S = 2N + n_grid + 1`` system, ``S³`` flops;
+* fd: ``T/(courant ΔX²)`` explicit steps of ``O(n_grid + pressure_grid)``.
+
+Stiffness (ode): the split formulation integrates the pressure modes with an implicit solver
+whose Newton iterations on ``λ_m = β_m²/τ`` up to ``~4e13`` (τ = 1e-8, M = 200) take orders
+of magnitude more steps and time than at τ = 1e-2; a pressure block with
+``λ_M·T_end > STIFF_LIMIT`` is refused up front, naming ``method='closed'``/``'lti'`` (exact for
+this linear model at any τ) and the counts to lower.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
 
-__all__ = ["ResourceError", "check_memory", "memory_budget"]
+import numpy as np
+
+__all__ = [
+    "ResourceError",
+    "check_frf",
+    "check_memory",
+    "check_response",
+    "check_work",
+    "memory_budget",
+    "work_budget",
+]
+
+#: flop-equivalents per second assumed on a CPU (one loaded core; XLA's matmuls run faster,
+#: its elementwise loops slower)
+FLOP_RATE = 2e9
+#: flop-equivalents per second assumed on a GPU/TPU
+ACCELERATOR_FLOP_RATE = 2e11
+#: seconds per step of a sequential loop (XLA while/scan iteration on CPU)
+STEP_OVERHEAD_S = 2e-5
+#: flop-equivalents of one exp/sin/cos call (the planner's weight)
+TRANSCENDENTAL = 8.0
+#: ode: the pressure block is refused when λ_M·T_end exceeds this (module docstring)
+STIFF_LIMIT = 1e13
+_WORK_DEFAULT_S = 300.0
+_TIME_UNITS = {"": 1.0, "s": 1.0, "min": 60.0, "h": 3600.0}
+_BLOCK = 2**21  # entries of one blocked table (efn_jax._model, efn_jax._poles)
 
 _UNITS = {
     "": 1,
@@ -69,3 +129,308 @@ def check_memory(what: str, n_bytes: float, knob: str) -> None:
             f"{what} would need about {_gb(n_bytes)} of memory, more than the budget of "
             f"{_gb(budget)} (EFN_JAX_MEMORY_BUDGET): {knob}"
         )
+
+
+# -- work ------------------------------------------------------------------------------------
+def flop_rate() -> float:
+    """The assumed flop-equivalent rate of the default JAX backend (module docstring)."""
+    try:
+        import jax
+
+        backend = jax.default_backend()
+    except Exception:  # pragma: no cover - no backend at all
+        backend = "cpu"
+    return FLOP_RATE if backend == "cpu" else ACCELERATOR_FLOP_RATE
+
+
+def work_budget() -> tuple[float, str]:
+    """The work budget: ``(value, unit)`` with unit ``"s"`` or ``"flop"`` (module docstring)."""
+    text = os.environ.get("EFN_JAX_WORK_BUDGET", "").strip()
+    if not text:
+        return _WORK_DEFAULT_S, "s"
+    match = re.fullmatch(r"([0-9.eE+]+)\s*([a-zA-Z]*)", text)
+    unit = match.group(2).lower() if match else ""
+    if match and unit in ("flop", "flops"):
+        return float(match.group(1)), "flop"
+    if not match or unit not in _TIME_UNITS:
+        raise ValueError(
+            "EFN_JAX_WORK_BUDGET must be seconds such as 300, 90s, 5min, 1h, or flop-equivalents"
+            f" such as 1e12flop, got {text!r}"
+        )
+    return float(match.group(1)) * _TIME_UNITS[unit], "s"
+
+
+def _seconds(flops: float, steps: float = 0.0) -> float:
+    return flops / flop_rate() + steps * STEP_OVERHEAD_S
+
+
+def check_work(what: str, flops: float, knob: str, steps: float = 0.0) -> None:
+    """Raise :class:`ResourceError` when the estimated work exceeds :func:`work_budget`.
+
+    Args:
+        what: the computation, e.g. ``"method='closed' with N=20, M=100000"``.
+        flops: its flop-equivalent count (transcendental calls weighted).
+        knob: what to change.
+        steps: sequential loop steps (each costs ``STEP_OVERHEAD_S`` on top of its flops).
+    """
+    budget, unit = work_budget()
+    seconds = _seconds(flops, steps)
+    if unit == "flop":
+        if flops > budget:
+            raise ResourceError(
+                f"{what} would take about {flops:.3g} flop-equivalents, more than the work "
+                f"budget of {budget:.3g} (EFN_JAX_WORK_BUDGET): {knob}"
+            )
+        return
+    if seconds > budget:
+        raise ResourceError(
+            f"{what} would take about {_duration(seconds)} ({flops:.3g} flop-equivalents"
+            + (f", {steps:.3g} sequential steps" if steps else "")
+            + f"), more than the work budget of {_duration(budget)} (EFN_JAX_WORK_BUDGET): "
+            + knob
+        )
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "forever"
+    if seconds < 120:
+        return f"{seconds:.3g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    if seconds < 2 * 86400 * 365:
+        return f"{seconds / 3600:.3g} h"
+    return f"{seconds / (86400 * 365):.3g} years"
+
+
+# -- estimates ---------------------------------------------------------------------------------
+def _counts(model):
+    """``(N, M, Q)`` of a Model: beam modes, pressure modes, quadrature nodes of its rule."""
+    N, M = int(model.n_modes), int(model.n_pressure_modes)
+    Q = 2 * int(model.order) * int(model.panels) * max(1, _layout_pieces(model.layout))
+    return N, M, Q
+
+
+def _layout_pieces(layout) -> int:
+    try:
+        return len(np.asarray(layout.breakpoints(), float).reshape(-1)) + 1
+    except Exception:
+        return 1
+
+
+def _shape0(value, default=1) -> int:
+    shape = np.shape(value)
+    return int(shape[0]) if len(shape) else default
+
+
+def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
+    """``(flops, bytes)`` of preparing ``model`` at P points (coupling and output operators)."""
+    N, M, Q = _counts(model)
+    W = TRANSCENDENTAL
+    flops = 2.0 * N * M * Q + 2.0 * P * M * Q + 2.0 * W * M * Q + 2.0 * N * M * P * n_fields
+    entries = N * M + 3.0 * P * M + 3.0 * Q * N + 3.0 * min(float(M) * Q, _BLOCK) + 4.0 * Q
+    return flops, 8.0 * entries
+
+
+def _evaluation(n: int, N: int, M: int, O_cols: int, complex_out: bool = False):
+    W = TRANSCENDENTAL
+    flops = n * (M + 2.0 * N) * 2.0 * O_cols + W * n * (M + N)
+    width = M + 2.0 * N
+    entries = 3.0 * min(n * width, _BLOCK) + (6.0 if complex_out else 3.0) * n * O_cols
+    return flops * (2.0 if complex_out else 1.0), 8.0 * entries
+
+
+def _knob_modes(N, M):
+    return (
+        f"lower n_pressure_modes (M={M}) or n_modes (N={N}) — efn_jax.plan / [solver] "
+        'n_modes, n_pressure_modes = "auto" choose the smallest that meet an accuracy target'
+    )
+
+
+def _model_of(model):
+    """The Model of a PreparedModel (which has paid its preparation), else ``model``."""
+    from ._poles import PreparedModel
+
+    return model.model if isinstance(model, PreparedModel) else model
+
+
+def _n_fields(fields) -> int:
+    if isinstance(fields, int):
+        return fields
+    if isinstance(fields, str):
+        return 1
+    try:
+        return max(1, len(tuple(fields)))
+    except TypeError:
+        return 1
+
+
+def check_frf(model, nu, X, fields=5) -> None:
+    """Refuse an FRF whose memory or work exceeds the budget (module docstring).
+
+    Args:
+        model: the Model or PreparedModel; nu: frequencies (only the shape is read);
+        X: output points (shape), ``None`` for the tip or the prepared points;
+        fields: the number of output fields (or the fields themselves).
+    """
+    base = _model_of(model)
+    prepared = base is not model
+    n_fields = _n_fields(fields)
+    P = _shape0(model.X if prepared else (1.0 if X is None else X))
+    F = max(1, int(np.size(nu)))
+    N, M, _ = _counts(base)
+    flops, mem = _evaluation(F, N, M, P * n_fields, complex_out=True)
+    if not prepared:
+        f2, m2 = prepare_estimate(base, P, n_fields)
+        flops, mem = flops + f2, mem + m2
+    what = f"frf with N={N}, M={M} at {F:.3g} frequencies and {P} points"
+    check_memory(what, mem, f"pass fewer frequencies or points, or {_knob_modes(N, M)}")
+    check_work(what, flops, f"pass fewer frequencies or points, or {_knob_modes(N, M)}")
+
+
+def _end_time(T) -> float | None:
+    try:
+        T_np = np.asarray(T, float)
+    except Exception:  # traced
+        return None
+    if T_np.size == 0 or not np.all(np.isfinite(T_np)):
+        return None
+    return float(np.max(T_np))
+
+
+def _positive(value) -> float | None:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) and v > 0 else None
+
+
+def check_response(model, inlet, T, X, method: str, options: dict, fields=4) -> None:
+    """Refuse a time response whose memory or work exceeds the budget (module docstring).
+
+    Reads shapes, the mode counts and, for the stepping methods, the concrete ``T[-1]`` and
+    the options; anything it cannot read (a traced T, a bad option) is left to the solver's
+    own checks.
+    """
+    base = _model_of(model)
+    prepared = base is not model
+    n_fields = _n_fields(fields)
+    P = _shape0(model.X if prepared else (1.0 if X is None else X))
+    n_T = max(1, int(np.size(T)))
+    N, M, _ = _counts(base)
+    end = _end_time(T)
+    what = f"method={method!r} with N={N}, M={M}, {n_T:.3g} output times and {P} points"
+    if method in ("closed", "lti"):
+        O_cols = P * n_fields
+        flops, mem = (0.0, 0.0) if prepared else prepare_estimate(base, P, n_fields)
+        steps = 0.0
+        if method == "closed":
+            f2, m2 = _evaluation(n_T, N, M, O_cols)
+            knob = f"pass fewer output times or points, or {_knob_modes(N, M)}"
+        else:
+            G = float(n_T) + 2.0
+            samples = getattr(inlet, "times", None)
+            if samples is not None:
+                G += float(np.size(samples))
+            max_step = _positive(options.get("max_step"))
+            if max_step is not None and end is not None:
+                G += math.ceil(end / max_step) + 1.0 if end / max_step < 1e300 else math.inf
+            W = TRANSCENDENTAL
+            f2 = G * ((M + 2.0 * N) * (2.0 * O_cols + 4.0) + W * (M + N))
+            m2 = 8.0 * G * (O_cols + 10.0) + 16.0 * (M + 2.0 * N) * 64
+            steps = G
+            what = (
+                f"method='lti' on about {G:.3g} hold intervals"
+                + (f" (T[-1] = {end:.3g}, max_step = {max_step:.3g})" if max_step else "")
+                + f" with N={N}, M={M}"
+            )
+            knob = "increase max_step (or pass fewer output times)"
+        check_memory(what, mem + m2, knob)
+        check_work(what, flops + f2, knob, steps)
+    elif method == "ode":
+        _check_ode(base, end, what, options)
+    elif method == "pde":
+        _check_pde(base, end, what, options)
+    elif method == "fd":
+        _check_fd(base, end, n_T, options)
+
+
+def _omega_max(model) -> float:
+    from ._modes import _eigenvalues_float64
+
+    if getattr(model, "beam", "euler-bernoulli") == "timoshenko":
+        return float(np.asarray(model.basis.frequencies(np.float64))[-1])
+    return float(_eigenvalues_float64(int(model.n_modes))[-1]) ** 2
+
+
+def _check_ode(model, end, what, options) -> None:
+    if end is None:
+        return
+    N, M, _ = _counts(model)
+    tau = _positive(getattr(model, "tau", None))
+    if tau is not None:
+        lam_max = (math.pi * (M - 0.5)) ** 2 / tau
+        if lam_max * end > STIFF_LIMIT:
+            raise ResourceError(
+                f"{what}: the pressure block is too stiff for the ode solver (λ_M·T = "
+                f"{lam_max * end:.3g} > {STIFF_LIMIT:.0e} at τ = {tau:.3g}; its implicit solve "
+                "then takes minutes to hours): use method='closed' or 'lti' (exact for this "
+                "linear model at any τ), or fewer pressure modes M, a shorter horizon or a "
+                "larger τ"
+            )
+    solver = options.get("solver", "dopri8")
+    if solver not in ("dopri8", "tsit5", "dopri5"):
+        return  # the coupled implicit solve: its own max_steps bounds it
+    omega = _omega_max(model)
+    steps = (1.4 if solver == "dopri8" else 5.0) * end * omega
+    stages = 13.0 if solver == "dopri8" else 7.0
+    flops = steps * stages * (8.0 * N + 4.0)
+    check_work(
+        f"{what} ({steps:.3g} explicit steps: the beam rings at ω_N = {omega:.4g} up to T = "
+        f"{end:.4g})",
+        flops,
+        "use method='closed' or 'lti', fewer beam modes N or a shorter horizon",
+        steps,
+    )
+
+
+def _check_pde(model, end, what, options) -> None:
+    if end is None:
+        return
+    N = int(model.n_modes)
+    n_grid = options.get("n_grid", 200)
+    if isinstance(n_grid, bool) or not isinstance(n_grid, int | np.integer):
+        return
+    S = 2.0 * N + int(n_grid) + 1.0
+    omega = _omega_max(model)
+    steps = 2.0 * end * omega + 50.0
+    flops = steps * (S**3 + 30.0 * S**2)
+    check_work(
+        f"method='pde' with N={N}, n_grid={n_grid} up to T = {end:.4g} (about {steps:.3g} "
+        f"implicit steps, each factorising a dense {int(S)}² system; the beam rings at "
+        f"ω_N = {omega:.4g})",
+        flops,
+        "use method='closed' or 'lti', fewer beam modes N, a smaller n_grid or a shorter horizon",
+        steps,
+    )
+
+
+def _check_fd(model, end, n_T, options) -> None:
+    if end is None:
+        return
+    n_grid = options.get("n_grid", 64)
+    courant = _positive(options.get("courant", 0.5))
+    if courant is None or isinstance(n_grid, bool) or not isinstance(n_grid, int | np.integer):
+        return
+    n_p = options.get("pressure_grid") or n_grid
+    if isinstance(n_p, bool) or not isinstance(n_p, int | np.integer):
+        return
+    steps = end / (courant / float(n_grid) ** 2) + 1.0
+    per_step = 60.0 * n_grid + (2.0 * n_p * n_p if n_p <= 96 else 20.0 * n_p)
+    check_work(
+        f"method='fd' with n_grid={n_grid} up to T = {end:.4g} ({steps:.3g} explicit steps)",
+        steps * per_step,
+        "use a coarser n_grid, a shorter horizon or method='closed'/'lti'",
+        steps,
+    )

@@ -21,6 +21,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from ._budget import check_frf
 from ._layouts import double_integral_from_nodes
 from ._model import Model
 from ._poles import (
@@ -82,6 +83,7 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
     _check(model, pressure)
     fields = check_fields(fields)
     nu = prepare_frequencies(nu)
+    check_frf(model, nu, X, fields)  # memory and work (efn_jax._budget)
     if isinstance(model, PreparedModel):
         if X is not None:
             raise ValueError(

@@ -58,6 +58,7 @@ from ._layouts import DEFAULT_ORDER, Chebyshev, ModeIsolating, Sampled, Segments
 from ._model import Model, default_panels
 from ._modes import _eigenvalues_float64, _shape_from_alpha
 from ._quadrature import _antiderivative_basis, _gauss_legendre
+from ._validate import suggest
 
 __all__ = ["Plan", "cost_model", "plan"]
 
@@ -71,6 +72,8 @@ TRANSCENDENTAL = 8.0  # flop-equivalents of one exp/sin/cos call in the cost mod
 # M ≤ 2, where the pressure modes' share in the beam is only approximated).
 MARGIN = 0.8
 REGIMES = ("inviscid", "coupled", "quasi-static")
+#: The ``beam`` choices of :func:`plan`.
+BEAM_CHOICES = ("auto", "euler-bernoulli", "timoshenko")
 # Candidate pressure-mode counts within the exactly computed ones: every M up to 64, then
 # steps of ~6 %, finer than the factor 2 of cost the plan is allowed to lose.
 M_CANDIDATES = np.unique(
@@ -97,6 +100,14 @@ class Plan:
         beam_tail: the beam-tail part of the estimate (relative to ``S₀``).
         pressure_tail: the pressure-tail part of the estimate (relative to ``S₀``).
         scale: the static scale ``S₀`` itself (units of D).
+        beam: the beam theory, ``"euler-bernoulli"`` or ``"timoshenko"`` (:func:`plan`).
+        beam_error: the estimated error of an Euler–Bernoulli model of the real beam over
+            the scene (:func:`efn_jax.beam_theory_error_estimate`, relative to the static
+            tip), or ``None`` when the beam's ``r²``, ``s²`` are not known.
+        beam_reason: why that beam theory.
+        beam_estimate: the whole estimate (highest counted mode, its frequency shift,
+            per-mode errors, the horizon and ``nu_max`` it was evaluated at), or ``None``.
+        rotary_inertia, shear_flexibility: ``r²``, ``s²`` given to a Timoshenko model.
     """
 
     method: str
@@ -112,15 +123,36 @@ class Plan:
     beam_tail: float = 0.0
     pressure_tail: float = 0.0
     scale: float = 1.0
+    beam: str = "euler-bernoulli"
+    beam_error: float | None = None
+    beam_reason: str = ""
+    beam_estimate: dict | None = None
+    rotary_inertia: float = 0.0
+    shear_flexibility: float = 0.0
 
     def apply(self, model: Model) -> Model:
-        """``model`` with this plan's N and M (its quadrature follows M by default)."""
-        return model.with_truncation(self.n_modes, self.n_pressure_modes)
+        """``model`` with this plan's N, M (its quadrature follows M) and beam theory."""
+        model = model.with_truncation(self.n_modes, self.n_pressure_modes)
+        if self.beam == model.beam and (
+            self.beam == "euler-bernoulli"
+            or (model.rotary_inertia, model.shear_flexibility)
+            == (self.rotary_inertia, self.shear_flexibility)
+        ):
+            return model
+        groups = (
+            (self.rotary_inertia, self.shear_flexibility)
+            if self.beam == "timoshenko"
+            else (0.0, 0.0)
+        )
+        return dataclasses.replace(
+            model, beam=self.beam, rotary_inertia=groups[0], shear_flexibility=groups[1]
+        )
 
     def __str__(self):
         return (
             f"method={self.method} regime={self.regime} N={self.n_modes} "
-            f"M={self.n_pressure_modes} estimated_error={self.estimated_error:.2e}\n{self.reason}"
+            f"M={self.n_pressure_modes} beam={self.beam} "
+            f"estimated_error={self.estimated_error:.2e}\n{self.reason}\nbeam: {self.beam_reason}"
         )
 
 
@@ -181,6 +213,9 @@ class _Modal:
     psi: np.ndarray  # (P, N) Ψ_n(Xe)
     d: np.ndarray  # (P, M) I₂[Φ sin(β_m X_f)](Xe)
     i2_max: float  # max_X |I₂[Φ](X)|
+    g: np.ndarray  # (N,) g_n = α_n⁻⁴ ∫ Φ Ψ_n'' dX
+    psi_tip: np.ndarray  # (N,) Ψ_n(1)
+    i2_tip: float  # I₂[Φ](1)
 
 
 _CACHE: OrderedDict = OrderedDict()
@@ -277,8 +312,21 @@ def _compute_modal(layout, length_ratio, Xe):
     # I₂[Φ] at every sub-panel edge: X ∫₀^X Φ − ∫₀^X ξΦ
     first = np.concatenate([[0.0], np.cumsum(np.sum(weights * phi, axis=1))])
     moment = np.concatenate([[0.0], np.cumsum(np.sum(weights * phi * nodes, axis=1))])
-    i2_max = float(np.max(np.abs(edges * first - moment)))
-    return _Modal(omega=alpha**2, beta=beta, j=j, h=h, psi=psi, d=d, i2_max=i2_max)
+    i2 = edges * first - moment
+    i2_max = float(np.max(np.abs(i2)))
+    psi_tip = _shape(np.ones((1, 1)), alpha[None, :], 0)[0]
+    return _Modal(
+        omega=alpha**2,
+        beta=beta,
+        j=j,
+        h=h,
+        psi=psi,
+        d=d,
+        i2_max=i2_max,
+        g=g,
+        psi_tip=psi_tip,
+        i2_tip=float(i2[-1]),
+    )
 
 
 # -- inlets -----------------------------------------------------------------------------------
@@ -527,6 +575,9 @@ def plan(
     regime: str | None = None,
     n_modes: int | None = None,
     n_pressure_modes: int | None = None,
+    beam: str = "auto",
+    rotary_inertia: float | None = None,
+    shear_flexibility: float | None = None,
     verify: bool = False,
 ) -> Plan:
     """Choose the cheapest (method, N, M) whose estimated error meets ``tolerance``.
@@ -547,6 +598,16 @@ def plan(
         method, regime, n_modes, n_pressure_modes: overrides; the rest is chosen around them
             (with ``n_modes`` and ``n_pressure_modes`` both given, the plan is the estimate of
             that model).
+        beam: ``"auto"`` (default), ``"euler-bernoulli"`` or ``"timoshenko"``. ``"auto"``
+            chooses Timoshenko when the estimated error of an Euler–Bernoulli model of the
+            real beam (:func:`efn_jax.beam_theory_error_estimate` of the model with the
+            planned N, over the horizon ``T[-1]`` — or, for an FRF, the band — counting the
+            modes with ``ω_n ≤ ν_max``) exceeds ``tolerance``; otherwise Euler–Bernoulli, the
+            cheaper basis. Without ``r²``, ``s²`` (below, or a Timoshenko ``model``) there is
+            nothing to estimate and ``"auto"`` keeps Euler–Bernoulli.
+        rotary_inertia, shear_flexibility: ``r²``, ``s²`` of the real beam, in ``[0, 1]``
+            (:meth:`Actuator.beam_parameters`); default the model's own when it is a
+            Timoshenko model.
         verify: compare the chosen model with ``(2N, 2M)`` (compiles two models).
 
     Returns:
@@ -565,6 +626,16 @@ def plan(
         raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
     if inlet is not None and not isinstance(inlet, Inlet):
         raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
+    if beam not in BEAM_CHOICES:
+        raise ValueError(
+            f"beam must be one of {BEAM_CHOICES}, got {beam!r}{suggest(beam, BEAM_CHOICES)}"
+        )
+    groups = _beam_groups(model, rotary_inertia, shear_flexibility)
+    if beam == "timoshenko" and groups is None:
+        raise ValueError(
+            "beam='timoshenko' needs the beam's rotary_inertia r² and shear_flexibility s² "
+            "(give them, or a Timoshenko model, or an actuator scene)"
+        )
     X = np.atleast_1d(np.asarray(X, float))
     if X.ndim != 1 or X.size == 0 or not np.all((X >= 0) & (X <= 1)):
         raise ValueError(f"X must be points in [0, 1], got {X.tolist()!r}")
@@ -757,6 +828,10 @@ def plan(
     if n_pressure_modes is not None:
         M = int(n_pressure_modes)
     est = float(total[i, k])
+    horizon = math.inf if frequency else float(T[-1])
+    beam_fields = _choose_beam(
+        beam, groups, data, N, K, zeta, horizon, nu_max, frequency, tolerance
+    )
     options = {}
     if chosen_method == "lti" and isinstance(inlet, Bump):
         options["max_step"] = float(inlet.width) / 64.0
@@ -780,10 +855,88 @@ def plan(
         beam_tail=float(e_N[i]),
         pressure_tail=float(e_M[i, k]),
         scale=scale,
+        **beam_fields,
     )
     if verify:
         result = _verify(result, model, inlet, T, nu, X, scale)
     return result
+
+
+def _beam_groups(model, rotary_inertia, shear_flexibility):
+    """``(r², s²)`` of the real beam: the arguments, else a Timoshenko model's; or None."""
+    if rotary_inertia is None and shear_flexibility is None:
+        if model.beam == "timoshenko":
+            return float(model.rotary_inertia), float(model.shear_flexibility)
+        return None
+    if rotary_inertia is None or shear_flexibility is None:
+        raise ValueError(
+            "give both rotary_inertia (r²) and shear_flexibility (s²), got "
+            f"rotary_inertia={rotary_inertia!r}, shear_flexibility={shear_flexibility!r}"
+        )
+    out = []
+    for name, value in (
+        ("rotary_inertia", rotary_inertia),
+        ("shear_flexibility", shear_flexibility),
+    ):
+        v = float(value)
+        if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+            raise ValueError(f"{name} must be finite and in [0, 1], got {value!r}")
+        out.append(v)
+    return out[0], out[1]
+
+
+def _choose_beam(beam, groups, data, N, K, zeta, horizon, nu_max, frequency, tolerance):
+    """The beam theory and the Euler–Bernoulli error estimate (numpy; :func:`plan`).
+
+    The estimate is :func:`efn_jax._validity.beam_error_terms` of the Euler–Bernoulli model
+    with the planned N (at most ``N_MAX`` modes are examined): the same formula as
+    :func:`efn_jax.beam_theory_error_estimate`, with the planner's numpy layout integrals.
+    """
+    from ._timoshenko import timoshenko_frequencies
+    from ._validity import beam_error_terms
+
+    if groups is None:
+        return {
+            "beam": "euler-bernoulli",
+            "beam_reason": "euler-bernoulli ("
+            + ("forced" if beam == "euler-bernoulli" else "auto")
+            + "; the beam's r², s² are not known, so its Euler–Bernoulli error is not estimated)",
+        }
+    n = min(int(N), N_MAX)
+    r2, s2 = groups
+    est = beam_error_terms(
+        data.omega[:n],
+        timoshenko_frequencies(n, r2, s2),
+        np.abs(K * data.g[:n] * data.psi_tip[:n]),
+        abs(K * data.i2_tip),
+        zeta,
+        horizon,
+        nu_max if nu_max > 0 else None,
+        frequency,
+    )
+    est.update(horizon=None if frequency else horizon, nu_max=nu_max, n_modes=n)
+    error = est["estimate"]
+    where = "over the band" if frequency else f"over T ≤ {horizon:.3g}"
+    detail = (
+        f"estimated Euler–Bernoulli error {error:.2e} {where} (modes up to "
+        f"{est['highest_mode']}, whose frequency is {100 * est['frequency_shift']:.2g} % lower "
+        f"on the Timoshenko beam; r²={r2:.3g}, s²={s2:.3g})"
+    )
+    if beam == "auto":
+        chosen = "timoshenko" if error > tolerance else "euler-bernoulli"
+        why = f"{'>' if error > tolerance else '≤'} target {tolerance:.1e}"
+        reason = f"{chosen} (auto: {detail} {why})"
+    else:
+        chosen = beam
+        reason = f"{chosen} (forced; {detail}, target {tolerance:.1e})"
+    return {
+        "beam": chosen,
+        "beam_error": error,
+        "beam_reason": reason,
+        "beam_estimate": est,
+        "rotary_inertia": r2 if chosen == "timoshenko" else 0.0,
+        "shear_flexibility": s2 if chosen == "timoshenko" else 0.0,
+    }
 
 
 def _verify(result, model, inlet, T, nu, X, scale):

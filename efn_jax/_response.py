@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._budget import check_memory
+from ._budget import check_memory, check_response
 from ._inlets import Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
 from ._model import Model
 from ._poles import (
@@ -118,6 +118,7 @@ def response(
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     X = _points_for(model, X)
+    check_response(model, inlet, T, X, method, options, fields)  # memory and work (_budget)
     solver = _SOLVERS[method]
     if isinstance(solver, str):
         fields = check_fields(fields, FIELDS)

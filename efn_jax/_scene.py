@@ -157,6 +157,8 @@ class Scene:
         nu_content: the highest frequency the scene contains (for the regime).
         options: extra options for the time-response method.
         choices: why N, M and the method were chosen (for ``info`` and summary.json).
+        beam: the beam theory and why: ``{"beam", "estimate", "reason", ...}`` (``estimate``:
+            the Euler–Bernoulli error estimate of the planner, or None when not estimated).
     """
 
     source: str
@@ -176,6 +178,7 @@ class Scene:
     nu_content: float
     options: dict
     choices: dict
+    beam: dict = dataclasses.field(default_factory=dict)
 
     @property
     def tau(self) -> float:
@@ -467,14 +470,36 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         )
         raise _prefix(source, where, e) from None
 
-    if "auto" in (solver["n_modes"], solver["n_pressure_modes"]):
+    if actuator is not None:
+        groups = actuator.beam_parameters()
+    elif "rotary_inertia" in tables["model"]:
+        groups = {k: float(tables["model"][k]) for k in ("rotary_inertia", "shear_flexibility")}
+    else:
+        groups = None
+    beam_request = solver["beam"]
+    if beam_request == "auto" and T is not None and method not in ("closed", "lti"):
+        # the Timoshenko basis is validated for the closed forms and lti; ode/pde/fd stay EB
+        beam_request = "euler-bernoulli"
+        note = (
+            f"auto → euler-bernoulli: method {method!r} (auto chooses Timoshenko for closed, lti)"
+        )
+    else:
+        note = None
+    beam: dict = {"beam": "euler-bernoulli", "estimate": None, "reason": "no r², s²: not estimated"}
+    wants_plan = "auto" in (solver["n_modes"], solver["n_pressure_modes"]) or groups is not None
+    if wants_plan:
         try:
-            model, n_modes, n_pm = _planned_model(
-                model, inlet, T, nu, X, accuracy, solver, method, choices
+            model, n_modes, n_pm, beam = _planned_model(
+                model, inlet, T, nu, X, accuracy, solver, method, choices, beam_request, groups
             )
         except (ValueError, TypeError) as e:
             # The planner could not meet the accuracy within the limits of N and M.
             raise _prefix(source, "[solver]", e) from None
+    elif beam_request == "timoshenko":  # pragma: no cover - validate() requires r², s²
+        raise SceneError(f"{source}: [solver] beam: 'timoshenko' needs the beam's r² and s²")
+    choices["beam"] = beam["reason"] if note is None else f"{note}; {beam['reason']}"
+    if note is not None:
+        beam["request"] = "auto"
 
     return Scene(
         source=source,
@@ -494,16 +519,28 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         nu_content=nu_content,
         options=options,
         choices=choices,
+        beam=beam,
     )
 
 
-def _planned_model(model, inlet, T, nu, X, accuracy, solver, method, choices):
-    """N and M from :func:`efn_jax._planner.plan` for each requested output; the larger wins."""
+def _planned_model(
+    model, inlet, T, nu, X, accuracy, solver, method, choices, beam="auto", groups=None
+):
+    """N, M and the beam theory from :func:`efn_jax._planner.plan` for each requested output.
+
+    The larger N and M win; the beam is Timoshenko when any output's plan chooses it (its
+    Euler–Bernoulli error estimate exceeds the accuracy target there).
+
+    Returns:
+        ``(model, N, M, beam)`` with ``beam = {"beam", "estimate", "reason", "per_output"}``
+        (``estimate``: the largest Euler–Bernoulli error estimate, or None without r², s²).
+    """
     from ._planner import plan as plan_model
 
     given = {
         key: int(solver[key]) for key in ("n_modes", "n_pressure_modes") if solver[key] != "auto"
     }
+    common = {"tolerance": accuracy, "beam": beam, **(groups or {}), **given}
     plans = []
     if T is not None:
         plans.append(
@@ -512,18 +549,44 @@ def _planned_model(model, inlet, T, nu, X, accuracy, solver, method, choices):
                 inlet,
                 T=T,
                 X=X,
-                tolerance=accuracy,
                 method=method if method in ("closed", "lti") else None,
-                **given,
+                **common,
             )
         )
     if nu is not None:
-        plans.append(plan_model(model, nu=nu, X=X, tolerance=accuracy, **given))
+        plans.append(plan_model(model, nu=nu, X=X, **common))
     if not plans:
-        return model, model.n_modes, model.n_pressure_modes
+        return (
+            model,
+            model.n_modes,
+            model.n_pressure_modes,
+            {
+                "beam": model.beam,
+                "estimate": None,
+                "reason": "nothing to plan",
+            },
+        )
     n_modes = max(p.n_modes for p in plans)
     n_pm = max(p.n_pressure_modes for p in plans)
     estimate = max(p.estimated_error for p in plans)
+    thick = [p for p in plans if p.beam == "timoshenko"]
+    chosen = thick[0] if thick else plans[0]
+    errors = [p.beam_error for p in plans if p.beam_error is not None]
+    beam_info = {
+        "beam": chosen.beam,
+        "estimate": max(errors) if errors else None,
+        "target": accuracy,
+        "request": beam,
+        "reason": " | ".join(p.beam_reason for p in plans),
+        "per_output": {
+            ("time_response" if T is not None and i == 0 else "frf"): {
+                "beam": p.beam,
+                "estimate": p.beam_error,
+                "detail": p.beam_estimate,
+            }
+            for i, p in enumerate(plans)
+        },
+    }
     for key, value in (("n_modes", n_modes), ("n_pressure_modes", n_pm)):
         if key not in given:
             choices[key] = (
@@ -531,8 +594,9 @@ def _planned_model(model, inlet, T, nu, X, accuracy, solver, method, choices):
                 f"target {accuracy:g})"
             )
     choices["plan"] = " | ".join(p.reason for p in plans)
-    model = dataclasses.replace(plans[0], n_modes=n_modes, n_pressure_modes=n_pm).apply(model)
-    return model, n_modes, n_pm
+    choices["beam"] = beam_info["reason"]
+    model = dataclasses.replace(chosen, n_modes=n_modes, n_pressure_modes=n_pm).apply(model)
+    return model, n_modes, n_pm, beam_info
 
 
 def _default_t_end(inlet):

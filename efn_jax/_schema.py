@@ -231,6 +231,7 @@ FIT_PARAMETERS = ("zeta", "gain", "tau", "delta", "t0")
 INLET_KINDS = ("step", "smoothed_step", "release", "sine", "bump", "samples")
 LAYOUT_KINDS = ("uniform", "segments", "mode_isolating", "chebyshev", "sampled")
 SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
+BEAM_CHOICES = ("auto", "euler-bernoulli", "timoshenko")
 FLUID_NAMES = ("air", "water", "glycerol", "air_paper", "water_paper", "glycerol_paper")
 
 #: The scene schema: table → key → spec. Unknown tables and keys are errors.
@@ -253,6 +254,18 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "phi": _positive("uniform channel density, segments per metre"),
         "zeta": _number("damping ratio, [0, 1)", low=0.0, high=1.0),
         "channel_aspect": _positive("channel width/height"),
+        "poisson_ratio": _number(
+            "Poisson ratio ν (Timoshenko shear modulus G = E/(2(1 + ν)))",
+            low=-1.0,
+            low_open=True,
+            high=0.5,
+        ),
+        "shear_coefficient": _number(
+            "Timoshenko shear coefficient k (default Cowper's 10(1 + ν)/(12 + 11ν))",
+            low=0.0,
+            low_open=True,
+            high=1.0,
+        ),
     },
     "fluid": {
         "name": Key("choice", "a preset fluid", choices=FLUID_NAMES),
@@ -269,6 +282,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "zeta": _number("damping ratio ζ, [0, 1)", 0.11, low=0.0, high=1.0),
         "gain": _number("gain K = λφ*L²/h", 1.0),
         "length_ratio": _number("L/l in the channel coordinate", 0.0, low=0.0),
+        "rotary_inertia": _number(
+            "r² = I/(AL²) of the real beam (Timoshenko; with shear_flexibility)",
+            low=0.0,
+            high=1.0,
+        ),
+        "shear_flexibility": _number(
+            "s² = EI/(kGAL²) of the real beam (Timoshenko; with rotary_inertia)",
+            low=0.0,
+            high=1.0,
+        ),
     },
     "layout": {
         "kind": Key("choice", "the family of Φ(X)", "uniform", choices=LAYOUT_KINDS),
@@ -331,6 +354,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "n_pressure_modes": Key("auto_int", "pressure modes M", "auto", low=1, high=100_000),
         "accuracy": Key(
             "number", "relative accuracy target", 1e-3, low=0.0, low_open=True, high=0.5
+        ),
+        "beam": Key(
+            "choice",
+            "beam theory: 'auto' (Timoshenko when the estimated Euler–Bernoulli error exceeds"
+            " accuracy; closed/lti/FRF), or force one",
+            "auto",
+            choices=BEAM_CHOICES,
         ),
         "max_step": _positive("lti/ode: largest internal step in T (default: from the inlet)"),
         "frf_pressure": Key("choice", "FRF pressure model", "modal", choices=("modal", "exact")),
@@ -518,6 +548,18 @@ def validate(data: dict, source: str, base: Path) -> dict:
         err("[model]", f"give either [model] (nondimensional) or [actuator]/[fluid], not [{other}]")
     if "model" in out and "tau" not in keys_given.get("model", ()):
         err("[model] tau", "missing (τ has no default)")
+    groups = [k for k in ("rotary_inertia", "shear_flexibility") if k in out.get("model", {})]
+    if len(groups) == 1:
+        other = "shear_flexibility" if groups[0] == "rotary_inertia" else "rotary_inertia"
+        err(f"[model] {other}", f"missing (needed with {groups[0]}: the beam's r² and s²)")
+    solver_in = out.get("solver", {})
+    if "model" in out and solver_in.get("beam") == "timoshenko" and len(groups) != 2:
+        err(
+            "[solver] beam",
+            "'timoshenko' on a [model] scene needs [model] rotary_inertia and shear_flexibility",
+        )
+    if solver_in.get("beam") == "timoshenko" and solver_in.get("method") == "fd":
+        err("[solver] beam", "'timoshenko' cannot be used with method 'fd' (Euler–Bernoulli only)")
     physical = "model" not in out
     if not physical:
         for table, keys in _NEEDS_ACTUATOR.items():

@@ -247,6 +247,57 @@ def linearity_report(
     )
 
 
+def beam_error_terms(
+    omega_eb,
+    omega_t,
+    share,
+    static: float,
+    zeta: float,
+    horizon: float,
+    nu_max: float | None = None,
+    frequency_response: bool = False,
+) -> dict:
+    """The numpy core of :func:`beam_theory_error_estimate` (shared with the planner).
+
+    Args:
+        omega_eb, omega_t: Euler–Bernoulli and Timoshenko frequencies ``(N,)``, units of Ω.
+        share: ``|c_n| = |K g_n W_n(1)|``, each mode's share of the tip ``(N,)``.
+        static: ``|D_static(1)|``.
+        zeta: damping ratio.
+        horizon: last time (beam time); ignored for a frequency response.
+        nu_max: highest frequency of the scene (``None``: every mode counts).
+        frequency_response: estimate an FRF over ``ν ≤ nu_max`` instead of a time response.
+    """
+    omega_eb = np.asarray(omega_eb, np.float64)
+    omega_t = np.asarray(omega_t, np.float64)
+    share = np.asarray(share, np.float64)
+    N = omega_eb.size
+    counted = np.ones(N, bool) if nu_max is None else omega_eb <= nu_max
+    if not counted.any():
+        counted[0] = True
+    shift = np.abs(omega_eb - omega_t)
+    if frequency_response:
+        # resonance peak of height ω_n/(2ζ) moved by Δω_n: |ΔH| ≈ peak · min(2, Δω_n/ζ)
+        z = max(float(zeta), _ZETA_FLOOR)
+        per_mode = share * omega_eb / (2.0 * z) * np.minimum(2.0, shift / z)
+    else:
+        t_star = float(horizon) if zeta == 0 else min(float(horizon), 1.0 / zeta)
+        per_mode = share * np.minimum(2.0, shift * t_star) * math.exp(-zeta * t_star)
+    per_mode = np.where(counted, per_mode, 0.0) / max(float(static), 1e-300)
+    highest = int(np.nonzero(counted)[0][-1])
+    return {
+        "estimate": float(per_mode.sum()),
+        "highest_mode": highest + 1,
+        "frequency_shift": float(1 - omega_t[highest] / omega_eb[highest]),
+        "per_mode": per_mode.tolist(),
+    }
+
+
+#: The damping ratio below which an FRF estimate treats the beam as damped by this much (an
+#: undamped resonance is infinite in either theory).
+_ZETA_FLOOR = 1e-6
+
+
 def beam_theory_error_estimate(
     model: Model,
     horizon: float,
@@ -254,6 +305,7 @@ def beam_theory_error_estimate(
     rotary_inertia: float,
     shear_flexibility: float,
     nu_max: float | None = None,
+    frequency_response: bool = False,
 ) -> dict:
     """Estimated error of the Euler–Bernoulli tip against the Timoshenko one over a horizon.
 
@@ -266,14 +318,19 @@ def beam_theory_error_estimate(
 
     (``t e^{−ζt}`` peaks at ``t = 1/ζ``). The estimate is ``Σ_n e_n / |D_static(1)|`` over the
     modes the scene excites (``ω_n ≤ nu_max``, or all N); the static shapes agree exactly.
+    For a frequency response (``frequency_response=True``) mode n's dynamic amplitude peaks
+    at ``|c_n| ω_n/(2ζ)`` and moving the peak by ``Δω_n`` changes the FRF there by about
+    ``e_n = |c_n| ω_n/(2ζ) min(2, Δω_n/ζ)`` (ζ floored at 1e-6: an undamped peak is infinite in
+    either theory).
 
     Args:
         model: the (Euler–Bernoulli or Timoshenko) :class:`Model` of the scene.
-        horizon: the scene's last time (beam time, ≥ 0).
+        horizon: the scene's last time (beam time, ≥ 0; ignored for a frequency response).
         rotary_inertia, shear_flexibility: ``r²``, ``s²`` of the real beam
             (:meth:`Actuator.beam_parameters`).
         nu_max: the scene's highest frequency (beam time); modes above it count only if
             none is below.
+        frequency_response: estimate the error of an FRF on ``ν ≤ nu_max``.
 
     Returns:
         ``{"estimate", "highest_mode", "frequency_shift", "per_mode"}``: the relative tip
@@ -288,18 +345,13 @@ def beam_theory_error_estimate(
     psi_tip = np.asarray(model.basis.shape(jnp.ones(1)))[0]
     share = np.abs(float(model.gain) * np.asarray(coupling.g) * psi_tip)
     static = abs(float(model.static_deflection(1.0)))
-    counted = np.ones(N, bool) if nu_max is None else omega_eb <= nu_max
-    if not counted.any():
-        counted[0] = True
-    zeta = float(model.zeta)
-    t_star = float(horizon) if zeta == 0 else min(float(horizon), 1.0 / zeta)
-    shift = np.abs(omega_eb - omega_t)
-    per_mode = share * np.minimum(2.0, shift * t_star) * math.exp(-zeta * t_star)
-    per_mode = np.where(counted, per_mode, 0.0) / max(static, 1e-300)
-    highest = int(np.nonzero(counted)[0][-1])
-    return {
-        "estimate": float(per_mode.sum()),
-        "highest_mode": highest + 1,
-        "frequency_shift": float(1 - omega_t[highest] / omega_eb[highest]),
-        "per_mode": per_mode.tolist(),
-    }
+    return beam_error_terms(
+        omega_eb,
+        omega_t,
+        share,
+        static,
+        float(model.zeta),
+        float(horizon),
+        nu_max,
+        frequency_response,
+    )

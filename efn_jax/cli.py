@@ -85,6 +85,8 @@ def _cmd_info(args) -> int:
             "method": plan.method,
             "n_modes": plan.n_modes,
             "n_pressure_modes": plan.n_pressure_modes,
+            "beam": plan.model.beam,
+            "beam_choice": plan.beam,
             "layout": type(plan.model.layout).__name__,
             "inlet": type(plan.inlet).__name__,
             "choices": plan.choices,
@@ -117,6 +119,13 @@ def _cmd_info(args) -> int:
         f"M = {plan.n_pressure_modes} pressure modes; layout {type(plan.model.layout).__name__},"
         f" inlet {type(plan.inlet).__name__}",
     ]
+    estimate = plan.beam.get("estimate")
+    lines.append(
+        f"  beam: {plan.model.beam} (requested {plan.tables['solver']['beam']}; estimated "
+        "Euler–Bernoulli error "
+        + ("not estimated: no r², s²" if estimate is None else f"{estimate:.2e}")
+        + f", target {plan.tables['solver']['accuracy']:g})"
+    )
     for key, why in plan.choices.items():
         lines.append(f"    {key}: {why}")
     print("\n".join(lines))

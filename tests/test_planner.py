@@ -341,3 +341,111 @@ def test_estimate_of_given_counts_bounds_the_error():
     actual = float(np.max(np.abs(np.asarray(small) - np.asarray(ref)))) / p.scale
     assert actual <= p.estimated_error <= 30 * actual
     assert p.estimated_error == pytest.approx(p.beam_tail + p.pressure_tail, rel=1e-12)
+
+
+# -- beam theory (issue 13): Euler–Bernoulli or Timoshenko from the scene ------------------------
+TABLE_I = ej.Actuator.gamus2018()
+# h/L = 0.0025 (Table I: 0.06): r², s² are 576× smaller
+SLENDER = ej.Actuator.gamus2018(h=0.0005, h_f=0.0001)
+T_STEP = np.linspace(0.0, 20.0, 201)  # a 20-beam-time step, the planner's default scene
+
+
+def _water(actuator):
+    return ej.Model.from_actuator(actuator, "water", tau_source="paper")
+
+
+def test_beam_choice_slender_is_euler_bernoulli():
+    p = plan(_water(SLENDER), ej.Step(1.0), T_STEP, tolerance=1e-3, **SLENDER.beam_parameters())
+    assert p.beam == "euler-bernoulli" and p.apply(_water(SLENDER)).beam == "euler-bernoulli"
+    assert 0 < p.beam_error < 1e-3 and "≤ target" in p.beam_reason
+
+
+def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_one():
+    from efn_jax._validity import beam_theory_error_estimate
+
+    groups = TABLE_I.beam_parameters()
+    model = _water(TABLE_I)
+    p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, **groups)
+    assert p.beam == "timoshenko" and p.beam_error > 1e-3
+    thick = p.apply(model)
+    assert thick.beam == "timoshenko"
+    assert (thick.rotary_inertia, thick.shear_flexibility) == pytest.approx(
+        (groups["rotary_inertia"], groups["shear_flexibility"]), rel=1e-12
+    )
+    est = p.beam_estimate
+    ref = beam_theory_error_estimate(
+        model.with_truncation(p.n_modes, 8), 20.0, nu_max=est["nu_max"], **groups
+    )
+    # the same formula; the planner's layout integrals are a second quadrature (~1e-13)
+    assert p.beam_error == pytest.approx(ref["estimate"], rel=1e-9)
+    assert est["highest_mode"] == ref["highest_mode"] == 2
+    # a Timoshenko model of the scene gives its own r², s² to "auto"
+    assert plan(thick, ej.Step(1.0), T_STEP, tolerance=1e-3).beam == "timoshenko"
+
+
+def test_beam_choice_forced_and_refused():
+    groups = TABLE_I.beam_parameters()
+    model = _water(TABLE_I)
+    p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, beam="euler-bernoulli", **groups)
+    assert p.beam == "euler-bernoulli" and p.beam_error > 1e-3 and "forced" in p.beam_reason
+    q = plan(_water(SLENDER), ej.Step(1.0), T_STEP, beam="timoshenko", **SLENDER.beam_parameters())
+    assert q.beam == "timoshenko" and q.apply(_water(SLENDER)).beam == "timoshenko"
+    # a Timoshenko model forced back to Euler–Bernoulli
+    back = p.apply(ej.Model.from_actuator(TABLE_I, "water", beam="timoshenko"))
+    assert back.beam == "euler-bernoulli" and back.rotary_inertia == 0.0
+    # without r², s² there is nothing to estimate: auto keeps Euler–Bernoulli
+    plain = plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP)
+    assert plain.beam == "euler-bernoulli" and plain.beam_error is None
+    with pytest.raises(ValueError, match="rotary_inertia r² and shear_flexibility"):
+        plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP, beam="timoshenko")
+    with pytest.raises(ValueError, match="did you mean 'timoshenko'"):
+        plan(model, ej.Step(1.0), T_STEP, beam="timoshenk", **groups)
+    with pytest.raises(ValueError, match="shear_flexibility must be finite and in"):
+        plan(model, ej.Step(1.0), T_STEP, rotary_inertia=1e-4, shear_flexibility=2.0)
+
+
+def test_beam_choice_binds_no_jax_primitive(monkeypatch):
+    import jax._src.core as jax_core
+
+    model, groups, step = _water(TABLE_I), TABLE_I.beam_parameters(), ej.Step(1.0)
+
+    def forbidden(self, *args, **kwargs):
+        raise AssertionError(f"plan() ran the JAX primitive {self.name}")
+
+    monkeypatch.setattr(jax_core.Primitive, "bind", forbidden)
+    # r², s² not seen before: the Timoshenko spectrum is computed here, in numpy
+    plan(model, step, T_SHORT, rotary_inertia=2.5e-4, shear_flexibility=9e-4)
+    p = plan(model, nu=NU, tolerance=1e-3, **groups)
+    assert p.beam == "timoshenko" and p.beam_estimate["horizon"] is None
+
+
+def test_beam_choice_in_scene_info_and_forcing():
+    """``efn-jax info`` reports the beam, the estimate and the reason; [solver] beam forces."""
+    import contextlib
+    import io
+    import json
+
+    from efn_jax import cli
+
+    def info(*sets):
+        out, err = io.StringIO(), io.StringIO()
+        args = ["info", "--json", "--set", "output.frf=false", "--set", "output.n_times=201"]
+        for s in sets:
+            args += ["--set", s]
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = cli.main(args)
+        return code, out.getvalue(), err.getvalue()
+
+    code, out, _ = info("output.t_end=20")
+    model = json.loads(out)["model"]
+    assert code == 0 and model["beam"] == "timoshenko"
+    choice = model["beam_choice"]
+    assert choice["estimate"] > 1e-3 and choice["request"] == "auto"
+    assert choice["per_output"]["time_response"]["detail"]["highest_mode"] >= 2
+    code, out, _ = info("output.t_end=20", "solver.beam=euler-bernoulli")
+    model = json.loads(out)["model"]
+    assert model["beam"] == "euler-bernoulli" and model["beam_choice"]["estimate"] > 1e-3
+    code, _, err = info("solver.beam=timoshenk")
+    assert code == 2 and "did you mean 'timoshenko'" in err
+    code, _, err = info("solver.method=fd", "solver.beam=timoshenko")
+    assert code == 2 and "[solver] beam" in err
