@@ -29,15 +29,19 @@ output columns, ``n_T`` times, ``F`` frequencies):
 * ode: the explicit beam solve takes ``~1.4 T ω_N`` Dormand–Prince-8 steps (the measured table
   of :mod:`efn_jax._ode`), each ``13`` stages of ``O(N M)``; the L-stable pressure solve is
   refused when it is stiff (below);
-* pde: the coupled implicit solve (Kvaerno5) rings with the beam: ``~2 T ω_N`` steps, each a
-  dense factorisation of the ``S = 2N + n_grid + 1`` system, ``S³`` flops;
+* pde: the coupled implicit solve (Kvaerno5, order 5 at rtol 1e-8) follows the beam's ringing:
+  ``~5 T ω_N`` steps, each a Jacobian and a dense factorisation of the ``S = 2N + n_grid + 1``
+  system, ``2.5 S³`` flops (N = 8, n_grid = 200, T = 20: ~12 min; issue 12 saw no result in
+  150 s);
 * fd: ``T/(courant ΔX²)`` explicit steps of ``O(n_grid + pressure_grid)``.
 
-Stiffness (ode): the split formulation integrates the pressure modes with an implicit solver
-whose Newton iterations on ``λ_m = β_m²/τ`` up to ``~4e13`` (τ = 1e-8, M = 200) take orders
-of magnitude more steps and time than at τ = 1e-2; a pressure block with
-``λ_M·T_end > STIFF_LIMIT`` is refused up front, naming ``method='closed'``/``'lti'`` (exact for
-this linear model at any τ) and the counts to lower.
+Stiffness (ode): the split formulation integrates the pressure modes with an implicit solver;
+modes with ``λ_m > 1e8·max(ω_N, 1/T)`` are slaved to the inlet, the others integrated. With
+``λ_m = β_m²/τ`` up to ``~4e13`` (τ = 1e-8, M = 200) the fastest integrated mode reaches
+``3.9e11`` at N = 20, and the solve took 155 s at T = 20 against 6 s at τ = 1e-2 (issue 12);
+at N = 5, T = 5 (``λ·T = 2.4e11``) it is a slow test of the suite. A pressure block whose
+fastest integrated mode has ``λ·T_end > STIFF_LIMIT`` is refused up front, naming
+``method='closed'``/``'lti'`` (exact for this linear model at any τ) and the counts to lower.
 """
 
 from __future__ import annotations
@@ -67,8 +71,9 @@ ACCELERATOR_FLOP_RATE = 2e11
 STEP_OVERHEAD_S = 2e-5
 #: flop-equivalents of one exp/sin/cos call (the planner's weight)
 TRANSCENDENTAL = 8.0
-#: ode: the pressure block is refused when λ_M·T_end exceeds this (module docstring)
-STIFF_LIMIT = 1e13
+#: ode: the pressure block is refused when λ·T_end of its fastest integrated (not slaved)
+#: mode exceeds this (module docstring)
+STIFF_LIMIT = 1e12
 _WORK_DEFAULT_S = 300.0
 _TIME_UNITS = {"": 1.0, "s": 1.0, "min": 60.0, "h": 3600.0}
 _BLOCK = 2**21  # entries of one blocked table (efn_jax._model, efn_jax._poles)
@@ -369,21 +374,27 @@ def _check_ode(model, end, what, options) -> None:
         return
     N, M, _ = _counts(model)
     tau = _positive(getattr(model, "tau", None))
-    if tau is not None:
-        lam_max = (math.pi * (M - 0.5)) ** 2 / tau
-        if lam_max * end > STIFF_LIMIT:
+    omega = _omega_max(model)
+    if tau is not None and end > 0:
+        # the modes the solver does not slave to the inlet (efn_jax._ode._SLAVED)
+        beta = math.pi * (np.arange(1, M + 1) - 0.5)
+        lam = beta**2 / tau
+        free = lam[lam <= 1e8 * max(omega, 1.0 / end)]
+        stiffness = float(free[-1]) * end if free.size else 0.0
+        if stiffness > STIFF_LIMIT:
             raise ResourceError(
-                f"{what}: the pressure block is too stiff for the ode solver (λ_M·T = "
-                f"{lam_max * end:.3g} > {STIFF_LIMIT:.0e} at τ = {tau:.3g}; its implicit solve "
-                "then takes minutes to hours): use method='closed' or 'lti' (exact for this "
-                "linear model at any τ), or fewer pressure modes M, a shorter horizon or a "
-                "larger τ"
+                f"{what}: the pressure block is too stiff for the ode solver (λ·T = "
+                f"{stiffness:.3g} > {STIFF_LIMIT:.0e} for its fastest integrated mode at "
+                f"τ = {tau:.3g}; the implicit solve then takes minutes to hours): use "
+                "method='closed' or 'lti' (exact for this linear model at any τ), or fewer "
+                "pressure modes M, a shorter horizon or a larger τ"
             )
     solver = options.get("solver", "dopri8")
     if solver not in ("dopri8", "tsit5", "dopri5"):
         return  # the coupled implicit solve: its own max_steps bounds it
-    omega = _omega_max(model)
     steps = (1.4 if solver == "dopri8" else 5.0) * end * omega
+    if end * omega / 3.0 > options.get("max_steps", 200_000):
+        return  # ode's own max_steps check (efn_jax._ode) names its options
     stages = 13.0 if solver == "dopri8" else 7.0
     flops = steps * stages * (8.0 * N + 4.0)
     check_work(
@@ -404,8 +415,8 @@ def _check_pde(model, end, what, options) -> None:
         return
     S = 2.0 * N + int(n_grid) + 1.0
     omega = _omega_max(model)
-    steps = 2.0 * end * omega + 50.0
-    flops = steps * (S**3 + 30.0 * S**2)
+    steps = 5.0 * end * omega + 50.0
+    flops = steps * (2.5 * S**3 + 30.0 * S**2)
     check_work(
         f"method='pde' with N={N}, n_grid={n_grid} up to T = {end:.4g} (about {steps:.3g} "
         f"implicit steps, each factorising a dense {int(S)}² system; the beam rings at "
@@ -427,6 +438,8 @@ def _check_fd(model, end, n_T, options) -> None:
     if isinstance(n_p, bool) or not isinstance(n_p, int | np.integer):
         return
     steps = end / (courant / float(n_grid) ** 2) + 1.0
+    if steps > options.get("max_steps", 10_000_000):
+        return  # fd's own max_steps check names its options
     per_step = 60.0 * n_grid + (2.0 * n_p * n_p if n_p <= 96 else 20.0 * n_p)
     check_work(
         f"method='fd' with n_grid={n_grid} up to T = {end:.4g} ({steps:.3g} explicit steps)",

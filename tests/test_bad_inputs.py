@@ -290,6 +290,49 @@ def _(f):
     return ["run", _scene(f, text), "--out", str(f / "o"), "--set", "output.n_times=3"]
 
 
+# -- resource guards (efn_jax._budget): refused before anything is allocated or run ---------
+GUARD = ["--set", "output.n_times=11", "--set", "output.plots=false"]
+
+
+@case("n-pressure-modes-1e5-closed", "more than the work budget")
+def _(f):
+    text = MODEL + "[solver]\nn_modes = 4\nn_pressure_modes = 100000\n[output]\nfrf = false\n"
+    return ["run", _scene(f, text), "--out", str(f / "o"), *GUARD]
+
+
+@case("n-pressure-modes-1e5-frf", "lower n_pressure_modes (M=100000)")
+def _(f):
+    text = (
+        MODEL + "[solver]\nn_modes = 4\nn_pressure_modes = 100000\n"
+        "[output]\ntime_response = false\nn_nu = 11\n"
+    )
+    return ["run", _scene(f, text), "--out", str(f / "o"), *GUARD]
+
+
+@case("lti-max-step-1e-12", "GB of memory, more than the budget")
+def _(f):
+    text = MODEL + "[solver]\nmethod = 'lti'\nn_modes = 4\nn_pressure_modes = 8\nmax_step = 1e-12\n"
+    return ["run", _scene(f, text + "[output]\nfrf = false\n"), "--out", str(f / "o"), *GUARD]
+
+
+@case("ode-stiff-tau-1e-8", "too stiff for the ode solver")
+def _(f):
+    text = (
+        "[model]\ntau = 1e-8\n[solver]\nmethod = 'ode'\nn_modes = 20\nn_pressure_modes = 200\n"
+        "[output]\nt_end = 20\nfrf = false\n"
+    )
+    return ["run", _scene(f, text), "--out", str(f / "o"), *GUARD]
+
+
+@case("pde-horizon-20", "method='pde' with N=8, n_grid=200 up to T = 20")
+def _(f):
+    text = (
+        MODEL + "[solver]\nmethod = 'pde'\nn_modes = 8\nn_pressure_modes = 32\n"
+        "[output]\nt_end = 20\nfrf = false\n"
+    )
+    return ["run", _scene(f, text), "--out", str(f / "o"), *GUARD]
+
+
 # -- design ----------------------------------------------------------------------------------
 
 
