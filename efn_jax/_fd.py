@@ -48,15 +48,26 @@ by the discrete double sum ``δ²D_p = −KΦ̄_iP_i`` (the same discretisation 
 ``D_e = D − D_p`` vanishes exactly in the discrete steady state); ``P`` at X by linear
 interpolation in ``X_f``. Output times between steps are interpolated linearly.
 
-The time loop is a ``lax.scan`` over output times with a ``fori_loop`` of steps inside; with a
-dynamic trip count it is forward-mode differentiable (``jax.jvp``/``jacfwd``) but not
-reverse-mode (storing millions of steps would not be sensible anyway).
+The time loop is a ``lax.scan`` over output times with a ``fori_loop`` of steps inside. With a
+dynamic trip count JAX differentiates it in forward mode only (and storing millions of steps
+for reverse mode would not be sensible anyway), so :func:`_run` has a custom JVP that forms
+the Jacobian in the model's and inlet's parameters by forward mode and returns a tangent
+linear in the input tangent: ``jax.jvp``, ``jax.grad`` and ``jax.jacrev`` all work, at
+``1 + n_params`` forward runs (T is concrete and not differentiated).
+
+float32: the explicit update ``D^{n+1} = 2D^n − D^{n−1} − ΔT² δ⁴D`` accumulates rounding at
+every step, amplified by the grid (max |tip error| / steady tip against float64, τ = 1e-2,
+unit step: 8.2e-4 at n_grid = 16, T = 2 (1 024 steps); 0.10 at n_grid = 32, T = 5 (10 240);
+0.79 at n_grid = 64, T = 20 (164 000; issue 12 saw 24 %)). ``fd_response`` estimates it as
+``ε₃₂·n_steps·n_grid²/12`` (2.6e-3, 0.10, 6.7 at those points: at or above every measurement)
+and refuses float32 above ``FLOAT32_LIMIT`` = 1 %, naming float64 and the other methods.
 """
 
 from __future__ import annotations
 
 import equinox as eqx
 import jax
+import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
 
@@ -67,6 +78,11 @@ __all__ = ["fd_response"]
 BOUNDARIES = ("corrected", "homogeneous")
 PRESSURE_SCHEMES = ("euler", "crank-nicolson")
 DEFAULT_MAX_STEPS = 10_000_000
+#: float32 rounding of the explicit scheme, estimated as ε·n_steps·n_grid²/FLOAT32_GROWTH of
+#: the deflection (module docstring; fitted to the measured errors), is refused above
+#: FLOAT32_LIMIT.
+FLOAT32_GROWTH = 12.0
+FLOAT32_LIMIT = 1e-2
 DENSE_PRESSURE_MAX = 96
 UNROLL = 8
 
@@ -188,10 +204,19 @@ def fd_response(
             "raise the option max_steps, use a coarser n_grid, a shorter horizon, or another "
             "method ('closed', 'lti')"
         )
+    dtype = jnp.result_type(float)
+    rounding = float(np.finfo(np.float32).eps) * steps * n_grid**2 / FLOAT32_GROWTH
+    if dtype == jnp.float32 and rounding > FLOAT32_LIMIT:
+        raise ValueError(
+            f"method='fd' in float32 would lose about {100 * rounding:.2g} % of the deflection "
+            f"to rounding over its {steps:.3g} explicit steps (n_grid={n_grid}, up to "
+            f"T = {end:.6g}; 79 % measured at n_grid=64, T=20): enable float64 "
+            "(jax.config.update('jax_enable_x64', True)), use a coarser n_grid or a shorter "
+            "horizon, or method='closed'/'lti' (accurate in float32)"
+        )
     index = np.minimum(np.floor(T_np / dt + 1e-9).astype(np.int64), n_total)
     frac = np.clip(T_np / dt - index, 0.0, 1.0)
     counts = np.diff(np.concatenate([[-1], index]))  # steps to take before each output
-    dtype = jnp.result_type(float)
     config = _Config(n_grid, n_pressure, boundary, pressure_scheme)
     D_grid, P_grid, Pb_grid = _run(
         model,
@@ -223,6 +248,44 @@ def _outputs(model, config, D_grid, P_grid, Pb_grid, T, X, idx, w):
 
 @eqx.filter_jit
 def _run(model, inlet, counts, frac, dt, config):
+    """:func:`_march`, differentiable in both modes in the model's and inlet's parameters.
+
+    The time loop has a dynamic trip count (a ``while_loop``), which JAX can differentiate in
+    forward mode only. The custom JVP below computes the Jacobian ``J`` of the outputs with
+    respect to the (few) floating-point parameters of ``model`` and ``inlet`` by forward mode
+    — one batched run of the loop with one tangent lane per parameter — and returns the
+    tangent ``J·t``, which is linear in ``t`` and so can be transposed: ``jax.grad`` then gets
+    ``Jᵀ·ct`` (cost: about ``1 + n_params`` forward runs, memory ``O(|outputs|·n_params)``
+    instead of storing every time step). T, and so ``frac``/``dt``, is concrete and not
+    differentiated.
+    """
+    dyn, static = eqx.partition((model, inlet), eqx.is_inexact_array)
+    flat, unravel = jax.flatten_util.ravel_pytree(dyn)
+
+    def march(theta, counts, frac, dt):
+        m, i = eqx.combine(unravel(theta), static)
+        return _march(m, i, counts, frac, dt, config)
+
+    @jax.custom_jvp
+    def run(theta, counts, frac, dt):
+        return march(theta, counts, frac, dt)
+
+    @run.defjvp
+    def run_jvp(primals, tangents):
+        theta, counts, frac, dt = primals
+        t_theta = tangents[0]  # the time grid (counts, frac, dt) is concrete: not differentiated
+
+        def lane(direction):
+            return jax.jvp(lambda x: march(x, counts, frac, dt), (theta,), (direction,))
+
+        eye = jnp.eye(theta.shape[0], dtype=theta.dtype)
+        out, jac = jax.vmap(lane, out_axes=(None, -1))(eye)
+        return out, jax.tree_util.tree_map(lambda J: J @ t_theta, jac)
+
+    return run(flat, counts, frac, dt)
+
+
+def _march(model, inlet, counts, frac, dt, config):
     n, n_p = config.n_grid, config.n_pressure
     dtype = dt.dtype
     h = 1.0 / n

@@ -358,7 +358,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "beam": Key(
             "choice",
             "beam theory: 'auto' (Timoshenko when the estimated Euler–Bernoulli error exceeds"
-            " accuracy; closed/lti/FRF), or force one",
+            " accuracy; fd stays Euler–Bernoulli), or force one",
             "auto",
             choices=BEAM_CHOICES,
         ),
@@ -548,12 +548,12 @@ def validate(data: dict, source: str, base: Path) -> dict:
         err("[model]", f"give either [model] (nondimensional) or [actuator]/[fluid], not [{other}]")
     if "model" in out and "tau" not in keys_given.get("model", ()):
         err("[model] tau", "missing (τ has no default)")
-    groups = [k for k in ("rotary_inertia", "shear_flexibility") if k in out.get("model", {})]
-    if len(groups) == 1:
-        other = "shear_flexibility" if groups[0] == "rotary_inertia" else "rotary_inertia"
-        err(f"[model] {other}", f"missing (needed with {groups[0]}: the beam's r² and s²)")
+    beam_keys = [k for k in ("rotary_inertia", "shear_flexibility") if k in out.get("model", {})]
+    if len(beam_keys) == 1:
+        other = "shear_flexibility" if beam_keys[0] == "rotary_inertia" else "rotary_inertia"
+        err(f"[model] {other}", f"missing (needed with {beam_keys[0]}: the beam's r² and s²)")
     solver_in = out.get("solver", {})
-    if "model" in out and solver_in.get("beam") == "timoshenko" and len(groups) != 2:
+    if "model" in out and solver_in.get("beam") == "timoshenko" and len(beam_keys) != 2:
         err(
             "[solver] beam",
             "'timoshenko' on a [model] scene needs [model] rotary_inertia and shear_flexibility",

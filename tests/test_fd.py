@@ -238,3 +238,30 @@ def test_second_order_for_a_smooth_inlet(grids):
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     print(f"fd, smoothed step: errors {errors}, observed orders {orders}")
     assert np.all(orders > 1.8)
+
+
+@pytest.mark.slow
+def test_reverse_mode_gradient_matches_central_differences():
+    """``jax.grad`` through fd (custom JVP: forward-mode Jacobian, transposable tangent)
+    equals central differences of fd itself (h = 1e-5: truncation ~1e-10, rounding ~1e-11)."""
+
+    def tip(params):
+        tau, zeta = params[0], params[1]
+        model = ej.Model(tau=tau, zeta=zeta, n_modes=5, n_pressure_modes=20)
+        T = jnp.array([0.25, 0.5])
+        return jnp.sum(ej.response(model, ej.Step(1.0), T, method="fd", n_grid=8).tip)
+
+    x = jnp.array([1.0, 0.11])
+    grad = np.asarray(jax.grad(tip)(x))
+    h = 1e-5
+    central = [(tip(x + h * e) - tip(x - h * e)) / (2 * h) for e in np.eye(2)]
+    np.testing.assert_allclose(grad, np.asarray(central), rtol=1e-6, atol=1e-9)
+    _, slope = jax.jvp(tip, (x,), (jnp.array([1.0, 0.0]),))  # forward mode still works
+    np.testing.assert_allclose(slope, central[0], rtol=1e-6)
+
+
+def test_float32_refused_where_rounding_dominates(float32):
+    """Issue 12: float32 fd was 24 % off at n_grid = 64, T = 20, without a word."""
+    model = ej.Model(tau=1e-2, zeta=0.11, n_modes=5, n_pressure_modes=20)
+    with pytest.raises(ValueError, match=r"in float32 would lose about .* enable float64"):
+        ej.response(model, ej.Step(1.0), jnp.linspace(0.0, 20.0, 3), method="fd")
