@@ -79,6 +79,9 @@ def test_run_default_writes_files(default_run):
     assert summary["derived"]["tau"] == pytest.approx(1e-2)
     assert summary["derived"]["f1_hz"] == pytest.approx(2.0664, rel=1e-4)
     assert summary["error_estimate"]["time_response"]["estimate"] <= 1e-3
+    # Table I is thick (h/L = 0.06): the planner chose Timoshenko and says why (issue 13)
+    assert summary["model"]["beam"] == "timoshenko"
+    assert summary["model"]["beam_choice"]["estimate"] > 1e-3
     assert summary["wall_s"]["total"] > 0
 
 
