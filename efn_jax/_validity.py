@@ -293,6 +293,21 @@ def beam_error_terms(
     }
 
 
+@eqx.filter_jit
+def _tip_shares(model):
+    """``(K g_n W_n(1), D_static(1))``: one compiled function (eager, the layout's rule and the
+    coupling are dozens of small dispatches)."""
+    g = model.coupling().g
+    psi_tip = model.basis.shape(jnp.ones(1, g.dtype))[0]
+    rule = model.rule()
+    from ._layouts import double_integral_from_nodes
+
+    static = -model.gain * double_integral_from_nodes(
+        rule, model.layout(rule.nodes), jnp.ones(1, g.dtype)
+    )[0]
+    return model.gain * g * psi_tip, static
+
+
 #: The damping ratio below which an FRF estimate treats the beam as damped by this much (an
 #: undamped resonance is infinite in either theory).
 _ZETA_FLOOR = 1e-6
@@ -341,10 +356,7 @@ def beam_theory_error_estimate(
     N = model.n_modes
     omega_eb = np.asarray(cantilever_eigenvalues(N), np.float64) ** 2
     omega_t = timoshenko_frequencies(N, rotary_inertia, shear_flexibility)
-    coupling = model.coupling()
-    psi_tip = np.asarray(model.basis.shape(jnp.ones(1)))[0]
-    share = np.abs(float(model.gain) * np.asarray(coupling.g) * psi_tip)
-    static = abs(float(model.static_deflection(1.0)))
+    share, static = (np.abs(np.asarray(v, np.float64)) for v in _tip_shares(model))
     return beam_error_terms(
         omega_eb,
         omega_t,

@@ -4,22 +4,24 @@ Every method that claims reverse-mode gradients (``closed``, ``lti``; ``frf``) i
 the documented parameter range — τ ∈ [1e-8, 1e6] (log-uniform), ζ ∈ [0, 0.99], output
 times up to T = 50 — in float64 and in float32, for the tip at three times after a unit step
 (``closed``, ``lti``) and the FRF at three frequencies. One model size (N = 5, M = 20) and
-fixed shapes, so each (method, dtype) compiles once (about 5 s each: the default suite
-runs closed and lti in both dtypes, 4 examples each; the FRF and 60 examples are ``slow``).
+fixed shapes, so each (method, dtype) compiles once (value and jacobian together); the
+default suite runs closed and lti in both dtypes, 4 examples each; the FRF and 60 examples
+are ``slow``.
 
-References and tolerances (``S = |K|/2``, the static tip, is the scale of every output):
+References and tolerances (``S = |K|/2``, the static tip, is the scale of every output; T the
+last output time):
 
-* float64: central differences of the float64 function, in ``log τ`` (step ``h = 1e-4``) and
-  in ζ (``h = 1e-5``, one-sided at ζ = 0 would be needed only below h: ζ is drawn ≥ 0 and
-  the central step stays ≥ 0 by shifting the centre to h). Truncation ``O(h²) ≈ 1e-8``,
-  rounding ``ε/h ≈ 1e-12``: tolerance ``1e-6·S`` per unit log τ or unit ζ, plus ``1e-6`` of
-  the gradient's own size.
-* float32: the float32 gradient against the same float64 central differences. Its error is
-  the float32 rounding of the outputs propagated through the modal sum: the phases
-  ``ω_N T`` (ω_5 ≈ 0.48e3, T ≤ 50, so ≤ 2.4e4 rad) carry ``ε₃₂ ω_N T ≈ 3e-3`` of rounding,
-  and ``∂/∂ζ`` of a ringing mode is ``T`` times its amplitude. Tolerance
-  ``2e-3·S·(1 + T)``: a tenth of the 24–40 % errors the issue reported, far above float32's
-  own ``ε·ω_N T``.
+* the reference is the float64 central difference of the float64 function, in ``log τ``
+  (step ``h = 1e-4``) and in ζ (``h = 1e-5``; at ζ < h the centre moves to ζ = h). Truncation
+  ``O(h²)`` ~1e-8 of the second-order variation, rounding ``ε/h`` ~1e-12.
+* float64: ``1e-6·S·(1 + T)`` (+1e-6 of the gradient's own size). Measured over 40 random
+  points of the same range: max ``|error|/(S(1 + T))`` 1.7e-10 (closed), 1.5e-8 (lti; the
+  central difference's truncation at T = 50).
+* float32 (the float32 jacobian against the same float64 reference): ``1e-4·S·(1 + T)``. Its
+  error is the float32 rounding of the modal sum (phases ``ω_N T`` up to 2.4e4 rad, and
+  ``∂/∂ζ`` of a ringing mode is T times its amplitude, hence the ``1 + T``). Measured: max
+  1.6e-6 (closed), 4.6e-6 (lti) — after the fixes of the gradients' cancellations; the issue
+  saw 24–40 % errors and NaN (lti, τ ≤ 1e-2), which these tolerances would catch 1e3-fold.
 """
 
 import functools
@@ -75,27 +77,30 @@ FUNCTIONS = {"closed": _tip_closed, "lti": _tip_lti, "frf": _frf}
 
 @functools.cache
 def _compiled(kind):
-    """``(value, jacobian)`` of ``f(log τ, ζ, grid)``, jitted: every example of a dtype reuses
-    one compilation (the grid is a traced argument of fixed shape)."""
+    """``f(log τ, ζ, grid) → (value, jacobian)`` in one jitted function: every example of a
+    dtype reuses one compilation (the grid is a traced argument of fixed shape)."""
     f = FUNCTIONS[kind]
-    return jax.jit(f), jax.jit(jax.jacrev(f, argnums=(0, 1)))
+    return jax.jit(lambda a, b, g: (f(a, b, g), jax.jacrev(f, argnums=(0, 1))(a, b, g)))
 
 
 def _check(kind, log_tau, zeta, grid, tol, dtype):
-    """``jax.jacrev`` in ``dtype`` against float64 central differences, within ``tol``."""
-    value, jacobian = _compiled(kind)
+    """``jax.jacrev`` in ``dtype`` against float64 central differences, within ``tol``.
+
+    The reference of ``lti`` is ``closed`` (exact for a step, as lti's first-order hold is):
+    the float64 values of one compiled function serve both methods."""
     z = max(zeta, H_ZETA)  # keep ζ − h ≥ 0
     with jax.enable_x64(True):
+        reference = _compiled("closed" if kind == "lti" else kind)
         g = jnp.asarray(grid, jnp.float64)
 
         def f(a, b):
-            return np.asarray(value(jnp.float64(a), jnp.float64(b), g))
+            return np.asarray(reference(jnp.float64(a), jnp.float64(b), g)[0])
 
         ft = (f(log_tau + H_LOG_TAU, zeta) - f(log_tau - H_LOG_TAU, zeta)) / (2 * H_LOG_TAU)
         fz = (f(log_tau, z + H_ZETA) - f(log_tau, z - H_ZETA)) / (2 * H_ZETA)
     g = jnp.asarray(grid, dtype)
-    jt, _ = jacobian(jnp.asarray(log_tau, dtype), jnp.asarray(zeta, dtype), g)
-    _, jz = jacobian(jnp.asarray(log_tau, dtype), jnp.asarray(z, dtype), g)
+    _, (jt, _) = _compiled(kind)(jnp.asarray(log_tau, dtype), jnp.asarray(zeta, dtype), g)
+    _, (_, jz) = _compiled(kind)(jnp.asarray(log_tau, dtype), jnp.asarray(z, dtype), g)
     jt, jz = np.asarray(jt, np.float64), np.asarray(jz, np.float64)
     assert np.all(np.isfinite(jt)) and np.all(np.isfinite(jz)), (log_tau, zeta, jt, jz)
     err_t = np.max(np.abs(jt - ft) / (tol + 1e-6 * np.abs(ft)))
@@ -111,13 +116,13 @@ def _times(T):
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas, T=horizons)
 def test_closed_gradient_float64(log_tau, zeta, T):
-    _check("closed", log_tau * np.log(10), zeta, _times(T), 1e-6 * SCALE, jnp.float64)
+    _check("closed", log_tau * np.log(10), zeta, _times(T), 1e-6 * SCALE * (1 + T), jnp.float64)
 
 
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas)
 def test_lti_gradient_float64(log_tau, zeta):
-    _check("lti", log_tau * np.log(10), zeta, LTI_TIMES, 1e-6 * SCALE, jnp.float64)
+    _check("lti", log_tau * np.log(10), zeta, LTI_TIMES, 1e-6 * SCALE * 51, jnp.float64)
 
 
 @pytest.mark.slow
@@ -135,14 +140,14 @@ def test_frf_gradient_float64(log_tau, zeta, nu):
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas, T=horizons)
 def test_closed_gradient_float32(float32, log_tau, zeta, T):
-    tol = 2e-3 * SCALE * (1 + T)
+    tol = 1e-4 * SCALE * (1 + T)
     _check("closed", log_tau * np.log(10), zeta, _times(T), tol, jnp.float32)
 
 
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas)
 def test_lti_gradient_float32(float32, log_tau, zeta):
-    tol = 2e-3 * SCALE * (1 + LTI_TIMES[-1])
+    tol = 1e-4 * SCALE * (1 + LTI_TIMES[-1])
     _check("lti", log_tau * np.log(10), zeta, LTI_TIMES, tol, jnp.float32)
 
 
@@ -157,7 +162,7 @@ def test_lti_gradient_float32(float32, log_tau, zeta):
 )
 def test_gradients_float64_many(log_tau, zeta, T, method):
     grid = _times(T) if method == "closed" else LTI_TIMES
-    _check(method, log_tau * np.log(10), zeta, grid, 1e-6 * SCALE, jnp.float64)
+    _check(method, log_tau * np.log(10), zeta, grid, 1e-6 * SCALE * (1 + grid[-1]), jnp.float64)
 
 
 @pytest.mark.slow
@@ -170,5 +175,5 @@ def test_gradients_float64_many(log_tau, zeta, T, method):
 )
 def test_gradients_float32_many(float32, log_tau, zeta, T, method):
     grid = _times(T) if method == "closed" else LTI_TIMES
-    tol = 2e-3 * SCALE * (1 + grid[-1])
+    tol = 1e-4 * SCALE * (1 + grid[-1])
     _check(method, log_tau * np.log(10), zeta, grid, tol, jnp.float32)

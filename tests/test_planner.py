@@ -374,7 +374,7 @@ def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_o
     )
     est = p.beam_estimate
     ref = beam_theory_error_estimate(
-        model.with_truncation(p.n_modes, 8), 20.0, nu_max=est["nu_max"], **groups
+        model.with_truncation(p.n_modes, 1), 20.0, nu_max=est["nu_max"], **groups
     )
     # the same formula; the planner's layout integrals are a second quadrature (~1e-13)
     assert p.beam_error == pytest.approx(ref["estimate"], rel=1e-9)
