@@ -4,9 +4,10 @@ Every method that claims reverse-mode gradients (``closed``, ``lti``; ``frf``) i
 the documented parameter range — τ ∈ [1e-8, 1e6] (log-uniform), ζ ∈ [0, 0.99], output
 times up to T = 50 — in float64 and in float32, for the tip at three times after a unit step
 (``closed``, ``lti``) and the FRF at three frequencies. One model size (N = 5, M = 20) and
-fixed shapes, so each (method, dtype) compiles once (value and jacobian together); the
-default suite runs closed and lti in both dtypes, 4 examples each; the FRF and 60 examples
-are ``slow``.
+fixed shapes, so each (method, dtype) compiles once (value and jacobian together, ~5–10 s
+each): the default suite runs closed in float64 and lti in float32 (the issue's NaN), 4
+examples each; closed float32, lti float64, the FRF and 60 examples per method and dtype are
+``slow``.
 
 References and tolerances (``S = |K|/2``, the static tip, is the scale of every output; T the
 last output time):
@@ -119,6 +120,7 @@ def test_closed_gradient_float64(log_tau, zeta, T):
     _check("closed", log_tau * np.log(10), zeta, _times(T), 1e-6 * SCALE * (1 + T), jnp.float64)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas)
 def test_lti_gradient_float64(log_tau, zeta):
@@ -137,6 +139,7 @@ def test_frf_gradient_float64(log_tau, zeta, nu):
 # -- float32 ---------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas, T=horizons)
 def test_closed_gradient_float32(float32, log_tau, zeta, T):

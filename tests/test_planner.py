@@ -436,13 +436,13 @@ def test_beam_choice_in_scene_info_and_forcing():
             code = cli.main(args)
         return code, out.getvalue(), err.getvalue()
 
-    code, out, _ = info("output.t_end=20")
+    code, out, _ = info()
     model = json.loads(out)["model"]
     assert code == 0 and model["beam"] == "timoshenko"
     choice = model["beam_choice"]
     assert choice["estimate"] > 1e-3 and choice["request"] == "auto"
     assert choice["per_output"]["time_response"]["detail"]["highest_mode"] >= 2
-    code, out, _ = info("output.t_end=20", "solver.beam=euler-bernoulli")
+    code, out, _ = info("solver.beam=euler-bernoulli")
     model = json.loads(out)["model"]
     assert model["beam"] == "euler-bernoulli" and model["beam_choice"]["estimate"] > 1e-3
     code, _, err = info("solver.beam=timoshenk")
