@@ -302,9 +302,10 @@ def _tip_shares(model):
     rule = model.rule()
     from ._layouts import double_integral_from_nodes
 
-    static = -model.gain * double_integral_from_nodes(
-        rule, model.layout(rule.nodes), jnp.ones(1, g.dtype)
-    )[0]
+    static = (
+        -model.gain
+        * double_integral_from_nodes(rule, model.layout(rule.nodes), jnp.ones(1, g.dtype))[0]
+    )
     return model.gain * g * psi_tip, static
 
 
@@ -356,12 +357,12 @@ def beam_theory_error_estimate(
     N = model.n_modes
     omega_eb = np.asarray(cantilever_eigenvalues(N), np.float64) ** 2
     omega_t = timoshenko_frequencies(N, rotary_inertia, shear_flexibility)
-    share, static = (np.abs(np.asarray(v, np.float64)) for v in _tip_shares(model))
+    shares, static_tip = _tip_shares(model)
     return beam_error_terms(
         omega_eb,
         omega_t,
-        share,
-        static,
+        np.abs(np.asarray(shares, np.float64)),
+        abs(float(static_tip)),
         float(model.zeta),
         float(horizon),
         nu_max,
