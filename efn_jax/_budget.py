@@ -365,7 +365,10 @@ def _omega_max(model) -> float:
     from ._modes import _eigenvalues_float64
 
     if getattr(model, "beam", "euler-bernoulli") == "timoshenko":
-        return float(np.asarray(model.basis.frequencies(np.float64))[-1])
+        from ._timoshenko import timoshenko_frequencies
+
+        n = int(model.n_modes)
+        return float(timoshenko_frequencies(n, model.rotary_inertia, model.shear_flexibility)[-1])
     return float(_eigenvalues_float64(int(model.n_modes))[-1]) ** 2
 
 
