@@ -312,6 +312,7 @@ def test_second_call_does_not_recompile(monkeypatch):
         pytest.param("gain", marks=pytest.mark.slow),
     ],
 )
+@pytest.mark.slow
 def test_gradients_match_central_differences(parameter):
     """∂ tip(T)/∂p by reverse mode vs a central difference (h = 1e-6 relative, error O(h²))."""
     base = {"tau": 0.05, "zeta": 0.11, "gain": 1.0}
@@ -330,6 +331,7 @@ def test_gradients_match_central_differences(parameter):
     assert abs(float(grad) - float(fd)) <= 1e-6 * max(1.0, abs(float(fd)))
 
 
+@pytest.mark.slow
 def test_float32_agrees_with_float64(float32):
     """float32 closed form and FRF within float32 accuracy.
 

@@ -217,6 +217,7 @@ def test_cli_force_into_the_input_folder_keeps_the_inputs(tmp_path, capsys):
     capsys.readouterr()
 
 
+@pytest.mark.slow
 def test_cli_failed_run_keeps_previous_results(tmp_path, capsys, monkeypatch):
     out = tmp_path / "out"
     assert main(["run", "--out", str(out), *TINY]) == 0

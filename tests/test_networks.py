@@ -22,6 +22,7 @@ NU = np.array([0.5, 3.5, 22.0, 40.0])
 X = np.array([0.5, 1.0])
 
 
+@pytest.mark.slow
 def test_one_network_is_todays_model():
     layout = ej.Chebyshev([0.4, -1.0, 0.3])
     model = ej.Model(tau=0.1, zeta=0.11, gain=1.3, layout=layout, n_modes=4, n_pressure_modes=8)

@@ -264,6 +264,7 @@ def test_ode_float32(float32):
         pytest.param(1.0, (20, 40, 80), 1e-4, marks=SLOW),
     ],
 )
+@pytest.mark.slow
 def test_pde_converges_to_closed(tau, grids, finest_tol):
     # Reference: closed with M = 2000 pressure modes (its own truncation error ≪ the pde's);
     # same beam truncation N = 4 on both sides. Second-order FD + linear interpolation:

@@ -422,6 +422,7 @@ def test_beam_choice_binds_no_jax_primitive(monkeypatch):
     assert p.beam == "timoshenko" and p.beam_estimate["horizon"] is None
 
 
+@pytest.mark.slow
 def test_beam_choice_in_scene_info_and_forcing():
     """``efn-jax info`` reports the beam, the estimate and the reason; [solver] beam forces."""
     import contextlib

@@ -87,6 +87,7 @@ def test_resume_of_a_completed_run_returns_it_unchanged(completed, tmp_path, cap
     ],
     ids=["truncated", "empty", "random-bytes", "history-truncated", "history-empty"],
 )
+@pytest.mark.slow
 def test_unreadable_checkpoint_exits_2_naming_the_file(completed, tmp_path, capsys, name, damage):
     scene, out = _copy(completed, tmp_path)
     path = out / name

@@ -52,6 +52,7 @@ def test_gradients_match_central_differences(make):
     assert abs(exact - float(fd)) <= 1e-6 * abs(exact), (exact, float(fd))
 
 
+@pytest.mark.slow
 def test_match_magnitude_is_zero_on_its_own_target():
     nu = np.linspace(1.0, 60.0, 9)
     theta = jnp.asarray([0.3, 1.0, -0.4, 0.2, 0.1])

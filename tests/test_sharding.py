@@ -78,6 +78,7 @@ def test_sweep_sharded_over_four_host_devices():
     assert "SHARDED-OK" in proc.stdout
 
 
+@pytest.mark.slow
 def test_sweep_single_device_matches_vmap():
     import jax
     import jax.numpy as jnp

@@ -18,6 +18,7 @@ import efn_jax as ej
 BASE = ej.Model(tau=0.1, zeta=0.11, n_modes=4, n_pressure_modes=8)
 
 
+@pytest.mark.slow
 def test_bounded_parametrisation_and_uniform_stroke():
     param = ej.BoundedChebyshev(5, phi_max=1.5, level=0.75)
     layout = param.constrain(param.init("uniform"))
