@@ -283,7 +283,7 @@ def check_frf(model, nu, X, fields=5) -> None:
     n_fields = _n_fields(fields)
     P = _shape0(model.X if prepared else (1.0 if X is None else X))
     F = max(1, int(np.size(nu)))
-    N, M, _ = _counts(base)
+    N, M = int(base.n_modes), int(base.n_pressure_modes)
     flops, mem = _evaluation(F, N, M, P * n_fields, complex_out=True)
     if not prepared:
         f2, m2 = prepare_estimate(base, P, n_fields)
@@ -323,8 +323,11 @@ def check_response(model, inlet, T, X, method: str, options: dict, fields=4) -> 
     n_fields = _n_fields(fields)
     P = _shape0(model.X if prepared else (1.0 if X is None else X))
     n_T = max(1, int(np.size(T)))
-    N, M, _ = _counts(base)
-    end = _end_time(T)
+    # Only the mode counts: the quadrature size (layout breakpoints) matters to preparing.
+    N, M = int(base.n_modes), int(base.n_pressure_modes)
+    # The horizon matters only where it sets a step count (a host copy of T otherwise).
+    needs_end = method != "closed" and not (method == "lti" and "max_step" not in options)
+    end = _end_time(T) if needs_end else None
     what = f"method={method!r} with N={N}, M={M}, {n_T:.3g} output times and {P} points"
     if method in ("closed", "lti"):
         O_cols = P * n_fields

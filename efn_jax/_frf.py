@@ -100,7 +100,7 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
     return _frf(model, nu, X, pressure)
 
 
-@eqx.filter_jit
+@jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
 def _frf_prepared(prepared, nu):
     return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
@@ -194,7 +194,7 @@ def modal_excitation(model, nu=0.0) -> jax.Array:
     return _modal_excitation(model, nu)
 
 
-@eqx.filter_jit
+@jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
 def _excitation_prepared(prepared, nu):
     return excitation_frf(prepared, nu)
 

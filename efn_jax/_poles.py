@@ -358,23 +358,21 @@ def _beam_transfer(zeta, damped, nu):
 def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
     """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring).
 
-    One real matrix product ``(2F, M + 2N) @ (M + 2N, O)`` of the left factors (real parts
-    stacked over imaginary parts) with :func:`_residue_rows`.
+    Real arithmetic throughout: the pressure factors ``a − ib`` (:func:`_pressure_transfer`) and
+    the beam pair sums (:func:`_beam_transfer`) meet the rows of :func:`_residue_rows` in six
+    real products. (One product of the stacked ``(2F, M + 2N)`` factors is 1.6× slower on CPU:
+    the concatenated operand is materialised.)
     """
     re_w, im_w = _pressure_transfer(prepared.rates, nu)
     zeta = -jnp.real(prepared.poles)
     damped = jnp.imag(prepared.poles)
     (sum_re, sum_im), (diff_re, diff_im) = _beam_transfer(zeta, damped, nu)
-    left = jnp.concatenate(
-        [
-            jnp.concatenate([re_w, sum_re, diff_re], axis=1),
-            jnp.concatenate([-im_w, sum_im, diff_im], axis=1),
-        ],
-        axis=0,
-    )
-    stacked = left @ _residue_rows(prepared)  # (2F, O)
-    F = nu.shape[0]
-    return prepared.direct[None, :] + (stacked[:F] + 1j * stacked[F:])
+    rows = _residue_rows(prepared)
+    M, N = prepared.rates.shape[0], prepared.poles.shape[0]
+    kb, x_re, x_im = rows[:M], rows[M : M + N], rows[M + N :]
+    real = re_w @ kb + sum_re @ x_re + diff_re @ x_im
+    imag = sum_im @ x_re + diff_im @ x_im - im_w @ kb
+    return prepared.direct[None, :] + (real + 1j * imag)
 
 
 def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:

@@ -18,6 +18,7 @@ Conventions: the actuator is at rest at ``T = 0`` in the steady state of
 
 from __future__ import annotations
 
+import functools
 import importlib
 
 import equinox as eqx
@@ -160,7 +161,9 @@ def _check_prepared_fields(prepared, fields):
         )
 
 
-@eqx.filter_jit
+# jax.jit rather than eqx.filter_jit: every argument is a pytree of arrays (static
+# configuration lives in the treedefs), and the plain dispatch costs ~0.8 ms less per call.
+@functools.partial(jax.jit, static_argnums=3)
 def _closed_prepared(prepared, inlet, T, uniform):
     columns = closed_columns(prepared, inlet, T, uniform)
     return response_from_columns(prepared, T, columns, "closed")
