@@ -272,6 +272,7 @@ def test_vmap_over_models_and_inlets_equals_the_loop():
         np.testing.assert_allclose(batched[i], single, rtol=0, atol=1e-13)
 
 
+@pytest.mark.slow
 def test_sweep_over_layouts_is_public_and_equals_the_loop():
     nu = jnp.linspace(0.0, 40.0, 21)
     coefficients = jnp.stack([jnp.array([1.0, -0.6, 0.3]) * s for s in (1.0, 0.5, -1.0, 2.0)])

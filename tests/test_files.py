@@ -202,6 +202,7 @@ def _samples_scene(folder):
     return scene
 
 
+@pytest.mark.slow
 def test_cli_force_into_the_input_folder_keeps_the_inputs(tmp_path, capsys):
     # The reproduction of issue 12: `--out <folder of the inputs> --force` deleted the data.
     scene = _samples_scene(tmp_path)

@@ -237,6 +237,7 @@ def test_too_few_points(tmp_path):
         fit(data, _model(1.0), ej.Step(1.0))
 
 
+@pytest.mark.slow
 def test_bad_parameters(step_tau1):
     data = TimeSeries(T_GRID, step_tau1)
     with pytest.raises(ValueError, match=r"unknown fit parameter 'zta' \(did you mean 'zeta'"):

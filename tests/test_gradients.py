@@ -147,6 +147,7 @@ def test_closed_gradient_float32(float32, log_tau, zeta, T):
     _check("closed", log_tau * np.log(10), zeta, _times(T), tol, jnp.float32)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(log_tau=log_taus, zeta=zetas)
 def test_lti_gradient_float32(float32, log_tau, zeta):

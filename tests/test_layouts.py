@@ -169,6 +169,7 @@ def test_bad_layouts(make, match):
         make()
 
 
+@pytest.mark.slow
 def test_float32_layouts(float32):
     layout = ej.ModeIsolating(2)
     x_f = layout.channel_coordinate(jnp.linspace(0, 1, 11, dtype=jnp.float32))

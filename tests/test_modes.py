@@ -126,6 +126,7 @@ def test_fourth_derivative_is_alpha4_times_shape():
     assert np.max(np.abs(psi4 - psi)) < 1e-12
 
 
+@pytest.mark.slow
 def test_derivative_matches_autodiff():
     dpsi = jax.vmap(jax.jacfwd(lambda x: ej.mode_shape(x, 30)))(jnp.linspace(0, 1, 9))
     np.testing.assert_allclose(
@@ -133,6 +134,7 @@ def test_derivative_matches_autodiff():
     )
 
 
+@pytest.mark.slow
 def test_float32_mode_shapes(float32):
     X = np.linspace(0, 1, 41).astype(np.float32)
     psi32 = np.asarray(ej.mode_shape(jnp.asarray(X), 200))

@@ -151,6 +151,7 @@ def test_zero_before_start_and_step_values():
     assert float(pr.step_pressure(0.0, 5.0 * TAU, TAU)) == 1.0  # modal branch
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["step", "smoothed", "sine"])
 def test_pde_residual(name):
     """∂P/∂T − (1/τ)∂²P/∂X² by autodiff at interior points, both sides of every switch. Each term

@@ -113,9 +113,8 @@ def test_coupling_matches_paper_projections():
             assert abs(-2 / b * float(coupling.j[n - 1, m - 1]) - J) < 1e-12
 
 
-@pytest.mark.parametrize(
-    "tau", [pytest.param(t, marks=() if i == 0 else pytest.mark.slow) for i, t in enumerate(TAUS)]
-)
+@pytest.mark.slow
+@pytest.mark.parametrize("tau", TAUS)
 def test_closed_form_reproduces_printed_equations_25_to_27(tau):
     N, M = 10, 200
     model = ej.Model(tau=tau, zeta=0.11, gain=1.0, n_modes=N, n_pressure_modes=M)
@@ -379,6 +378,7 @@ def test_second_call_does_not_recompile(caplog):
     assert compiled == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tau", [1e-8, 1e6])
 def test_extreme_tau_is_finite_and_correct(tau):
     model = ej.Model(tau=tau, zeta=0.11, gain=1.0, n_modes=10)

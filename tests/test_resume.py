@@ -111,6 +111,7 @@ def test_resume_after_changing_the_scene_is_refused(completed, tmp_path, capsys)
     assert code == 0, err
 
 
+@pytest.mark.slow
 def test_resume_without_a_checkpoint_creates_nothing(completed, tmp_path, capsys):
     scene, _ = completed
     out = tmp_path / "never" / "made"

@@ -126,6 +126,7 @@ def test_table_i_frequency_shifts():
     assert np.all(np.abs(100 * shift - [0.31, 2.1, 4.8]) <= [0.005, 0.05, 0.05])
 
 
+@pytest.mark.slow
 def test_euler_bernoulli_limit_first_order_in_r2_plus_s2():
     """ω_n/α_n² − 1 = c_n ε + O(ε²) for (r², s²) = ε·Table I.
 

@@ -74,6 +74,7 @@ def test_table_i_thresholds():
     assert err(0.99 * p1) < 0.01 < err(1.01 * p1)
 
 
+@pytest.mark.slow
 def test_linearity_report_table_i():
     act = ej.Actuator.gamus2018()
     model = ej.Model.from_actuator(act, "water", n_modes=6, n_pressure_modes=20)
@@ -95,6 +96,7 @@ def test_linearity_report_table_i():
     assert set(summary) >= {"peak_deflection_over_length", "peak_tip_slope_rad", "area_strain"}
 
 
+@pytest.mark.slow
 def test_tip_slope_quasi_static():
     """A slow ramp settles to the static slope |D'(1)| = K Φ̄ P̄ (uniform layout)."""
     model = ej.Model(tau=0.01, zeta=0.11, gain=2.0, n_modes=6, n_pressure_modes=20)
