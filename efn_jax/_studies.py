@@ -94,6 +94,14 @@ class Study:
 # cross-table checks (after the schema's per-key checks)
 
 
+_OPTIMISER_KEYS = ("optimizer", "learning_rate", "steps", "tol", "target", "budget", "rounding")
+
+
+def _optimiser_options(spec) -> dict:
+    """The ``[design]`` keys that :func:`optimise` takes unchanged."""
+    return {key: spec[key] for key in _OPTIMISER_KEYS}
+
+
 def check_study(tables: dict, spec: dict, source: str) -> None:
     """Checks that involve several keys or tables; one line per problem.
 
@@ -544,13 +552,7 @@ def run_single(run, study: Study, resume: bool) -> dict:
             resume=resume,
             verify=spec["verify"] and isinstance(study.objective, Isolate),
             figures=spec["figures"],
-            optimizer=spec["optimizer"],
-            learning_rate=spec["learning_rate"],
-            steps=spec["steps"],
-            tol=spec["tol"],
-            target=spec["target"],
-            budget=spec["budget"],
-            rounding=spec["rounding"],
+            **_optimiser_options(spec),
             checkpoint_every=spec["checkpoint_every"],
             fingerprint=study.fingerprint,
         )
@@ -868,13 +870,7 @@ def run_networks(run, study: Study, resume: bool) -> dict:
                 base,
                 study.parametrisation,
                 net.get("start") or spec["start"],
-                optimizer=spec["optimizer"],
-                learning_rate=spec["learning_rate"],
-                steps=spec["steps"],
-                tol=spec["tol"],
-                target=spec["target"],
-                budget=spec["budget"],
-                rounding=spec["rounding"],
+                **_optimiser_options(spec),
                 out_dir=run,
                 checkpoint_every=spec["checkpoint_every"],
                 resume=mine,
