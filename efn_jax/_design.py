@@ -37,7 +37,7 @@ import optax
 
 from . import _files
 from ._layouts import Layout
-from ._model import Model
+from ._model import Model, describe_beam
 from ._modes import cantilever_eigenvalues
 from ._objectives import Eliminate as Eliminate
 from ._objectives import Isolate as Isolate
@@ -479,6 +479,7 @@ def design(
         "zeta": float(model.zeta),
         "n_modes": model.n_modes,
         "n_pressure_modes": model.n_pressure_modes,
+        **describe_beam(model),
         "initial": before,
         "final": _report(objective, result.model),
         "layout": parametrisation.describe(result.params),

@@ -52,7 +52,7 @@ from ._data import read_data as read_data
 from ._data import write_data as write_data
 from ._frf import _frf
 from ._inlets import Inlet, Samples, SmoothedRelease, SmoothedStep
-from ._model import Model
+from ._model import Model, describe_beam
 from ._response import _closed, _hold_grid, _lti
 from ._validate import suggest
 
@@ -234,6 +234,7 @@ class FitResult:
                 "gain": float(self.model.gain),
                 "n_modes": self.model.n_modes,
                 "n_pressure_modes": self.model.n_pressure_modes,
+                **describe_beam(self.model),
             },
         }
 

@@ -398,3 +398,16 @@ class Model(eqx.Module):
 def _static_deflection(model, X, pressure):
     rule = model.rule()
     return -model.gain * double_integral_from_nodes(rule, model.layout(rule.nodes), X) * pressure
+
+
+def describe_beam(model: Model) -> dict:
+    """The beam theory of ``model`` for a summary: ``{"beam"}``, plus ``r²``, ``s²`` if Timoshenko.
+
+    Design and fit summaries carry it because the planner may choose Timoshenko for a scene
+    whose ``[solver] beam`` is ``"auto"``: a reader re-evaluating a design needs the same basis.
+    """
+    out: dict = {"beam": model.beam}
+    if model.beam == "timoshenko":
+        out["rotary_inertia"] = model.rotary_inertia
+        out["shear_flexibility"] = model.shear_flexibility
+    return out

@@ -41,6 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import _files
+from ._model import describe_beam
 from ._schema import SceneError
 
 __all__ = ["FRONT_CHECKPOINT", "Study", "check_study", "headline", "run_study"]
@@ -505,6 +506,7 @@ def _base_summary(study, kind) -> dict:
         "gain": float(study.model.gain),
         "n_modes": study.model.n_modes,
         "n_pressure_modes": study.model.n_pressure_modes,
+        **describe_beam(study.model),
         "stroke_reference_phi": study.reference,
         "phi_max": study.phi_max,
         "geometry": None if study.geometry is None else study.geometry.as_dict(),

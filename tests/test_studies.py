@@ -72,6 +72,7 @@ tau_source = "paper"
 kind = "mode_isolating"
 mode = 2
 [solver]
+beam = "euler-bernoulli"
 n_modes = 6
 n_pressure_modes = 12
 [design]
@@ -219,7 +220,12 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     pattern = ej.read_chamber_table(out / "chambers.csv")
     assert pattern.n_chambers == 25 and pattern.summary()["side_changes"] == 1
     act = ej.Actuator.gamus2018()
-    base = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=6, n_pressure_modes=12)
+    # Ψ₂'' isolates exactly only on the Euler–Bernoulli beam, which the scene asks for; the
+    # summary records the basis, and the independent re-evaluation uses it.
+    assert s["beam"] == "euler-bernoulli" and "rotary_inertia" not in s
+    base = ej.Model.from_actuator(
+        act, "water", tau_source="paper", n_modes=6, n_pressure_modes=12, beam=s["beam"]
+    )
     model = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     leak = ej.leakage(model, 2, band=(0.0, 91.0), inviscid=True)
     reported = built["loss"]["buildable"]
@@ -329,7 +335,13 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     coefficients = json.loads((out / "layout.json").read_text())["coefficients"]
     param = ej.BoundedChebyshev(4, phi_max=s["phi_max"], level=phi_bar)
     layout = param.constrain(jnp.asarray(coefficients))
-    base = ej.Model.from_actuator(act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8)
+    # [solver] beam = "auto" on the h/L = 0.06 actuator: the planner chooses Timoshenko, and the
+    # summary says so (with r², s²); the independent re-evaluation must use the same basis.
+    assert s["beam"] == "timoshenko"
+    assert (s["rotary_inertia"], s["shear_flexibility"]) == tuple(act.beam_parameters().values())
+    base = ej.Model.from_actuator(
+        act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8, beam=s["beam"]
+    )
     model = eqx.tree_at(lambda m: m.layout, base, layout)
     # the target, rebuilt: the uniform layout's dB plus the notch, linear between the knots
     nu = np.linspace(0.5, 40.0, 12)
