@@ -8,9 +8,11 @@ any other relative link is left alone, so ``mkdocs build --strict`` reports it.
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
+from mkdocs.exceptions import PluginError
 from mkdocs.structure.files import File
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,8 +49,37 @@ def _rewrite(text: str, source: str) -> str:
     return re.sub(r"(\]\s?)\(([^)\s]+)\)", link, text)
 
 
+def _executed_notebooks(files, folder: Path):
+    """Render the notebooks that ``pytest -m slow`` executed instead of running them again.
+
+    ``EFN_DOCS_NOTEBOOKS=DIR`` names the folder where ``tests/test_notebooks.py`` wrote each
+    executed notebook (CI: the slow tests run first). Every notebook must be there, with its
+    outputs, or the build fails: the site never shows a notebook without its figures.
+    """
+    if os.environ.get("EFN_DOCS_EXECUTE", "true").lower() != "false":
+        raise PluginError(
+            "EFN_DOCS_NOTEBOOKS is set: also set EFN_DOCS_EXECUTE=false, or the notebooks run twice"
+        )
+    for notebook in [f for f in files if f.src_uri.startswith("notebooks/")]:
+        if not notebook.src_uri.endswith(".ipynb"):
+            continue
+        executed = folder / Path(notebook.src_uri).name
+        if not executed.is_file():
+            raise PluginError(
+                f"EFN_DOCS_NOTEBOOKS={folder}: {executed.name} is missing (run "
+                f"`EFN_DOCS_NOTEBOOKS={folder} pytest -m slow tests/test_notebooks.py` first)"
+            )
+        if executed.stat().st_mtime < Path(notebook.abs_src_path).stat().st_mtime:
+            raise PluginError(f"{executed} is older than {notebook.src_uri}: execute it again")
+        # Whatever wraps the file (mkdocs-jupyter's NotebookFile) reads it from abs_src_path.
+        notebook.abs_src_path = str(executed)
+
+
 def on_files(files, config):
     for page, source in PAGES.items():
         text = (ROOT / source).read_text(encoding="utf-8")
         files.append(File.generated(config, page, content=_rewrite(text, source)))
+    folder = os.environ.get("EFN_DOCS_NOTEBOOKS")
+    if folder:
+        _executed_notebooks(files, Path(folder))
     return files

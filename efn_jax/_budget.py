@@ -232,8 +232,18 @@ def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
     """``(flops, bytes)`` of preparing ``model`` at P points (coupling and output operators)."""
     N, M, Q = _counts(model)
     W = TRANSCENDENTAL
-    flops = 2.0 * N * M * Q + 2.0 * P * M * Q + 2.0 * W * M * Q + 2.0 * N * M * P * n_fields
-    entries = N * M + 3.0 * P * M + 3.0 * Q * N + 3.0 * min(float(M) * Q, _BLOCK) + 4.0 * Q
+    # _modes.pressure_mode_projection: 4Q√M sines by angle addition, then (N + P)·M·Q
+    # multiply–adds; its tables are (2Q, √M) and blocks of the (√M, 2Q) left factor.
+    root = math.sqrt(M) + 1.0
+    flops = 4.0 * (N + P) * M * Q + 4.0 * W * root * Q + 2.0 * N * M * P * n_fields
+    entries = (
+        N * M
+        + 3.0 * P * M
+        + 3.0 * Q * N
+        + P * Q
+        + 4.0 * Q * root
+        + 2.0 * min(2.0 * Q * root, _BLOCK)
+    )
     return flops, 8.0 * entries
 
 

@@ -146,6 +146,14 @@ def double_integral_from_nodes(rule: PanelRule, values: jax.Array, X: jax.Array)
     return X.reshape(X.shape + (1,) * len(trailing)) * first - moment
 
 
+def double_integral_weights(rule: PanelRule, X: jax.Array) -> jax.Array:
+    """Node weights of ``f ↦ I₂[f](X_p)``, shape ``(P, K, Q)`` (see
+    :func:`double_integral_from_nodes`, which this equals as ``einsum("pkq,kq->p", ·, f)``)."""
+    X = jnp.asarray(X).reshape(-1)
+    first = rule.cumulative_weights(X)
+    return (X[:, None, None] - rule.nodes[None]) * first
+
+
 def _float_array(value):
     array = jnp.asarray(value)
     if not jnp.issubdtype(array.dtype, jnp.floating):
@@ -331,4 +339,4 @@ def check_layout(layout) -> None:
             raise ValueError(f"layout has no channel: ∫|Φ| dX = {total!r} (must be > 0)")
 
 
-__all__ += ["check_layout", "double_integral_from_nodes"]
+__all__ += ["check_layout", "double_integral_from_nodes", "double_integral_weights"]

@@ -46,12 +46,20 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._layouts import DEFAULT_ORDER, DEFAULT_PANELS, Layout, Uniform, double_integral_from_nodes
+from ._layouts import (
+    DEFAULT_ORDER,
+    DEFAULT_PANELS,
+    Layout,
+    Uniform,
+    double_integral_from_nodes,
+    double_integral_weights,
+)
 from ._modes import (
     BeamBasis,
     EulerBernoulliBasis,
     _check_count,
     pressure_mode_block,
+    pressure_mode_projection,
     pressure_wavenumbers,
 )
 from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
@@ -88,31 +96,6 @@ def _as_float(value):
     if not jnp.issubdtype(array.dtype, jnp.floating):
         array = array.astype(jnp.result_type(float))
     return array
-
-
-# Entries of one (quadrature nodes × pressure modes) block; 2²¹ float64 = 16 MiB. M = 5000
-# (31 416 nodes) would otherwise need 1.3 GB per array, several times over.
-_BLOCK_ENTRIES = 2**21
-
-
-def _over_pressure_modes(block, n_modes: int, n_nodes: int):
-    """``block(first, count)`` — arrays ``(..., count)`` for modes ``first + 1 … first + count``
-    — evaluated over blocks of pressure modes (memory bound) and joined along the last axis.
-
-    ``block`` may return a tuple of arrays. The last block is padded to the common size with
-    modes beyond ``M`` and the padding dropped.
-    """
-    size = max(1, _BLOCK_ENTRIES // max(n_nodes, 1))
-    if n_modes <= size:
-        return block(0, n_modes)
-    n_blocks = -(-n_modes // size)
-    out = jax.lax.map(lambda index: block(index * size, size), jnp.arange(n_blocks))
-
-    def join(values):  # (n_blocks, ..., size) → (..., M)
-        values = jnp.moveaxis(values, 0, -2)
-        return values.reshape(values.shape[:-2] + (n_blocks * size,))[..., :n_modes]
-
-    return jax.tree_util.tree_map(join, out)
 
 
 class Coupling(eqx.Module):
@@ -361,17 +344,15 @@ class Model(eqx.Module):
         curvature = self.basis.curvature(rule.nodes) / alpha[None, None, :] ** 4
         weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
-        X_f_nodes = self._nodes_channel_coordinate(rule)
-
-        def block(first, count):
-            sines = pressure_mode_block(X_f_nodes, first, count)  # (K, Q, count)
-            j = jnp.einsum("kqn,kqm->nm", weighted, sines)
-            if X is None:
-                return (j,)
-            return j, double_integral_from_nodes(rule, phi[..., None] * sines, X)  # (P, count)
-
-        blocks = _over_pressure_modes(block, M, X_f_nodes.size)
-        j = blocks[0]
+        X_f_nodes = self._nodes_channel_coordinate(rule).reshape(-1)
+        n_nodes = X_f_nodes.shape[0]
+        rows = weighted.reshape(n_nodes, -1).T  # (N, K·Q)
+        if X is not None:
+            # d_m(X_p) = I₂[Φ sin(β_m X_f)](X_p): the same node sines under other weights.
+            output_rows = double_integral_weights(rule, X).reshape(-1, n_nodes) * phi.reshape(1, -1)
+            rows = jnp.concatenate([rows, output_rows.astype(rows.dtype)], axis=0)
+        projected = pressure_mode_projection(rows, X_f_nodes, M)  # (N [+ P], M)
+        j = projected[: self.n_modes]
         c = 2.0 / beta
         coupling = Coupling(omega=alpha**2, lam=beta**2 / self.tau, c=c, g=g, j=j, h=g - j @ c)
         if X is None:
@@ -380,7 +361,7 @@ class Model(eqx.Module):
         outputs = (
             self.basis.shape(X),
             double_integral_from_nodes(rule, phi, X),
-            blocks[1],
+            projected[self.n_modes :],
             pressure_mode_block(X_f, 0, M),
         )
         return coupling, outputs

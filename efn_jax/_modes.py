@@ -35,8 +35,16 @@ __all__ = [
     "mode_shape",
     "pressure_mode",
     "pressure_mode_block",
+    "pressure_mode_projection",
     "pressure_wavenumbers",
 ]
+
+# Entries of one block of the projection's left factor (2²¹ float64 = 16 MiB): M = 5000 on
+# 31 416 nodes would otherwise build ~0.4 GB per factor.
+_BLOCK_ENTRIES = 2**21
+# Up to this many pressure modes a table of sines is cheaper evaluated directly (measured on
+# a 2-core CPU: equal at 100 modes, angle addition 2.3× faster at 1000).
+_DIRECT_SINES = 128
 
 
 @functools.lru_cache(maxsize=64)
@@ -185,15 +193,20 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
 def pressure_mode_block(X_f, first, count: int) -> jax.Array:
     """``sin(β_m X_f)`` for ``m = first + 1 … first + count``, shape ``X_f.shape + (count,)``.
 
-    By angle addition rather than one sine per entry: with ``m − first − 1 = aB + b``
-    (``B = ⌈√count⌉``), ``β_m X_f = θ_a + bπX_f`` with ``θ_a = (first + aB + ½)πX_f``, and
+    Above ``_DIRECT_SINES`` modes, by angle addition rather than one sine per entry: with
+    ``m − first − 1 = aB + b`` (``B = ⌈√count⌉``), ``β_m X_f = θ_a + bπX_f`` with
+    ``θ_a = (first + aB + ½)πX_f``, and
 
         sin(θ_a + bπX_f) = sin θ_a cos(bπX_f) + cos θ_a sin(bπX_f),
 
-    so a node costs ``2(A + B) ≈ 4√count`` transcendental calls instead of ``count`` (sines are
-    the most expensive elementwise operation on CPU, ~20 ns each in float64) and every entry
-    one multiply–add. Each entry carries the rounding of two products of factors of modulus
-    ≤ 1 — no worse than ``sin(β_m X_f)`` itself, whose argument is rounded to ``β_m X_f ε``.
+    so a point costs ``2(A + B) ≈ 4√count`` transcendental calls instead of ``count`` (sines are
+    the most expensive elementwise operation on CPU, ~20 ns each in float64). The sum is
+    written as a contraction over the pair (a matrix product per point), which XLA evaluates
+    from the materialised tables; as a broadcast expression its CPU fusion recomputed the
+    tables for every entry and ran slower than direct sines. Each entry carries the rounding of
+    two products of factors of modulus ≤ 1 — no worse than ``sin(β_m X_f)`` itself, whose
+    argument is rounded to ``β_m X_f ε``. For the few points of the output operators
+    :func:`pressure_mode_projection` folds the same identity into the quadrature instead.
 
     Args:
         X_f: channel coordinate, any shape.
@@ -201,18 +214,68 @@ def pressure_mode_block(X_f, first, count: int) -> jax.Array:
         count: modes in the block (static).
     """
     dtype = X_f.dtype
+    x = (np.pi * X_f)[..., None]
+    if count <= _DIRECT_SINES:
+        beta = jnp.asarray(first, dtype) + jnp.arange(count, dtype=dtype) + 0.5
+        return jnp.sin(x * beta.reshape((1,) * X_f.ndim + (count,)))
     inner = math.isqrt(max(count, 1) - 1) + 1
     outer = -(-count // inner)
-    x = (np.pi * X_f)[..., None]
     lead = (1,) * X_f.ndim
     starts = jnp.asarray(first, dtype) + inner * jnp.arange(outer, dtype=dtype) + 0.5
     theta = starts.reshape(lead + (outer,)) * x
     phase = jnp.arange(inner, dtype=dtype).reshape(lead + (inner,)) * x
-    sines = (
-        jnp.sin(theta)[..., :, None] * jnp.cos(phase)[..., None, :]
-        + jnp.cos(theta)[..., :, None] * jnp.sin(phase)[..., None, :]
-    )
+    left = jnp.stack([jnp.sin(theta), jnp.cos(theta)], axis=-1)  # (..., A, 2)
+    right = jnp.stack([jnp.cos(phase), jnp.sin(phase)], axis=-1)  # (..., B, 2)
+    sines = jnp.einsum("...ak,...bk->...ab", left, right)
     return sines.reshape(X_f.shape + (outer * inner,))[..., :count]
+
+
+def pressure_mode_projection(rows, X_f, count: int) -> jax.Array:
+    """``Σ_q rows[r, q] sin(β_m X_f[q])`` for ``m = 1 … count``, shape ``(R, count)``.
+
+    Integrals of weighted pressure modes at quadrature nodes — the coupling
+    ``j_nm = ∫ Φ Ψ_n''/ω_n² sin(β_m X_f)`` and the output operators ``d_m(X_p)`` — all have this
+    form. Rather than building the ``(n, count)`` table of sines and contracting it, the angle
+    addition of :func:`pressure_mode_block` (``m − 1 = aB + b``, ``β_m X = θ_a + bπX``) is
+    folded into the contraction:
+
+        Σ_q rows[r,q] sin θ_aq cos(bπX_q) + Σ_q rows[r,q] cos θ_aq sin(bπX_q),
+
+    for each row one real matrix product ``(A, 2n) × (2n, B)``, from ``2n(A + B) ≈ 4n√count``
+    transcendental calls in all: ``R·n·count`` multiply–adds and ~√count/4 times fewer sines
+    than the table. The rows are taken one at a time (``lax.map``) so that the sine table is a
+    loop invariant, computed once: broadcast over the rows in one expression, XLA's CPU fusion
+    recomputed it for every row and ran slower than ``count`` direct sines. The outer index is
+    taken in blocks of at most ``_BLOCK_ENTRIES`` table entries.
+
+    Args:
+        rows: weights, shape ``(R, n)``.
+        X_f: channel coordinate at the ``n`` nodes, shape ``(n,)``.
+        count: number of pressure modes (static).
+    """
+    n_rows, n = rows.shape
+    dtype = jnp.result_type(rows, X_f)
+    inner = math.isqrt(max(count, 1) - 1) + 1
+    outer = -(-count // inner)
+    x = np.pi * X_f.astype(dtype)
+    phase = x[:, None] * jnp.arange(inner, dtype=dtype)[None, :]  # (n, B)
+    right = jnp.concatenate([jnp.cos(phase), jnp.sin(phase)], axis=0)  # (2n, B)
+    doubled = jnp.concatenate([rows, rows], axis=1).astype(dtype)  # (R, 2n)
+    outer_block = max(1, min(outer, _BLOCK_ENTRIES // (2 * n)))
+
+    def group(outer_start, n_a):
+        theta = x[None, :] * (inner * (outer_start + jnp.arange(n_a, dtype=dtype)) + 0.5)[:, None]
+        trig = jnp.concatenate([jnp.sin(theta), jnp.cos(theta)], axis=1)  # (a, 2n)
+        per_row = jax.lax.map(lambda weights: (trig * weights[None, :]) @ right, doubled)
+        return per_row.reshape(n_rows, n_a * inner)  # (R, a·B)
+
+    if outer_block == outer:
+        return group(0.0, outer)[:, :count]
+    n_groups = -(-outer // outer_block)
+    out = jax.lax.map(
+        lambda g: group((g * outer_block).astype(dtype), outer_block), jnp.arange(n_groups)
+    )  # (G, R, a·B); modes beyond count (the last group's padding) are dropped
+    return jnp.moveaxis(out, 0, 1).reshape(n_rows, -1)[:, :count]
 
 
 class BeamBasis(eqx.Module):

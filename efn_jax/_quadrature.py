@@ -98,6 +98,25 @@ class PanelRule(eqx.Module):
         scale = (0.5 * h).reshape(h.shape + (1,) * len(trailing))
         return (offsets[k] + scale * local).reshape(shape + trailing)
 
+    def cumulative_weights(self, X: jax.Array) -> jax.Array:
+        """The linear functionals ``f ↦ ∫₀^{X_p} f`` as node weights, shape ``(P, K, Q)``.
+
+        ``einsum("pkq,kq->p", cumulative_weights(X), values) == cumulative(values, X)`` for
+        1-D X: the full quadrature weights on the sub-panels below ``X_p``, the interpolant's
+        weights on the sub-panel holding it, zeros above. With the weights, a family of
+        integrands evaluated at the nodes is integrated by one matrix product.
+        """
+        X = jnp.asarray(X).reshape(-1)
+        k, t, h = self._local(X)
+        _, _, to_coefficients = _gauss_legendre(self.order)
+        local = (0.5 * h)[:, None] * (
+            _antiderivative_basis(t, self.order) @ jnp.asarray(to_coefficients, X.dtype)
+        )  # (P, Q)
+        panels = jnp.arange(self.nodes.shape[0])[None, :]
+        below = (panels < k[:, None])[..., None]
+        here = (panels == k[:, None])[..., None]
+        return jnp.where(below, self.weights[None], 0.0) + jnp.where(here, local[:, None, :], 0.0)
+
     def integrate_panels(self, values: jax.Array) -> jax.Array:
         """Per-sub-panel integrals, shape ``(K, ...)``."""
         w = self.weights.reshape(self.weights.shape + (1,) * (values.ndim - 2))

@@ -39,7 +39,7 @@ from ._poles import (
     evaluate_hold,
     response_from_columns,
 )
-from ._solution import Response, inlet_values, prepare_points, prepare_times
+from ._solution import Response, TimeGrid, as_times, inlet_values, prepare_points, prepare_times
 from ._validate import check_range, check_time_grid, is_concrete
 
 __all__ = ["METHODS", "Response", "inlet_values", "prepare_points", "pressure", "response"]
@@ -96,7 +96,8 @@ def response(
         model: the :class:`Model` (τ, ζ, K, layout, mode counts), or a :class:`PreparedModel`.
         inlet: the inlet pressure ``P_in(T)`` (``Step``, ``SmoothedStep``, ``Release``, ``Sine``,
             ``Bump``, ``Samples``).
-        T: output times ``(n_T,)``, non-negative and non-decreasing (beam time ``Ωt``).
+        T: output times ``(n_T,)``, non-negative and non-decreasing (beam time ``Ωt``), or a
+            :class:`TimeGrid` (equally spaced times, recognised as such even under jit).
         X: output points in ``[0, 1]``, scalar or ``(P,)``; default the tip (with a
             PreparedModel: its prepared points, and X must not be given).
         method: ``"closed"``, ``"lti"``, ``"ode"``, ``"pde"`` or ``"fd"`` (table above).
@@ -119,10 +120,13 @@ def response(
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     X = _points_for(model, X)
+    grid, T = (T, T.times()) if isinstance(T, TimeGrid) else (None, T)
     check_response(model, inlet, T, X, method, options, fields)  # memory and work (_budget)
     solver = _SOLVERS[method]
     if isinstance(solver, str):
         fields = check_fields(fields, FIELDS)
+        if method == "closed" and grid is not None:
+            T = grid  # known to be equally spaced even when traced
         return globals()[solver](model, inlet, T, X, fields, **options)
     if isinstance(model, PreparedModel):
         model = model.model
@@ -294,6 +298,7 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
     if isinstance(model, PreparedModel):
         model = model.model
     X = prepare_points(X)
+    T = as_times(T)
     exact = isinstance(inlet, Step | Release | SmoothedStep | SmoothedRelease) or (
         isinstance(inlet, Sine) and is_concrete(inlet.phase) and float(inlet.phase) == 0.0
     )

@@ -22,6 +22,7 @@ from ._validate import check_range, check_time_grid, is_concrete
 __all__ = [
     "FrequencyResponse",
     "Response",
+    "TimeGrid",
     "checked_range",
     "inlet_values",
     "prepare_frequencies",
@@ -160,14 +161,89 @@ def prepare_frequencies(nu):
     return _prepare_vector("nu", nu, np.inf, False, "frequencies >= 0")
 
 
+class TimeGrid(eqx.Module):
+    """Equally spaced output times ``start + i (stop − start)/(num − 1)``, ``i < num``.
+
+    The same times as ``jnp.linspace(start, stop, num)``, but known to be equally spaced even
+    when ``start`` and ``stop`` are traced (arguments of the user's :func:`jax.jit`, batched by
+    :func:`jax.vmap`), so the closed form evaluates them by its blocked products
+    (:mod:`efn_jax._poles`) — ~√n_T exponentials per pole instead of n_T. A concrete array of
+    equally spaced times is recognised by itself; a traced array is not, and takes the direct
+    path. Methods other than ``closed`` receive ``times()``.
+
+    Attributes:
+        start: first time ``≥ 0`` (beam time ``Ωt``), scalar.
+        stop: last time ``≥ start``, scalar.
+        num: number of times (static, ``≥ 1``; ``num = 1`` is the single time ``start``).
+
+    Example:
+        >>> import jax, efn_jax
+        >>> model = efn_jax.Model(tau=1e-2, zeta=0.11, gain=1.0)
+        >>> tip = jax.jit(lambda t_end: efn_jax.response(
+        ...     model, efn_jax.Step(1.0), efn_jax.TimeGrid(0.0, t_end, 400)).tip)
+        >>> tip(20.0).shape
+        (400,)
+    """
+
+    start: jax.Array = eqx.field(converter=lambda v: jnp.asarray(v, dtype=_float_dtype()))
+    stop: jax.Array = eqx.field(converter=lambda v: jnp.asarray(v, dtype=_float_dtype()))
+    num: int = eqx.field(static=True)
+
+    def __check_init__(self):
+        if isinstance(self.num, bool) or not isinstance(self.num, int | np.integer):
+            raise TypeError(f"TimeGrid.num must be an integer, got {self.num!r}")
+        if not 1 <= self.num <= 10**9:
+            raise ValueError(f"TimeGrid.num must be in [1, 1e9], got {self.num}")
+        for name in ("start", "stop"):
+            if np.shape(getattr(self, name)) != ():
+                raise ValueError(
+                    f"TimeGrid.{name} must be a scalar, got shape {np.shape(getattr(self, name))}"
+                )
+        if is_concrete(self.start) and is_concrete(self.stop):
+            start, stop = float(self.start), float(self.stop)
+            if not (np.isfinite(start) and start >= 0.0):
+                raise ValueError(f"TimeGrid.start must be finite and >= 0, got {start}")
+            if not (np.isfinite(stop) and stop >= start):
+                raise ValueError(f"TimeGrid.stop must be finite and >= start = {start}, got {stop}")
+
+    @property
+    def shape(self) -> tuple[int]:
+        """``(num,)``, as for the array of times (the resource guards read it)."""
+        return (self.num,)
+
+    def times(self) -> jax.Array:
+        """The times, shape ``(num,)`` (checked at run time when traced)."""
+        start = checked_range("TimeGrid.start", self.start, 0.0)
+        stop = self.stop
+        if not is_concrete(stop) or not is_concrete(start):
+            stop = eqx.error_if(
+                stop,
+                ~(jnp.isfinite(stop) & (stop >= start)),
+                "TimeGrid.stop must be finite and >= start (got a traced value outside)",
+            )
+        if self.num == 1:
+            return start[None]
+        step = (stop - start) / (self.num - 1)
+        return start + step * jnp.arange(self.num, dtype=start.dtype)
+
+
+def as_times(T):
+    """The array of times of T (a :class:`TimeGrid` becomes ``T.times()``; others unchanged)."""
+    return T.times() if isinstance(T, TimeGrid) else T
+
+
 def prepare_times(T):
     """Output times (scalar or ``(n_T,)``, ``≥ 0``, non-decreasing) and whether they are uniform.
 
     Returns:
-        ``(T, uniform)``: a 1-D float array, and ``True`` when T is concrete and equally spaced
-        to 1e-12 of its span (then :mod:`efn_jax._poles` evaluates it by blocked products
-        instead of one exponential per time and pole). Traced T is never assumed uniform.
+        ``(T, uniform)``: a 1-D float array, and ``True`` when T is a :class:`TimeGrid` or is
+        concrete and equally spaced to 1e-12 of its span (then :mod:`efn_jax._poles` evaluates
+        it by blocked products instead of one exponential per time and pole). A traced array
+        is never assumed uniform.
     """
+    if isinstance(T, TimeGrid):
+        times = T.times()
+        return times, T.num >= 8
     if is_concrete(T):
         array = check_time_grid("T", T)
         uniform = False

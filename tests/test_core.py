@@ -225,6 +225,43 @@ def test_jit_with_traced_times_points_and_frequencies():
     np.testing.assert_allclose(p, ej.pressure(model, ej.Step(1.0), T_UNIFORM[1:], X), atol=1e-14)
 
 
+def test_time_grid_is_uniform_under_jit_and_equals_the_array(monkeypatch):
+    # A traced array of times takes the direct (n_T, Z) path; a TimeGrid keeps the blocked
+    # uniform products under jit and vmap. Reference: the same times as a concrete linspace.
+    from efn_jax import _poles
+
+    seen = []
+    pole_sum = _poles._pole_sum
+
+    def spy(*args):
+        seen.append(args[-1])
+        return pole_sum(*args)
+
+    monkeypatch.setattr(_poles, "_pole_sum", spy)
+    model = ej.Model(tau=0.1, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    n_T = 157  # a length no other test compiles, so the spy sees the first trace
+
+    def deflection(t0, t1):
+        return ej.response(model, INLETS["smoothed"], ej.TimeGrid(t0, t1, n_T), X).deflection
+
+    traced = jax.jit(deflection)(0.0, 20.0)
+    assert seen and all(seen)  # every pole sum took the uniform path
+    eager = ej.response(model, INLETS["smoothed"], jnp.linspace(0.0, 20.0, n_T), X).deflection
+    # t0 + iΔ and linspace's values differ by an ulp of T (≤ 4e-15 here), the response by
+    # its slope times that
+    np.testing.assert_allclose(traced, eager, rtol=0, atol=1e-13)
+    batched = jax.vmap(deflection, in_axes=(None, 0))(0.0, jnp.asarray([10.0, 20.0]))
+    np.testing.assert_allclose(batched[1], eager, rtol=0, atol=1e-13)
+    with pytest.raises(Exception, match="TimeGrid.stop"):
+        jax.block_until_ready(jax.jit(deflection)(5.0, 1.0))
+    with pytest.raises(ValueError, match=r"TimeGrid.start must be finite and >= 0, got -1.0"):
+        ej.TimeGrid(-1.0, 2.0, 10)
+    with pytest.raises(ValueError, match=r"TimeGrid.num must be in \[1, 1e9\], got 0"):
+        ej.TimeGrid(0.0, 2.0, 0)
+    single = ej.response(model, ej.Step(1.0), ej.TimeGrid(3.0, 3.0, 1)).tip
+    np.testing.assert_allclose(single, ej.response(model, ej.Step(1.0), 3.0).tip, atol=1e-15)
+
+
 def test_traced_invalid_values_raise_with_the_parameter_name():
     T = T_UNIFORM
 

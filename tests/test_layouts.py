@@ -177,3 +177,18 @@ def test_float32_layouts(float32):
     with jax.enable_x64(True):
         ref = ej.ModeIsolating(2).channel_coordinate(jnp.linspace(0, 1, 11))
     assert float(jnp.max(jnp.abs(x_f - ref))) < 1e-5
+
+
+def test_integral_weights_equal_the_cumulative_integrals():
+    # cumulative_weights / double_integral_weights are the same linear functionals as
+    # cumulative / double_integral_from_nodes, written as node weights: equal to rounding.
+    from efn_jax._layouts import double_integral_from_nodes, double_integral_weights
+
+    layout = ej.Chebyshev(jnp.asarray([0.3, 1.0, -0.4]))
+    rule = layout.rule(16, 12)
+    X = jnp.asarray([0.0, 0.05, 0.31, 0.5, 0.999, 1.0])
+    values = jnp.cos(3.0 * rule.nodes) * layout(rule.nodes)
+    by_weights = jnp.einsum("pkq,kq->p", rule.cumulative_weights(X), values)
+    np.testing.assert_allclose(by_weights, rule.cumulative(values, X), rtol=0, atol=1e-15)
+    double = jnp.einsum("pkq,kq->p", double_integral_weights(rule, X), values)
+    np.testing.assert_allclose(double, double_integral_from_nodes(rule, values, X), atol=1e-15)

@@ -166,3 +166,50 @@ def test_bad_mode_counts(bad):
 def test_bad_derivative():
     with pytest.raises(ValueError, match="derivative"):
         ej.mode_shape(0.5, 3, derivative=5)
+
+
+def _mp_sines(X_f, n_modes: int) -> np.ndarray:
+    """``sin((m − ½)π X)`` at 30 digits, the float64 X taken as exact."""
+    with mp.workdps(30):
+        return np.array(
+            [
+                [
+                    float(mp.sin((m - mp.mpf(1) / 2) * mp.pi * mp.mpf(x)))
+                    for m in range(1, n_modes + 1)
+                ]
+                for x in X_f
+            ]
+        )
+
+
+@pytest.mark.parametrize("n_modes", [7, 300, 5000])
+def test_pressure_modes_by_angle_addition_against_mpmath(n_modes):
+    # The float64 product β_m·X is itself rounded: |Δ(β_m X)| ≤ β_M X ε ≈ 8.7e-13 at M = 5000,
+    # and the angle addition rounds a sum of two products of factors ≤ 1 (a few ε more); the
+    # bound allows 6 such roundings of β_M·ε (1e-15 for M = 7).
+    rng = np.random.default_rng(1)
+    X_f = np.concatenate([[0.0, 1.0], rng.random(38)])
+    reference = _mp_sines(X_f, n_modes)
+    bound = 6 * (n_modes - 0.5) * np.pi * np.finfo(float).eps + 1e-15
+    table = np.asarray(ej.pressure_mode(jnp.asarray(X_f), n_modes))
+    assert np.max(np.abs(table - reference)) <= bound
+    # the same sines folded into a weighted sum over the nodes (the coupling's j, the outputs' d)
+    from efn_jax._modes import pressure_mode_projection
+
+    rows = rng.standard_normal((3, X_f.size))
+    projected = np.asarray(pressure_mode_projection(jnp.asarray(rows), jnp.asarray(X_f), n_modes))
+    scale = np.abs(rows).sum(axis=1, keepdims=True)
+    assert np.all(np.abs(projected - rows @ reference) <= scale * bound)
+
+
+def test_pressure_mode_projection_in_blocks_equals_one_block(monkeypatch):
+    # M = 5000 on the 31 416 nodes of its rule exceeds one block; force the blocked path on a
+    # small case (3 outer indices per block, padding in the last) and compare with one block.
+    from efn_jax import _modes
+
+    rng = np.random.default_rng(2)
+    X_f, rows = jnp.asarray(rng.random(50)), jnp.asarray(rng.standard_normal((4, 50)))
+    whole = np.asarray(_modes.pressure_mode_projection(rows, X_f, 60))
+    monkeypatch.setattr(_modes, "_BLOCK_ENTRIES", 3 * 2 * 50)
+    blocked = np.asarray(_modes.pressure_mode_projection(rows, X_f, 60))
+    np.testing.assert_allclose(blocked, whole, rtol=0, atol=1e-14)

@@ -1,9 +1,11 @@
 """Every notebook in notebooks/ executes without error (nbclient, kernel python3).
 
-Slow (about 30 s to 100 s each): `pytest -m slow` runs them, and `mkdocs build` executes them
-again for the documentation site; the kernels share the session's compilation cache.
+Slow (about 30 s to 100 s each): `pytest -m slow` runs them. With ``EFN_DOCS_NOTEBOOKS=DIR``
+each executed notebook is also written to DIR, and ``mkdocs build`` renders those copies
+instead of executing the notebooks a second time (docs/_hooks.py; CI does this).
 """
 
+import os
 from pathlib import Path
 
 import nbformat
@@ -28,6 +30,14 @@ def test_notebook_executes(path):
     )
     if path.stem == "01_paper_reproduction":
         assert "(28) with + (derived)" in text
+    folder = os.environ.get("EFN_DOCS_NOTEBOOKS")
+    if folder:
+        # for the documentation site; written whole, then renamed, so no half-written copy
+        target = Path(folder) / path.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        partial = target.with_name(f".{target.name}.partial")
+        nbformat.write(nb, partial)
+        partial.replace(target)
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
