@@ -96,8 +96,8 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
     X = prepare_points(1.0 if X is None else X)
     if pressure == "modal":
         # Two compiled calls rather than one fused (see efn_jax._response._solve_closed).
-        return _frf_prepared(_prepare(model, X, fields), nu)
-    return _frf(model, nu, X, pressure)
+        return _frf_prepared(_prepare(model, X, fields, model.needs_run_time_checks()), nu)
+    return _frf(model, nu, X, pressure, model.needs_run_time_checks())
 
 
 @jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
@@ -106,17 +106,18 @@ def _frf_prepared(prepared, nu):
 
 
 @eqx.filter_jit
-def _frf_modal(model, nu, X, fields):
-    prepared = build_prepared(model, X, fields)
+def _frf_modal(model, nu, X, fields, checks=True):
+    prepared = build_prepared(model, X, fields, checks)
     return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
 
 @eqx.filter_jit
-def _frf(model, nu, X, pressure):
-    """Jit-safe FRF of every field (inputs already checked)."""
+def _frf(model, nu, X, pressure, checks=True):
+    """Jit-safe FRF of every field (inputs already checked; ``checks``: run-time checks)."""
     if pressure == "modal":
-        return _frf_modal(model, nu, X, FRF_FIELDS)
-    model = model.checked()
+        return _frf_modal(model, nu, X, FRF_FIELDS, checks)
+    if checks:
+        model = model.checked()
     psi = model.basis.shape(X)
     K = model.gain
     omega2 = model.basis.frequencies(nu.dtype) ** 2
@@ -156,14 +157,17 @@ def pressure_frf(model, nu, X=1.0) -> jax.Array:
     if isinstance(model, PreparedModel):
         model = model.model
     _check(model, "exact")
-    return _pressure_frf(model, prepare_frequencies(nu), prepare_points(X))
+    return _pressure_frf(
+        model, prepare_frequencies(nu), prepare_points(X), model.needs_run_time_checks()
+    )
 
 
 @eqx.filter_jit
-def _pressure_frf(model, nu, X):
+def _pressure_frf(model, nu, X, checks):
     from ._pressure import _harmonic_pressure
 
-    model = model.checked()
+    if checks:
+        model = model.checked()
     return _harmonic_pressure(model.channel_coordinate(X)[None], nu[:, None], model.tau)
 
 
@@ -191,7 +195,7 @@ def modal_excitation(model, nu=0.0) -> jax.Array:
     nu = prepare_frequencies(nu)
     if isinstance(model, PreparedModel):
         return _excitation_prepared(model, nu)
-    return _modal_excitation(model, nu)
+    return _modal_excitation(model, nu, model.needs_run_time_checks())
 
 
 @jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
@@ -200,6 +204,6 @@ def _excitation_prepared(prepared, nu):
 
 
 @eqx.filter_jit
-def _modal_excitation(model, nu):
+def _modal_excitation(model, nu, checks):
     X = jnp.ones(1, dtype=nu.dtype)
-    return excitation_frf(build_prepared(model, X, ("modal",)), nu)
+    return excitation_frf(build_prepared(model, X, ("modal",), checks), nu)

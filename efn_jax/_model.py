@@ -64,7 +64,7 @@ from ._modes import (
 )
 from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
 from ._timoshenko import TimoshenkoBasis
-from ._validate import check_range, is_concrete, real_array
+from ._validate import check_range, inputs_checked, is_concrete, real_array
 
 __all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels"]
 
@@ -198,10 +198,10 @@ class Model(eqx.Module):
         are tracers, so the solvers call this to attach :func:`equinox.error_if` checks that
         fail with the parameter's name and range (a negative τ would otherwise give NaN).
         """
-        leaves = (self.tau, self.zeta, self.gain, self.length_ratio)
-        if is_concrete(*leaves):
-            return self
         from ._solution import checked_range
+
+        # Concrete values are checked here and now (a model edited by eqx.tree_at has not
+        # been through __check_init__); traced ones get run-time checks.
 
         tau = checked_range("Model.tau", self.tau, 0.0, np.inf, closed_low=False, closed_high=False)
         zeta = checked_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
@@ -209,9 +209,25 @@ class Model(eqx.Module):
         ratio = checked_range(
             "Model.length_ratio", self.length_ratio, 0.0, np.inf, closed_high=False
         )
+        if is_concrete(self.tau, self.zeta, self.gain, self.length_ratio):
+            return self
         return eqx.tree_at(
             lambda m: (m.tau, m.zeta, m.gain, m.length_ratio), self, (tau, zeta, gain, ratio)
         )
+
+    def needs_run_time_checks(self) -> bool:
+        """Whether compiled code must check this model's values at run time.
+
+        Called by the entry points before they call a compiled function (whose static
+        argument it becomes). Concrete values are checked now, raising :class:`ValueError`, and
+        need no run-time check; traced ones do, unless the caller is inside
+        :func:`efn_jax._validate.checked_inputs`. Without run-time checks the compiled program
+        has no host callback, so JAX's persistent compilation cache can keep it.
+        """
+        if is_concrete(self.tau, self.zeta, self.gain, self.length_ratio):
+            self.checked()
+            return False
+        return not inputs_checked()
 
     @classmethod
     def from_actuator(

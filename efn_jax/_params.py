@@ -560,28 +560,36 @@ class Actuator(eqx.Module):
 
         Includes ``flow_time_s``, ``tau`` and, where quoted, ``tau_paper`` when a fluid is given.
         """
-        out = {
-            "second_moment_m4": float(self.second_moment),
-            "area_m2": float(self.area),
-            "mass_per_length_kg_per_m": float(self.mass_per_length),
-            "omega_rad_per_s": float(self.omega),
-            "f1_hz": float(self.natural_frequency_hz(1)),
-            "f2_hz": float(self.natural_frequency_hz(2)),
-            "segment_length_m": float(self.segment_length),
-            "phi_star_per_m": float(self.phi_star),
-            "phi_bar": float(self.phi_bar),
-            "length_ratio": float(self.length_ratio),
-            "c_phi": float(self.c_phi),
-            "epsilon": float(self.epsilon),
-            "conductance_Q1": float(self.conductance),
-            "gain": float(self.gain),
-            "zeta": float(self.zeta),
-        }
-        if fluid is not None:
-            f = _as_fluid(fluid)
-            out["viscosity_pa_s"] = float(f.viscosity)
-            out["flow_time_s"] = float(self.flow_time(f))
-            out["tau"] = float(self.tau(f))
-            if f.base_name in PAPER_QUOTED_TAU:
-                out["tau_paper"] = PAPER_QUOTED_TAU[f.base_name]
+        f = None if fluid is None else _as_fluid(fluid)
+        # One compiled function: evaluated eagerly, these are ~40 small operations, each
+        # traced and lowered on its first use in a process.
+        out = {k: float(v) for k, v in _summary_values(self, f).items()}
+        if f is not None and f.base_name in PAPER_QUOTED_TAU:
+            out["tau_paper"] = PAPER_QUOTED_TAU[f.base_name]
         return out
+
+
+@eqx.filter_jit
+def _summary_values(actuator: Actuator, fluid: Fluid | None) -> dict:
+    out = {
+        "second_moment_m4": actuator.second_moment,
+        "area_m2": actuator.area,
+        "mass_per_length_kg_per_m": actuator.mass_per_length,
+        "omega_rad_per_s": actuator.omega,
+        "f1_hz": actuator.natural_frequency_hz(1),
+        "f2_hz": actuator.natural_frequency_hz(2),
+        "segment_length_m": actuator.segment_length,
+        "phi_star_per_m": actuator.phi_star,
+        "phi_bar": actuator.phi_bar,
+        "length_ratio": actuator.length_ratio,
+        "c_phi": actuator.c_phi,
+        "epsilon": actuator.epsilon,
+        "conductance_Q1": actuator.conductance,
+        "gain": actuator.gain,
+        "zeta": actuator.zeta,
+    }
+    if fluid is not None:
+        out["viscosity_pa_s"] = fluid.viscosity
+        out["flow_time_s"] = actuator.flow_time(fluid)
+        out["tau"] = actuator.tau(fluid)
+    return out

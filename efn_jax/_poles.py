@@ -184,17 +184,21 @@ def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
 
     if not isinstance(model, Model):
         raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
-    return _prepare(model, prepare_points(X), check_fields(fields))
+    return _prepare(model, prepare_points(X), check_fields(fields), model.needs_run_time_checks())
 
 
 @eqx.filter_jit
-def _prepare(model, X, fields):
-    return build_prepared(model, X, fields)
+def _prepare(model, X, fields, checks):
+    return build_prepared(model, X, fields, checks)
 
 
-def build_prepared(model, X, fields) -> PreparedModel:
-    """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array)."""
-    model = model.checked()
+def build_prepared(model, X, fields, checks: bool = True) -> PreparedModel:
+    """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array).
+
+    ``checks``: attach run-time checks of the model's values (``Model.needs_run_time_checks``).
+    """
+    if checks:
+        model = model.checked()
     rule = model.rule()
     if fields == ("modal",):  # the modal amplitudes need no operator at the points
         coupling, operators = model.coupling(rule), None

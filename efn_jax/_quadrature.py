@@ -160,6 +160,20 @@ def panel_rule(phi, breakpoints, n_panels: int = 64, order: int = 12, dtype=None
     edges[-1] = 1.0
     a = jnp.asarray(edges[:-1], dtype)
     b = jnp.asarray(edges[1:], dtype)
+    if isinstance(phi, eqx.Module):
+        # A layout: one compiled function, not ~40 eager operations (each lowered on first use).
+        return _split_panels_compiled(phi, a, b, order)
+    return _split_panels(phi, a, b, order)
+
+
+@eqx.filter_jit
+def _split_panels_compiled(phi, a, b, order):
+    return _split_panels(phi, a, b, order)
+
+
+def _split_panels(phi, a, b, order: int) -> PanelRule:
+    """Split each panel ``[a_i, b_i]`` at Φ's first sign change in it (or its midpoint)."""
+    dtype = a.dtype
     t, w, _ = _gauss_legendre(order)
     t = jnp.asarray(t, dtype)
     w = jnp.asarray(w, dtype)

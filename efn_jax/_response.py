@@ -153,7 +153,9 @@ def _solve_closed(model, inlet, T, X, fields, **options):
         return _closed_prepared(model, inlet, T, uniform)
     # Two compiled calls, not one fused one: fused, XLA hoists the per-block quadrature of the
     # coupling out of its loops (M = 5000 then peaks at 2.8 GB instead of 0.5 GB).
-    return _closed_prepared(_prepare(model, X, fields), inlet, T, uniform)
+    return _closed_prepared(
+        _prepare(model, X, fields, model.needs_run_time_checks()), inlet, T, uniform
+    )
 
 
 def _check_prepared_fields(prepared, fields):
@@ -209,7 +211,7 @@ def _solve_lti(model, inlet, T, X, fields, max_step=None, **options):
     T = jnp.asarray(T_np, dtype)
     grid, keep = jnp.asarray(grid, dtype), jnp.asarray(keep)
     if prepared is None:
-        prepared = _prepare(model, X, fields)
+        prepared = _prepare(model, X, fields, model.needs_run_time_checks())
     _check_prepared_fields(prepared, fields)
     return _lti_prepared(prepared, inlet, grid, keep, T)
 

@@ -33,6 +33,7 @@ from ._schema import SCHEMA as SCHEMA
 from ._schema import SceneError as SceneError
 from ._schema import prefixed as _prefix_error
 from ._schema import validate as validate
+from ._validate import checked_inputs
 
 __all__ = [
     "SCHEMA",
@@ -736,8 +737,13 @@ def execute(plan: Scene) -> dict:
         # The grids are closed over (concrete, as the solvers' checks need them); the model
         # is the one traced argument. (lti builds its hold grid from concrete inlet samples,
         # which an outer trace would hide.)
+        # The model was checked when the scene was built, and checked_inputs() leaves the
+        # run-time checks out: a program with their host callbacks is never written to the
+        # persistent compilation cache, and the next run would compile it again.
+        plan.model.checked()
         fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model))
-        computed = fused(plan.model)
+        with checked_inputs():
+            computed = fused(plan.model)
     else:  # lti / ode / pde / fd: their own grids, solvers and step control
         computed = _outputs(plan.model, *args, pressure_model)
     r, p, f, s = (None if v is None else np.asarray(v) for v in computed)

@@ -6,6 +6,8 @@ values are unknown, and the public entry points have already checked them before
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import difflib
 
 import jax
@@ -17,6 +19,8 @@ __all__ = [
     "check_range",
     "check_real",
     "check_time_grid",
+    "checked_inputs",
+    "inputs_checked",
     "is_concrete",
     "real_array",
     "suggest",
@@ -26,6 +30,34 @@ __all__ = [
 def is_concrete(*values) -> bool:
     """True when no argument is a JAX tracer (so its value can be inspected)."""
     return not any(isinstance(v, jax.core.Tracer) for v in values)
+
+
+# Set by checked_inputs(): the model being traced was checked eagerly by its caller.
+_INPUTS_CHECKED = contextvars.ContextVar("efn_jax_inputs_checked", default=False)
+
+
+@contextlib.contextmanager
+def checked_inputs():
+    """Within this block, traced models are taken as already checked (no run-time checks).
+
+    For efn_jax's own code that traces a model it has checked eagerly (``efn-jax run`` fuses a
+    scene's outputs into one function of the model). The run-time checks are
+    :func:`equinox.error_if` host callbacks, and JAX never writes an executable with a host
+    callback to its persistent compilation cache; without them the run's program is served
+    from the cache on the next run. Entry points read the flag when called and pass it to
+    their compiled functions as a static argument, so a compiled function traced here is never
+    reused for a call that needs the checks.
+    """
+    token = _INPUTS_CHECKED.set(True)
+    try:
+        yield
+    finally:
+        _INPUTS_CHECKED.reset(token)
+
+
+def inputs_checked() -> bool:
+    """Whether the caller is inside :func:`checked_inputs`."""
+    return _INPUTS_CHECKED.get()
 
 
 def _as_float_array(name: str, value) -> np.ndarray:

@@ -102,6 +102,23 @@ def elastica(model: Model, pressure=1.0, X=None, *, thickness_ratio) -> Elastica
     """
     check_positive("thickness_ratio", thickness_ratio, "a thickness ratio h/L")
     X = prepare_points(np.linspace(0.0, 1.0, 101) if X is None else X)
+    if callable(pressure) and not isinstance(pressure, eqx.Module):
+        return _elastica(model, pressure, X, thickness_ratio)
+    # One compiled function rather than ~40 eager operations (each lowered on first use).
+    return _elastica_compiled(
+        model, jnp.asarray(pressure, X.dtype), X, jnp.asarray(thickness_ratio, X.dtype)
+    )
+
+
+_inlet_values_compiled = eqx.filter_jit(inlet_values)
+
+
+@eqx.filter_jit
+def _elastica_compiled(model, pressure, X, thickness_ratio):
+    return _elastica(model, pressure, X, thickness_ratio)
+
+
+def _elastica(model, pressure, X, thickness_ratio):
     rule = model.rule()
     kappa = -model.gain * model.layout(rule.nodes) * _pressure_at_nodes(model, rule, pressure)
     theta_nodes = thickness_ratio * rule.cumulative_at_nodes(kappa)
@@ -229,7 +246,7 @@ def linearity_report(
     peak = thickness_ratio * float(np.max(np.abs(D[:, : len(X)])))
     slope = (3 * D[:, -1] - 4 * D[:, -2] + D[:, -3]) / (2 * _SLOPE_STEP)
     peak_slope = thickness_ratio * float(np.max(np.abs(slope)))
-    p_in = np.asarray(inlet_values(inlet, jnp.asarray(np.asarray(out.T))))
+    p_in = np.asarray(_inlet_values_compiled(inlet, jnp.asarray(np.asarray(out.T))))
     p_peak = float(np.max(np.abs(p_in)))
     p_signed = float(p_in[np.argmax(np.abs(p_in))])
     if p_peak > 0:

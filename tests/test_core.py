@@ -7,6 +7,7 @@ different cancellation structure, so agreement to ~1e-13 checks the residues, th
 nearest-pole terms, the blocked uniform-grid products and the chunking (tests/README.md).
 """
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -260,6 +261,40 @@ def test_time_grid_is_uniform_under_jit_and_equals_the_array(monkeypatch):
         ej.TimeGrid(0.0, 2.0, 0)
     single = ej.response(model, ej.Step(1.0), ej.TimeGrid(3.0, 3.0, 1)).tip
     np.testing.assert_allclose(single, ej.response(model, ej.Step(1.0), 3.0).tip, atol=1e-15)
+
+
+def test_eager_programs_have_no_host_callbacks_and_edited_models_are_checked():
+    # Run-time checks (equinox.error_if) are host callbacks, and JAX never writes a program
+    # with one to its persistent compilation cache. A concrete model is checked eagerly, so its
+    # compiled preparation carries none; a traced one keeps them (the test can fail both ways).
+    from efn_jax import _poles
+    from efn_jax._validate import checked_inputs
+
+    model = ej.Model(tau=0.1, zeta=0.11, n_modes=N, n_pressure_modes=M)
+    fields = ("deflection",)
+
+    def hlo(checks):
+        return _poles._prepare.lower(model, X, fields, checks).as_text()
+
+    assert model.needs_run_time_checks() is False
+    assert "callback" not in hlo(False) and "callback" in hlo(True)
+    seen = []
+
+    def traced(tau):
+        m = eqx.tree_at(lambda m: m.tau, model, tau)
+        seen.append(m.needs_run_time_checks())
+        with checked_inputs():
+            seen.append(m.needs_run_time_checks())
+        return tau
+
+    jax.jit(traced)(0.1)
+    assert seen == [True, False]
+    # eqx.tree_at bypasses __check_init__: the entry points check the concrete values
+    bad = eqx.tree_at(lambda m: m.tau, model, jnp.asarray(-1.0))
+    with pytest.raises(ValueError, match="Model.tau"):
+        ej.response(bad, ej.Step(1.0), T_UNIFORM)
+    with pytest.raises(ValueError, match="Model.tau"):
+        ej.frf(bad, 1.0)
 
 
 def test_traced_invalid_values_raise_with_the_parameter_name():

@@ -182,7 +182,7 @@ def _mp_sines(X_f, n_modes: int) -> np.ndarray:
         )
 
 
-@pytest.mark.parametrize("n_modes", [7, 300, 5000])
+@pytest.mark.parametrize("n_modes", [7, 300, pytest.param(5000, marks=pytest.mark.slow)])
 def test_pressure_modes_by_angle_addition_against_mpmath(n_modes):
     # The float64 product β_m·X is itself rounded: |Δ(β_m X)| ≤ β_M X ε ≈ 8.7e-13 at M = 5000,
     # and the angle addition rounds a sum of two products of factors ≤ 1 (a few ε more); the
