@@ -5,7 +5,7 @@
   against a Python loop of the single jitted design (same process).
 * Gradient/forward: a design objective — the leakage of mode 2,
   ``Σ_{n≠2} |q_n|² / |q_2|²`` summed over a few frequencies, from
-  ``efn_jax._frf._modal_excitation`` — its ``jax.value_and_grad`` cost over its forward cost.
+  ``efn_jax.modal_excitation`` — its ``jax.value_and_grad`` cost over its forward cost.
 * Scaling: cost of the closed tip step response against N, M and the number of times; of the
   FRF against the number of frequencies, N and M; of the batched FRF against B; the exponent
   is the least-squares slope of log cost against log size.
@@ -20,7 +20,7 @@ import numpy as np
 from _common import bench, fit_exponent, model
 
 import efn_jax as ej
-from efn_jax._frf import _frf, _modal_excitation
+from efn_jax._frf import _frf
 from efn_jax._response import _closed
 
 SIZES = {
@@ -119,7 +119,7 @@ def gradient(size, log):
     nu = jnp.linspace(0.0, 30.0, 16)
 
     def leakage(coefficients):
-        q = _modal_excitation(_with(base, coefficients), nu)
+        q = ej.modal_excitation(_with(base, coefficients), nu)
         power = jnp.abs(q) ** 2
         target = power[:, 1]
         return jnp.sum((jnp.sum(power, axis=1) - target) / target)

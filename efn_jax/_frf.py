@@ -163,7 +163,7 @@ def pressure_frf(model, nu, X=1.0) -> jax.Array:
 
 
 @eqx.filter_jit
-def _pressure_frf(model, nu, X, checks):
+def _pressure_frf(model, nu, X, checks=True):
     from ._pressure import _harmonic_pressure
 
     if checks:
@@ -204,6 +204,6 @@ def _excitation_prepared(prepared, nu):
 
 
 @eqx.filter_jit
-def _modal_excitation(model, nu, checks):
+def _modal_excitation(model, nu, checks=True):
     X = jnp.ones(1, dtype=nu.dtype)
     return excitation_frf(build_prepared(model, X, ("modal",), checks), nu)

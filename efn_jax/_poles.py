@@ -188,7 +188,7 @@ def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
 
 
 @eqx.filter_jit
-def _prepare(model, X, fields, checks):
+def _prepare(model, X, fields, checks=True):
     return build_prepared(model, X, fields, checks)
 
 

@@ -28,6 +28,13 @@ def test_notebook_executes(path):
     text = "\n".join(
         o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs
     )
+    # A figure left as a cell's value must render (a bare matplotlib Figure shows only its
+    # text repr unless the inline backend is on: `%matplotlib inline` in the first cell).
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            data = o.get("data", {})
+            if data.get("text/plain", "").startswith("<Figure size"):
+                assert "image/png" in data, f"{path.name}: a figure without an image"
     if path.stem == "01_paper_reproduction":
         assert "(28) with + (derived)" in text
     folder = os.environ.get("EFN_DOCS_NOTEBOOKS")
