@@ -376,7 +376,7 @@ class Model(eqx.Module):
         X_f = self.channel_coordinate(X, rule)
         outputs = (
             self.basis.shape(X),
-            double_integral_from_nodes(rule, phi, X),
+            output_rows.sum(axis=1),  # I₂[Φ](X_p): the same node weights, applied to Φ
             projected[self.n_modes :],
             pressure_mode_block(X_f, 0, M),
         )
