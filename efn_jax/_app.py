@@ -100,7 +100,7 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     except (ValueError, TypeError) as err:
         raise _scene._prefix(plan.source, "[solver]", err) from None
     _require_finite(plan, results)
-    linearity = _linearity(plan)
+    linearity = _linearity(plan, results.get("linearity_deflection"))
     inputs = [path, plan.tables["inlet"].get("file")]
     with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
         written = _write_run(run, plan, results)
@@ -145,22 +145,22 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     return summary
 
 
-def _linearity(plan):
+def _linearity(plan, deflection=None):
     """The limits of linear theory over the scene's horizon (physical scenes), or ``None``.
 
-    ``[output] linearity = "error"`` turns an exceeded limit into a :class:`SceneError`
-    (exit 2, nothing written); ``"off"`` skips the check.
+    ``deflection`` is the report's response when :func:`efn_jax._scene.execute` computed it
+    already. ``[output] linearity = "error"`` turns an exceeded limit into a
+    :class:`SceneError` (exit 2, nothing written); ``"off"`` skips the check.
     """
-    mode = plan.tables["output"].get("linearity", "warn")
-    if mode == "off" or plan.actuator is None or plan.T is None:
+    method = _scene.linearity_method(plan)
+    if method is None:
         return None
     from ._validity import linearity_report
 
-    method = plan.method if plan.method in ("closed", "lti") else "lti"
-    if method == "closed" and not plan.inlet.is_exponential:
-        method = "lti"
-    report = linearity_report(plan.model, plan.inlet, plan.T, plan.actuator, method=method)
-    if mode == "error" and report.exceeded:
+    report = linearity_report(
+        plan.model, plan.inlet, plan.T, plan.actuator, method=method, deflection=deflection
+    )
+    if plan.tables["output"].get("linearity") == "error" and report.exceeded:
         raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
     return report
 

@@ -686,12 +686,44 @@ def _truncation_estimate(plan, frequency: bool, computed) -> dict:
     }
 
 
-def _outputs(model, inlet, T, T_pressure, nu, X, snapshots, method, options, pressure_model):
-    """Every requested output of a run, for one trace: ``(response, pressure, frf, snap)``."""
+def linearity_method(plan: Scene) -> str | None:
+    """The method the run's linearity report computes its response with, or ``None``.
+
+    ``None`` where no report is made: ``[output] linearity = "off"``, a nondimensional scene
+    (no actuator, so no ``h/L`` or ``A_P``) or no time horizon.
+    """
+    if plan.tables["output"].get("linearity", "warn") == "off":
+        return None
+    if plan.actuator is None or plan.T is None:
+        return None
+    method = plan.method if plan.method in ("closed", "lti") else "lti"
+    if method == "closed" and not plan.inlet.is_exponential:
+        method = "lti"
+    return method
+
+
+def _outputs(
+    model, inlet, T, T_pressure, nu, X, snapshots, method, options, pressure_model, linearity
+):
+    """Every requested output of a run, for one trace.
+
+    Returns:
+        ``(response, pressure, frf, snapshots, linearity)``; ``linearity`` is the deflection
+        on ``linearity = (T, points)`` that the linearity report reads (``None`` if not asked).
+        Where the report's horizon is the response's, both come from one evaluation.
+    """
     import efn_jax as ej
 
-    r = p = f = s = None
-    if T is not None:
+    r = p = f = s = lin = None
+    if linearity is not None:
+        T_lin, X_lin = linearity
+        if T is not None and T_lin is T:
+            both = np.concatenate([np.asarray(X, float), X_lin])
+            D = ej.response(model, inlet, T, both, method=method, **options).deflection
+            r, lin = D[:, : len(X)], D[:, len(X) :]
+        else:
+            lin = ej.response(model, inlet, T_lin, X_lin, method=method, **options).deflection
+    if T is not None and r is None:
         r = ej.response(model, inlet, T, X, method=method, **options).deflection
     if T_pressure is not None:
         p = ej.pressure(model, inlet, T_pressure, X)
@@ -700,7 +732,7 @@ def _outputs(model, inlet, T, T_pressure, nu, X, snapshots, method, options, pre
         s = s.deflection
     if nu is not None:
         f = ej.frf(model, nu, X, pressure=pressure_model).deflection
-    return r, p, f, s
+    return r, p, f, s, lin
 
 
 def execute(plan: Scene) -> dict:
@@ -731,6 +763,12 @@ def execute(plan: Scene) -> dict:
     T_pressure = plan.T if out["pressure"] else None
     args = (plan.inlet, T, T_pressure, nu, plan.X, snapshots, plan.method, dict(plan.options))
     pressure_model = plan.tables["solver"]["frf_pressure"]
+    linearity = None
+    if plan.method == "closed" and linearity_method(plan) == "closed":
+        # The report's response rides in the same compiled program (its points appended).
+        from ._validity import linearity_points
+
+        linearity = (plan.T, linearity_points())
 
     t0 = time.perf_counter()
     if plan.method == "closed":
@@ -741,12 +779,14 @@ def execute(plan: Scene) -> dict:
         # run-time checks out: a program with their host callbacks is never written to the
         # persistent compilation cache, and the next run would compile it again.
         plan.model.checked()
-        fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model))
+        fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model, linearity))
         with checked_inputs():
             computed = fused(plan.model)
     else:  # lti / ode / pde / fd: their own grids, solvers and step control
-        computed = _outputs(plan.model, *args, pressure_model)
-    r, p, f, s = (None if v is None else np.asarray(v) for v in computed)
+        computed = _outputs(plan.model, *args, pressure_model, None)
+    r, p, f, s, lin = (None if v is None else np.asarray(v) for v in computed)
+    if lin is not None:
+        res["linearity_deflection"] = lin
     res["wall_s"]["compute"] = time.perf_counter() - t0
     if r is not None:
         res["response"] = r

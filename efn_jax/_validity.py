@@ -194,6 +194,19 @@ class LinearityReport(eqx.Module):
 _SLOPE_STEP = 1e-3
 
 
+def linearity_points(X=None) -> np.ndarray:
+    """The beam points :func:`linearity_report` evaluates: ``X`` and three next to the tip.
+
+    Args:
+        X: points for the peak deflection (default ``linspace(0, 1, 21)``).
+
+    Returns:
+        ``(len(X) + 3,)``: ``X``, then ``1 − 2δ, 1 − δ, 1`` (``δ = 1e-3``) for the tip slope.
+    """
+    X = np.asarray(prepare_points(np.linspace(0.0, 1.0, 21) if X is None else X))
+    return np.concatenate([X, [1.0 - 2 * _SLOPE_STEP, 1.0 - _SLOPE_STEP, 1.0]])
+
+
 def linearity_report(
     model: Model,
     inlet,
@@ -205,6 +218,7 @@ def linearity_report(
     X=None,
     method: str = "closed",
     limits=None,
+    deflection=None,
     **options,
 ) -> LinearityReport:
     """Peak ``|d|/L``, tip slope, channel-area strain and elastica error of a scene.
@@ -225,6 +239,9 @@ def linearity_report(
         X: beam points for the peak deflection (default ``linspace(0, 1, 21)``).
         method, **options: passed to :func:`efn_jax.response`.
         limits: thresholds (default :data:`LINEARITY_LIMITS`).
+        deflection: the response ``D`` already computed on :func:`linearity_points` ``(X)``
+            over ``T``, shape ``(n_T, len(X) + 3)``, which is then not computed again
+            (``efn-jax run`` computes it in the scene's one compiled program).
 
     Returns:
         :class:`LinearityReport` (``as_dict()`` for JSON, ``warning()`` for the CLI line).
@@ -239,14 +256,21 @@ def linearity_report(
     check_positive("thickness_ratio", thickness_ratio, "a thickness ratio h/L")
     check_range("area_compliance", area_compliance, 0.0)
     limits = dict(LINEARITY_LIMITS if limits is None else limits)
-    X = np.asarray(prepare_points(np.linspace(0.0, 1.0, 21) if X is None else X))
-    points = np.concatenate([X, [1.0 - 2 * _SLOPE_STEP, 1.0 - _SLOPE_STEP, 1.0]])
-    out = response(model, inlet, T, points, method=method, **options)
-    D = np.asarray(out.deflection)
-    peak = thickness_ratio * float(np.max(np.abs(D[:, : len(X)])))
+    points = linearity_points(X)
+    if deflection is None:
+        out = response(model, inlet, T, points, method=method, **options)
+        D, T = np.asarray(out.deflection), np.asarray(out.T)
+    else:
+        D, T = np.asarray(deflection), np.asarray(T)
+        if D.shape != (T.shape[0], points.shape[0]):
+            raise ValueError(
+                f"deflection must have shape (n_T, len(X) + 3) = {(T.shape[0], points.shape[0])}"
+                f", got {D.shape}"
+            )
+    peak = thickness_ratio * float(np.max(np.abs(D[:, : points.shape[0] - 3])))
     slope = (3 * D[:, -1] - 4 * D[:, -2] + D[:, -3]) / (2 * _SLOPE_STEP)
     peak_slope = thickness_ratio * float(np.max(np.abs(slope)))
-    p_in = np.asarray(_inlet_values_compiled(inlet, jnp.asarray(np.asarray(out.T))))
+    p_in = np.asarray(_inlet_values_compiled(inlet, jnp.asarray(T)))
     p_peak = float(np.max(np.abs(p_in)))
     p_signed = float(p_in[np.argmax(np.abs(p_in))])
     if p_peak > 0:

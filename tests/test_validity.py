@@ -96,6 +96,25 @@ def test_linearity_report_table_i():
     assert set(summary) >= {"peak_deflection_over_length", "peak_tip_slope_rad", "area_strain"}
 
 
+def test_linearity_points_and_precomputed_deflection_shape():
+    from efn_jax._validity import linearity_points
+
+    points = linearity_points()
+    np.testing.assert_array_equal(points[:21], np.linspace(0.0, 1.0, 21))
+    np.testing.assert_allclose(points[21:], [0.998, 0.999, 1.0], rtol=0, atol=1e-15)
+    model = ej.Model(tau=0.01, zeta=0.11)
+    T = np.linspace(0.0, 1.0, 5)
+    with pytest.raises(ValueError, match=r"deflection must have shape .*\(5, 24\).*\(5, 21\)"):
+        linearity_report(
+            model,
+            ej.Step(1.0),
+            T,
+            thickness_ratio=0.1,
+            area_compliance=1.0,
+            deflection=np.zeros((5, 21)),
+        )
+
+
 @pytest.mark.slow
 def test_tip_slope_quasi_static():
     """A slow ramp settles to the static slope |D'(1)| = K Φ̄ P̄ (uniform layout)."""
@@ -166,6 +185,16 @@ def test_linearity_in_summary_and_cli_warning(tmp_path):
     assert 0.0937 < lin["peak_deflection_over_length"] < 2 * 0.0937
     assert abs(lin["area_strain"] - 0.485) < 0.01
     assert err.count("warning") == 1 and "strain" in err and "|d|/L" in err
+    # The run computes the report's response inside the scene's one compiled program (its
+    # points appended to the output points); the public function solves it on its own.
+    # Reference: that separate solve; 1e-12 allows for the two programs' rounding.
+    from efn_jax._scene import load_scene
+
+    plan = load_scene(None, [small[k] for k in range(1, len(small), 2)])
+    alone = linearity_report(plan.model, plan.inlet, plan.T, plan.actuator).as_dict()
+    for key in ("peak_deflection_over_length", "peak_tip_slope_rad", "area_strain"):
+        assert lin[key] == pytest.approx(alone[key], rel=1e-12, abs=0), key
+    assert lin["exceeded"] == alone["exceeded"]
 
     code, err = run("--set", "inlet.pressure_pa=1e6", out=tmp_path / "ten_bar")
     lin = json.loads((tmp_path / "ten_bar" / "summary.json").read_text())["linearity"]
