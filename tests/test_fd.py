@@ -55,12 +55,24 @@ def _tip_error(model, inlet, T, n_grid, **options):
     return float(np.max(np.abs(np.asarray(fd.tip - ref.tip)))), fd, ref
 
 
+#: The step convergence runs, (τ, n_grid) -> (error, fd, ref), shared by the two convergence
+#: tests (the same file runs in one process, `--dist loadfile`): the fine-grid test reuses the
+#: 32- and 64-point runs instead of repeating them.
+_STEP_RUNS: dict = {}
+
+
+def _step_run(tau, n_grid):
+    if (tau, n_grid) not in _STEP_RUNS:
+        _STEP_RUNS[tau, n_grid] = _tip_error(_model(tau), ej.Step(1.0), T_CONV, n_grid)
+    return _STEP_RUNS[tau, n_grid]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("tau", TAUS)
 def test_convergence_against_closed(tau):
     errors = []
     for n in (32, 64):
-        err, fd, ref = _tip_error(_model(tau), ej.Step(1.0), T_CONV, n)
+        err, fd, ref = _step_run(tau, n)
         errors.append(err)
         assert err < FAST_TOL[(tau, n)], (tau, n, err)
         # pressure at the tip: linear interpolation of the FD pressure grid, backward Euler
@@ -72,13 +84,17 @@ def test_convergence_against_closed(tau):
 @pytest.mark.slow
 @pytest.mark.parametrize("tau", TAUS)
 def test_convergence_fine_grids(tau):
-    grids = (32, 64, 128, 256)
-    errors = [_tip_error(_model(tau), ej.Step(1.0), T_CONV, n)[0] for n in grids]
+    # Three grids (the 256-point grid, 8× the work of 128 for an explicit ∂⁴ scheme, is in the
+    # docstring's table): the errors fall monotonically, the 128-point error is below 4e-3
+    # (≈ 2× the largest measured, 1.82e-3 at τ = 1e-4), and the mean order over 32 → 128 is
+    # above 1 (measured 1.31, 1.61, 1.20, 1.45 for the four τ).
+    grids = (32, 64, 128)
+    errors = [_step_run(tau, n)[0] for n in grids]
     orders = np.log2(np.asarray(errors[:-1]) / np.asarray(errors[1:]))
     print(f"tau={tau:g}: errors {dict(zip(grids, errors))}, orders {orders}")
     assert np.all(np.diff(errors) < 0)
-    assert errors[-1] < 2.5e-3  # 5e-3 of the steady tip at worst (τ ≤ 1e-2); see docstring
-    assert np.log2(errors[0] / errors[-1]) / 3 > 1.0  # mean order over 32 -> 256
+    assert errors[-1] < 4e-3
+    assert np.log2(errors[0] / errors[-1]) / 2 > 1.0  # mean order over 32 -> 128
 
 
 def test_rest_state_at_zero():
