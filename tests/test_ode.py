@@ -125,10 +125,14 @@ def test_ode_matches_lti_bump():
 @SLOW
 @pytest.mark.parametrize("tau, zeta", [(1e-8, 0.11), (1e6, 0.11), (1e-2, 0.0)])
 def test_ode_extremes(tau, zeta):
-    # τ = 1e-8: λ_M ≈ 4e13, handled by the L-stable pressure solve; τ = 1e6: the channel
-    # barely fills (D ≈ 0 but the comparison is absolute); ζ = 0: undamped ringing.
+    # τ = 1e-8: λ_m = β_m²/τ from 2.5e8 to λ_M ≈ 3.8e11; the modes above 1e8·ω_N ≈ 2.0e10
+    # are slaved to the inlet and the rest (m ≤ 4, the same set at any M ≥ 5) go through the
+    # L-stable pressure solve; τ = 1e6: the channel barely fills (D ≈ 0 but the comparison is
+    # absolute); ζ = 0: undamped ringing. M = 20 rather than 200: the stiffness that is tested
+    # does not depend on M, while the implicit solve's dense Newton matrix (M × M) made the
+    # τ = 1e-8 case take six minutes (26 s now); M = 200 is covered by the tests above.
     T = jnp.linspace(0.0, 5.0, 51)
-    m = model(tau, zeta=zeta)
+    m = model(tau, zeta=zeta, n_pressure_modes=20)
     r = ej.response(m, ej.Step(1.0), T, X3, method="ode")
     assert bool(jnp.all(jnp.isfinite(r.deflection)))
     err = max_error(r, ej.response(m, ej.Step(1.0), T, X3, method="closed"))
