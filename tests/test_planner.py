@@ -16,6 +16,7 @@ wall times are recorded once in ``RECORD`` (printed with ``-s``), not asserted.
 import time
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -121,6 +122,29 @@ def _frf_tip(cp, gain, zeta, ops, nmask, mmask, nu):
     return (q * res) @ psi.T + qs
 
 
+#: The reference coupling and tip operators per layout, computed at τ = 1. Only the pressure
+#: rates λ_m = β_m²/τ depend on τ (``Model.coupling``): j, g, h, c, Ψ and d are functions of
+#: the layout, so the 24 scenes need one quadrature per distinct layout, not one each.
+_REFERENCE_OPERATORS: dict = {}
+
+
+def _reference_operators(layout, tau):
+    leaves = jax.tree_util.tree_leaves(layout)
+    key = (type(layout).__name__, tuple(tuple(np.ravel(np.asarray(v)).tolist()) for v in leaves))
+    if key not in _REFERENCE_OPERATORS:
+        model = ej.Model(
+            tau=1.0,
+            zeta=0.11,
+            layout=layout,
+            n_modes=N_REF,
+            n_pressure_modes=M_REF,
+            n_panels=panels_for(M_REF),
+        )
+        _REFERENCE_OPERATORS[key] = (model.coupling(), model.output_operators(jnp.ones(1)))
+    cp, ops = _REFERENCE_OPERATORS[key]
+    return eqx.tree_at(lambda c: c.lam, cp, cp.lam / tau), ops
+
+
 def _setup(scene):
     name, tau, zeta, layout, inlet, T, nu, tol = scene
     model = ej.Model(
@@ -131,9 +155,7 @@ def _setup(scene):
         n_pressure_modes=M_REF,
         n_panels=panels_for(M_REF),
     )
-    cp = model.coupling()
-    X = jnp.ones(1)
-    ops = model.output_operators(X)
+    cp, ops = _reference_operators(layout, tau)
     gain, z = model.gain, model.zeta
     if nu is not None:
         nu_j = jnp.asarray(nu)
