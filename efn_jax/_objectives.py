@@ -16,7 +16,7 @@ modal excitation ``q_n(ν) = K[h_n + Σ_m j_nm λ_m c_m/(λ_m + iν)]``. Given a
 ``w`` is a band indicator (``band=(ν_lo, ν_hi)``) or, for the impulse-like inlet
 ``Bump(A, width)``, ``|P̂(ν)|²/π`` — then by Parseval ``E_n = ∫₀^∞ a_n(T)² dT`` exactly, which is
 what :func:`verify_leakage` recomputes from a time response. The frequency integrals use
-composite Gauss–Legendre panels graded geometrically around every resonance ``ω_n = α_n²``.
+composite Gauss–Legendre panels graded geometrically around every resonance ``ω_n`` (the model basis's: ``α_n²`` for Euler–Bernoulli, the Timoshenko ``ω_n``).
 *Inviscid* objectives (τ → 0) use the ν-independent ``q_n = K g_n = K α_n⁻⁴ ∫ΦΨ_n''``: then
 ``E_n = K² g_n² W_n`` with layout-independent weights ``W_n`` computed once. *Viscous* ones use
 the model's τ and its M pressure modes (consistent with ``frf``/``response``).
@@ -165,10 +165,15 @@ def _check_mode(mode, model):
         )
 
 
+def _resonances(model) -> np.ndarray:
+    """The model's own natural frequencies ``ω_n`` (its basis: EB ``α_n²`` or Timoshenko), ``(N,)``."""
+    return np.asarray(model.basis.frequencies(np.float64), dtype=float)
+
+
 def _check_band(band, model, mode):
-    omega = np.asarray(cantilever_eigenvalues(model.n_modes)) ** 2
     if band is None:
         return
+    omega = _resonances(model)
     lo, hi = (float(v) for v in band)
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi):
         raise ValueError(f"band must be (lo, hi) with 0 <= lo < hi, got {tuple(band)!r}")
@@ -198,7 +203,7 @@ class _Measure:
     def check(self, model):
         _check_mode(self.mode, model)
         _check_band(self.band, model, self.mode)
-        omega = np.asarray(cantilever_eigenvalues(model.n_modes)) ** 2
+        omega = _resonances(model)
         self._rule = frequency_rule(omega, float(model.zeta), self.band, self.bump)
         return self
 

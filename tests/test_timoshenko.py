@@ -412,3 +412,54 @@ def test_from_actuator_and_isolation_leakage_of_psi2():
     eb = ej.EulerBernoulliBasis(10)
     g_eb = (w * phi) @ np.asarray(eb.curvature(jnp.asarray(x))) / np.asarray(eb.frequencies()) ** 2
     assert np.abs(np.delete(g_eb, 1)).max() / abs(g_eb[1]) < 1e-12
+
+
+# --------------------------------------------------------------------------------------------
+# audit of issue 13: every frequency-dependent path uses the model's own (Timoshenko) ω_n
+
+
+def band_leakage_reference(g, omega, zeta, band, mode):
+    """``L_k`` of the inviscid band objective by adaptive quadrature (tests/README.md).
+
+    ``E_n = g_n² ∫_band ω_n⁴ / ((ω_n² − ν²)² + 4ζ²ν²) dν`` (scipy ``quad``, the resonance as a
+    breakpoint), ``L_k = Σ_{n≠k} E_n / E_k``.
+    """
+    from scipy.integrate import quad
+
+    lo, hi = band
+    E = []
+    for g_n, w in zip(g, omega):
+        f = lambda nu, w=w: w**4 / ((w**2 - nu**2) ** 2 + 4 * zeta**2 * nu**2)
+        points = [w] if lo < w < hi else None
+        E.append(g_n**2 * quad(f, lo, hi, points=points, limit=400, epsabs=0, epsrel=1e-13)[0])
+    E = np.asarray(E)
+    k = mode - 1
+    return (E.sum() - E[k]) / E[k]
+
+
+@pytest.mark.slow
+def test_band_leakage_uses_timoshenko_resonances():
+    """Φ = Ψ₂'' on Table I: the band leakage with the Timoshenko ω_n (5.35e-4), not EB α_n²."""
+    N, band, zeta = 6, (0.0, 91.0), 0.11
+    model = timoshenko_model(
+        TABLE_I, tau=1e-6, zeta=zeta, layout=ej.ModeIsolating(2), n_modes=N, n_pressure_modes=8
+    )
+    x, w = gauss()
+    phi = np.asarray(ej.mode_shape(jnp.asarray(x), 2, 2))[:, -1]
+    omega = timoshenko_frequencies(N, *TABLE_I)  # mpmath-checked above
+    g = (w * phi) @ np.asarray(model.basis.curvature(jnp.asarray(x))) / omega**2
+    reference = band_leakage_reference(g, omega, zeta, band, 2)
+    got = ej.leakage(model, 2, band=band, inviscid=True)
+    assert got == pytest.approx(reference, rel=1e-8)
+    assert got == pytest.approx(5.349e-4, rel=1e-3)
+    # The test can fail: the frequency rule graded at the EB α_n² (the old code) misses the
+    # Timoshenko peaks and gives 4.35e-4.
+    from efn_jax._objectives import frequency_rule, modal_energies
+
+    alpha2 = np.asarray(ej.cantilever_eigenvalues(N)) ** 2
+    E = np.asarray(modal_energies(model, *frequency_rule(alpha2, zeta, band), inviscid=True))
+    assert (E.sum() - E[1]) / E[1] == pytest.approx(4.35e-4, rel=1e-2)
+    # The band is checked against the model's own ω_N (Timoshenko ω_6 < EB α_6²).
+    top = float(omega[-1])
+    with pytest.raises(ValueError, match="highest mode"):
+        ej.leakage(model, 2, band=(0.0, 0.5 * (top + alpha2[-1])), inviscid=True)
