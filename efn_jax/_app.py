@@ -248,6 +248,7 @@ def _write_run(run, plan, results) -> list[str]:
                 {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
                 title=f"{plan.name}: frequency response",
                 phase=True,
+                resonances=np.asarray(plan.model.basis.frequencies(), float)[:8],
             )
             put("frf.png", _plot.png_bytes(fig, dpi))
     if "snapshots" in results:

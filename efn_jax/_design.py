@@ -38,7 +38,6 @@ import optax
 from . import _files
 from ._layouts import Layout
 from ._model import Model, describe_beam
-from ._modes import cantilever_eigenvalues
 from ._objectives import Eliminate as Eliminate
 from ._objectives import Isolate as Isolate
 from ._objectives import _inviscid_g as _inviscid_g
@@ -554,13 +553,14 @@ def design_figures(model0, model1, objective) -> dict[str, bytes]:
     files = {}
     fig = _plot.plot_layout(model1.layout, title="optimised layout")
     files["layout.png"] = _plot.png_bytes(fig)
-    top = float(cantilever_eigenvalues(model1.n_modes)[-1]) ** 2
+    resonances = np.asarray(model1.basis.frequencies(), float)  # the model's own ω_n
+    top = float(resonances[-1])
     nu = np.geomspace(0.3, min(300.0, 0.9 * top), 400)
     curves = {
         "initial": np.asarray(frf(model0, nu).tip),
         "optimised": np.asarray(frf(model1, nu).tip),
     }
-    fig = _plot.plot_frf(nu, curves, title="tip FRF before/after")
+    fig = _plot.plot_frf(nu, curves, title="tip FRF before/after", resonances=resonances)
     files["frf.png"] = _plot.png_bytes(fig)
     if hasattr(objective, "energies"):
         fig, axes = _plot.figure(1, 1)

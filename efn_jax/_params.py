@@ -429,9 +429,23 @@ class Actuator(eqx.Module):
             "shear_flexibility": float(self.shear_flexibility),
         }
 
-    def natural_frequency_hz(self, n: int = 1) -> jax.Array:
-        """Undamped natural frequency of mode ``n`` (1-based), ``f_n = α_n² Ω/(2π)``, Hz."""
+    def natural_frequency_hz(self, n: int = 1, beam: str = "euler-bernoulli") -> jax.Array:
+        """Undamped natural frequency of mode ``n`` (1-based), ``f_n = ω_n Ω/(2π)``, Hz.
+
+        Args:
+            n: the mode, ``>= 1``.
+            beam: ``"euler-bernoulli"`` (``ω_n = α_n²``; traceable) or ``"timoshenko"`` (the
+                Timoshenko ``ω_n`` of this actuator's ``r²``, ``s²``; needs concrete values).
+        """
         omega = self.omega
+        if beam == "timoshenko":
+            from ._timoshenko import timoshenko_frequencies
+
+            r2, s2 = self.beam_parameters().values()
+            w_n = timoshenko_frequencies(n, r2, s2)[n - 1]
+            return jnp.asarray(w_n, dtype=omega.dtype) * omega / (2.0 * jnp.pi)
+        if beam != "euler-bernoulli":
+            raise ValueError(f"beam must be 'euler-bernoulli' or 'timoshenko', got {beam!r}")
         alpha = cantilever_eigenvalues(n, dtype=omega.dtype)[n - 1]
         return alpha**2 * omega / (2.0 * jnp.pi)
 
@@ -555,15 +569,22 @@ class Actuator(eqx.Module):
             "phi_bar": float(self.phi_bar),
         }
 
-    def summary(self, fluid: str | float | Fluid | None = None) -> dict[str, float]:
+    def summary(
+        self, fluid: str | float | Fluid | None = None, beam: str = "euler-bernoulli"
+    ) -> dict[str, float]:
         """All derived quantities as python floats (SI / dimensionless), for display.
 
         Includes ``flow_time_s``, ``tau`` and, where quoted, ``tau_paper`` when a fluid is given.
+        ``f1_hz``, ``f2_hz`` are the natural frequencies of the beam theory ``beam``
+        (``"euler-bernoulli"`` or ``"timoshenko"``; see :meth:`natural_frequency_hz`).
         """
         f = None if fluid is None else _as_fluid(fluid)
         # One compiled function: evaluated eagerly, these are ~40 small operations, each
         # traced and lowered on its first use in a process.
         out = {k: float(v) for k, v in _summary_values(self, f).items()}
+        if beam != "euler-bernoulli":
+            out["f1_hz"] = float(self.natural_frequency_hz(1, beam))
+            out["f2_hz"] = float(self.natural_frequency_hz(2, beam))
         if f is not None and f.base_name in PAPER_QUOTED_TAU:
             out["tau_paper"] = PAPER_QUOTED_TAU[f.base_name]
         return out

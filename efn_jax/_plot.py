@@ -88,14 +88,19 @@ def save(fig: Figure, path, dpi: int = 150) -> None:
     write_atomic(path, png_bytes(fig, dpi))
 
 
-def _resonance_lines(ax, nu_min, nu_max, n=8):
+def _resonance_lines(ax, nu_min, nu_max, n=8, frequencies=None):
+    """Dashed lines at the resonances: the EB ``α_n²`` (n ≤ 8) or the given ``frequencies``."""
     from ._modes import cantilever_eigenvalues
 
-    for k, w in enumerate(np.asarray(cantilever_eigenvalues(n), float) ** 2, 1):
+    if frequencies is None:
+        values, name = np.asarray(cantilever_eigenvalues(n), float) ** 2, r"\alpha_{k}^2"
+    else:
+        values, name = np.asarray(frequencies, float).ravel(), r"\omega_{k}"
+    for k, w in enumerate(values, 1):
         if nu_min <= w <= nu_max:
             ax.axvline(w, color="0.4", linestyle="--", linewidth=0.7, zorder=0)
             ax.annotate(
-                rf"$\alpha_{k}^2$",
+                "$" + name.replace("{k}", f"{{{k}}}") + "$",
                 (w, 1.0),
                 xycoords=("data", "axes fraction"),
                 xytext=(2, -2),
@@ -151,11 +156,13 @@ def plot_frf(
     resonances=True,
     phase=False,
 ):
-    """FRF amplitude on log–log axes with dashed ``α_n²`` lines.
+    """FRF amplitude on log–log axes with dashed resonance lines.
 
     Args:
         nu: frequencies ``(F,)`` (ν, or Hz with a matching ``xlabel``; resonance lines assume ν).
         curves: ``{label: complex or real array (F,)}`` or ``{label: (array, style_dict)}``.
+        resonances: ``True`` for the EB ``α_n²`` (n ≤ 8), ``False`` for none, or an array of
+            the model's own ``ω_n`` (``model.basis.frequencies()``; a Timoshenko beam's are lower).
         phase: add a second panel with ``arg D`` in radians.
     """
     fig, axes = figure(2 if phase else 1, 1, figsize=(6.4, 5.0) if phase else FIGSIZE, sharex=True)
@@ -165,9 +172,10 @@ def plot_frf(
         ax.loglog(nu, np.abs(y), label=label, **style)
         if phase:
             axes[1, 0].semilogx(nu, np.unwrap(np.angle(y)), label=label, **style)
-    if resonances:
+    if resonances is not False and resonances is not None:
+        given = None if resonances is True else resonances
         for a in axes[:, 0]:
-            _resonance_lines(a, float(np.min(nu)), float(np.max(nu)))
+            _resonance_lines(a, float(np.min(nu)), float(np.max(nu)), frequencies=given)
     ax.set_ylabel(ylabel)
     ax.set_xlim(float(np.min(nu)), float(np.max(nu)))
     ax.grid(True, which="minor", alpha=0.12, linewidth=0.4)

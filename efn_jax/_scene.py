@@ -210,7 +210,8 @@ class Scene:
             "regime": self.regime(),
         }
         if self.actuator is not None:
-            summary = self.actuator.summary(self.fluid)
+            # f1_hz, f2_hz of the model's own beam theory (Timoshenko ω_n < α_n²).
+            summary = self.actuator.summary(self.fluid, beam=self.model.beam)
             out.update(
                 omega_rad_per_s=summary["omega_rad_per_s"],
                 f1_hz=summary["f1_hz"],

@@ -219,7 +219,6 @@ def objects(spec: dict, model, reference: float, phi_max: float):
         ValueError: a value the library rejects (the caller prefixes it with ``[design]``).
     """
     from ._inlets import Bump
-    from ._modes import cantilever_eigenvalues
     from ._objectives import Eliminate, Isolate
     from ._parametrisations import ChannelCounts, SmoothChebyshev
     from ._shaping import MatchMagnitude, PeakAt
@@ -249,7 +248,9 @@ def objects(spec: dict, model, reference: float, phi_max: float):
     elif kind == "peak_at":
         nu_star = spec["nu_star"]
         if nu_star is None:
-            nu_star = float(cantilever_eigenvalues(spec["mode"])[-1]) ** 2
+            # The model's own resonance ω_k (Timoshenko ω_k < α_k² on a thick beam).
+            basis = model.with_truncation(n_modes=max(spec["mode"], 1)).basis
+            nu_star = float(basis.frequencies()[-1])
         measure = PeakAt(
             nu_star, bound=spec["resonance_bound"], X=spec["frf_X"], penalty=spec["peak_penalty"]
         )
@@ -944,13 +945,12 @@ def run_networks(run, study: Study, resume: bool) -> dict:
         _layout_table({f"Phi{i}": m.layout for i, m in enumerate(models, start=1)}),
     )
     if spec["figures"]:
-        from ._modes import cantilever_eigenvalues
-
-        top = float(cantilever_eigenvalues(study.model.n_modes)[-1]) ** 2
+        resonances = np.asarray(study.model.basis.frequencies(), float)  # the model's own ω_n
+        top = float(resonances[-1])
         nu = np.geomspace(0.3, min(300.0, 0.9 * top), 300)
         H = np.asarray(network_frf(nets, nu).tip)
         curves = {f"inlet {i + 1} (mode {q.mode})": H[:, i] for i, q in enumerate(measures)}
-        fig = _plot.plot_frf(nu, curves, title="tip FRF per inlet")
+        fig = _plot.plot_frf(nu, curves, title="tip FRF per inlet", resonances=resonances[:8])
         run.write("network_frf.png", _plot.png_bytes(fig))
     summary["wall_s"] = time.perf_counter() - t_start
     return summary

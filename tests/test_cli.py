@@ -77,7 +77,13 @@ def test_run_default_writes_files(default_run):
     summary = json.loads((default_run / "summary.json").read_text())
     assert summary["model"]["method"] == "closed"
     assert summary["derived"]["tau"] == pytest.approx(1e-2)
-    assert summary["derived"]["f1_hz"] == pytest.approx(2.0664, rel=1e-4)
+    # Table I is Timoshenko here: f1 = ω₁Ω/(2π) with the Timoshenko ω₁ (0.31 % below EB's 2.0664)
+    from efn_jax._timoshenko import timoshenko_frequencies
+
+    omega1 = timoshenko_frequencies(1, 3.0e-4, 1.05e-3)[0]
+    scale = summary["derived"]["omega_rad_per_s"] / (2 * np.pi)
+    assert summary["derived"]["f1_hz"] == pytest.approx(omega1 * scale, rel=1e-6)
+    assert summary["derived"]["f1_hz"] == pytest.approx(2.0600, rel=1e-4)
     assert summary["error_estimate"]["time_response"]["estimate"] <= 1e-3
     # Table I is thick (h/L = 0.06): the planner chose Timoshenko and says why (issue 13)
     assert summary["model"]["beam"] == "timoshenko"

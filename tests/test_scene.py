@@ -155,3 +155,30 @@ def test_write_atomic(tmp_path):
     target = write_atomic(tmp_path / "a.txt", "hello")
     assert target.read_text() == "hello"
     assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+@pytest.mark.parametrize(
+    "beam", [pytest.param("timoshenko", marks=pytest.mark.slow), "euler-bernoulli"]
+)
+def test_derived_natural_frequencies_are_the_models_own(beam):
+    """f1_hz, f2_hz of a physical scene = ω_n Ω/(2π) with the scene model's beam theory.
+
+    Reference: the Timoshenko ω_n from ``timoshenko_frequencies`` (checked against an mpmath
+    frequency equation in test_timoshenko.py), the EB ones α_n² (1.8751², 4.6941²).
+    """
+    from efn_jax._timoshenko import timoshenko_frequencies
+
+    plan = load_scene(overrides=[f"solver.beam={beam}", "output.n_times=11", "output.frf=false"])
+    assert plan.model.beam == beam
+    derived = plan.derived()
+    if beam == "timoshenko":
+        omega = timoshenko_frequencies(2, *plan.actuator.beam_parameters().values())
+    else:
+        omega = np.array([1.8751040687119611, 4.6940911329741745]) ** 2
+    scale = derived["omega_rad_per_s"] / (2 * np.pi)
+    assert derived["f1_hz"] == pytest.approx(omega[0] * scale, rel=1e-12)
+    assert derived["f2_hz"] == pytest.approx(omega[1] * scale, rel=1e-12)
+    if beam == "timoshenko":  # 0.31 % and 2.1 % below EB (Table I)
+        assert derived["f1_hz"] / (1.8751040687119611**2 * scale) == pytest.approx(
+            0.99688, abs=1e-5
+        )

@@ -364,3 +364,22 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     rebuilt = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+
+
+@pytest.mark.slow
+def test_peak_at_default_target_is_the_models_own_resonance(tmp_path):
+    """``peak_at`` without ``nu_star`` targets ω₂ of the scene's beam: on a Timoshenko model the
+    Timoshenko ω₂ (mpmath-checked ``timoshenko_frequencies``; 2.1 % below EB's α₂² = 22.0345)."""
+    from efn_jax._app import load_study
+    from efn_jax._timoshenko import timoshenko_frequencies
+
+    text = PEAK.replace(
+        "zeta = 0.11\n", "zeta = 0.11\nrotary_inertia = 3.0e-4\nshear_flexibility = 1.05e-3\n"
+    ).replace("[solver]\n", '[solver]\nbeam = "timoshenko"\n')
+    study = load_study(_write(tmp_path, text))
+    assert study.model.beam == "timoshenko"
+    omega2 = timoshenko_frequencies(2, 3.0e-4, 1.05e-3)[1]
+    assert study.measure.nu_star == pytest.approx(omega2, rel=1e-14)
+    assert study.measure.nu_star == pytest.approx(21.56844, rel=1e-6)
+    eb = load_study(_write(tmp_path, PEAK, "eb.toml"))
+    assert eb.measure.nu_star == pytest.approx(4.6940911329741745**2, rel=1e-14)

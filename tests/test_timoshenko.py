@@ -463,3 +463,22 @@ def test_band_leakage_uses_timoshenko_resonances():
     top = float(omega[-1])
     with pytest.raises(ValueError, match="highest mode"):
         ej.leakage(model, 2, band=(0.0, 0.5 * (top + alpha2[-1])), inviscid=True)
+
+
+def test_frf_plot_resonance_lines_at_the_given_frequencies():
+    """``plot_frf(..., resonances=ω)`` draws the lines at the model's ω_n, labelled ω_n."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from efn_jax import _plot
+
+    omega = timoshenko_frequencies(3, *TABLE_I)
+    nu = np.geomspace(1.0, 100.0, 20)
+    fig = _plot.plot_frf(nu, {"x": np.ones(20)}, resonances=omega)
+    ax = fig.axes[0]
+    lines = [line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == "--"]
+    np.testing.assert_array_equal(lines, omega)
+    assert [t.get_text() for t in ax.texts] == [r"$\omega_{1}$", r"$\omega_{2}$", r"$\omega_{3}$"]
+    eb = _plot.plot_frf(nu, {"x": np.ones(20)})  # default: the EB α_n²
+    eb_lines = [line.get_xdata()[0] for line in eb.axes[0].lines if line.get_linestyle() == "--"]
+    np.testing.assert_allclose(eb_lines, np.asarray(ej.cantilever_eigenvalues(3)) ** 2)
