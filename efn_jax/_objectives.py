@@ -41,7 +41,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._inlets import Bump
-from ._modes import cantilever_eigenvalues, mode_shape
+from ._modes import mode_shape
 
 __all__ = [
     "Eliminate",
@@ -323,6 +323,25 @@ def leakage(model, mode: int, band=None, bump=None, inviscid=False) -> float:
 # second path: a time response
 
 
+def _timoshenko_amplitudes(model, bump, T, X, WX, method, options) -> np.ndarray:
+    """Total modal coordinates ``a_n(T)`` of a Timoshenko response (``verify_leakage``), ``(n_T, N)``."""
+    from ._response import response
+
+    points = np.concatenate([X, [1.0]])  # the tip for the boundary term r² D_p(1) Θ_n(1)
+    r = response(
+        model, bump, T, points, method=method, fields=("elastic", "quasi_static"), **options
+    )
+    basis = model.basis
+    r2 = basis.mass_rotary_weight
+    W = np.asarray(basis.deflection(jnp.asarray(X)))  # (P, N)
+    kernel = W - r2 * np.asarray(basis.curvature(jnp.asarray(X)))  # W_n − r² Θ_n'
+    theta_tip = np.asarray(basis.rotation(jnp.asarray([1.0])))[0]  # Θ_n(1), (N,)
+    elastic, quasi = np.asarray(r.elastic), np.asarray(r.quasi_static)  # (n_T, P + 1)
+    gram = W.T @ (WX[:, None] * W)  # ∫W_m W_n, ≈ I − O(r²)
+    c = np.linalg.solve(gram, (elastic[:, :-1] @ (WX[:, None] * W)).T).T
+    return c + quasi[:, :-1] @ (WX[:, None] * kernel) + r2 * quasi[:, -1:] * theta_tip[None, :]
+
+
 def verify_leakage(
     model,
     mode: int,
@@ -335,11 +354,20 @@ def verify_leakage(
 ) -> dict:
     """Recompute ``L_k`` for a bump inlet from a time response and compare with the closed form.
 
-    The deflection snapshots ``D(X, T)`` of ``response(model, bump, T, X, method)`` are projected
-    onto the modes, ``a_n(T) = ∫Ψ_n D dX`` by composite Gauss–Legendre quadrature (panels at the
-    layout's breakpoints, ``n_points`` nodes each), and ``E_n = ∫₀^{horizon} a_n² dT`` by Simpson's
-    rule on a grid with ``points_per_period`` samples per period of the highest mode. Every mode
-    decays as ``e^{−ζT}``, so the horizon's truncation nearly cancels in the ratio.
+    The snapshots of ``response(model, bump, T, X, method)`` give the total modal coordinates
+    ``a_n(T)`` (composite Gauss–Legendre quadrature, panels at the layout's breakpoints,
+    ``n_points`` nodes each), and ``E_n = ∫₀^{horizon} a_n² dT`` by Simpson's rule on a grid
+    with ``points_per_period`` samples per period of the model's highest mode ``ω_N``. Every
+    mode decays as ``e^{−ζT}``, so the horizon's truncation nearly cancels in the ratio.
+
+    Euler–Bernoulli: ``a_n = ∫Ψ_n D dX``. Timoshenko: ``a_n = ⟨(W_n, Θ_n), (D, Θ)⟩`` under the
+    mass inner product ``∫(W W + r² Θ Θ)``, but a response carries no rotation Θ, so it is
+    assembled exactly from its parts: the elastic part ``D_e = Σ c_n W_n`` (in the span of the
+    W_n; ``c`` by solving the ``L²`` Gram system ``∫W_mW_n c = ∫W_m D_e``, with rotation
+    ``Σ c_n Θ_n``) and the quasi-static part ``D_p`` (rotation ``D_p'``, no shear at rest),
+    whose mass product, integrated by parts with ``D_p(0) = 0``, is
+    ``∫D_p (W_n − r²Θ_n') dX + r² D_p(1) Θ_n(1)``. So
+    ``a_n = c_n + ∫D_p (W_n − r²Θ_n') dX + r² D_p(1) Θ_n(1)`` (for EB, ``∫Ψ_n D``).
 
     ``inviscid=True`` evaluates the model with a tiny τ (1e-9) in the time response (the
     limit the inviscid objective describes).
@@ -355,7 +383,7 @@ def verify_leakage(
     if inviscid:
         model = eqx.tree_at(lambda m: m.tau, model, jnp.asarray(1e-9))
     closed = leakage(model, mode, bump=bump, inviscid=False)
-    omega_max = float(cantilever_eigenvalues(model.n_modes)[-1]) ** 2
+    omega_max = float(_resonances(model)[-1])  # the model's own ω_N (Timoshenko ω_N < α_N²)
     h = 2 * np.pi / omega_max / points_per_period
     n = int(np.ceil(horizon / h / 2)) * 2
     T = np.linspace(0.0, horizon, n + 1)
@@ -365,15 +393,18 @@ def verify_leakage(
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
     options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
-    r = response(model, bump, T, X, method=method, **options)
-    psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
-    amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)
+    if model.beam == "euler-bernoulli":
+        r = response(model, bump, T, X, method=method, **options)
+        psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
+        amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)
+    else:
+        amplitudes = _timoshenko_amplitudes(model, bump, T, X, WX, method, options)
     simpson = np.ones(n + 1)
     simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
     E = (simpson * (h_ := T[1] - T[0]) / 3.0) @ amplitudes**2
     del h_
     k = mode - 1
-    timed = float((E.sum() - E[k]) / E[k])
+    timed = float(np.delete(E, k).sum() / E[k])  # not (ΣE − E_k)/E_k: no cancellation
     return {
         "closed": closed,
         "time": timed,

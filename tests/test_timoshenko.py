@@ -482,3 +482,40 @@ def test_frf_plot_resonance_lines_at_the_given_frequencies():
     eb = _plot.plot_frf(nu, {"x": np.ones(20)})  # default: the EB α_n²
     eb_lines = [line.get_xdata()[0] for line in eb.axes[0].lines if line.get_linestyle() == "--"]
     np.testing.assert_allclose(eb_lines, np.asarray(ej.cantilever_eigenvalues(3)) ** 2)
+
+
+def isolating_chebyshev(n_modes, r2s2=TABLE_I, mode=2):
+    """Chebyshev coefficients (degree N − 1) with g_n = ω_n⁻²∫ΦΘ_n' = 0 for n ≤ N, n ≠ mode.
+
+    The null vector of the (N − 1) × N matrix ``ω_n⁻² ∫ T_j(2X − 1) Θ_n' dX`` (by 4000-node
+    Gauss–Legendre), normalised to ∫Φ² = 1 — design study 9's construction, written here.
+    """
+    x, w = gauss()
+    V = np.polynomial.chebyshev.chebvander(2 * x - 1, n_modes - 1)
+    basis = TimoshenkoBasis(n_modes, *r2s2)
+    omega = timoshenko_frequencies(n_modes, *r2s2)
+    A = (np.asarray(basis.curvature(jnp.asarray(x))) / omega**2).T @ (w[:, None] * V)
+    c = np.linalg.svd(np.delete(A, mode - 1, axis=0))[2][-1]
+    return c / np.sqrt(w @ (V @ c) ** 2)
+
+
+@pytest.mark.slow
+def test_verify_leakage_on_timoshenko_uses_the_mass_inner_product():
+    """The time-domain leakage of a Timoshenko model agrees with the closed form.
+
+    Ψ₂'' leaks ~1.4e-4 on Table I (bump, inviscid): time and closed form agree to 1e-2 (the
+    Simpson/horizon/FOH budget of test_design's EB check). A layout with g_n = 0 (n ≠ 2, n ≤ N)
+    is an exact isolator: the projection must give ~0 — the old L² projection on the EB Ψ_n
+    reported 8.6e-5 for it (N = 6).
+    """
+    N = 4
+    kw = {"tau": 1e-6, "n_modes": N, "n_pressure_modes": 16}
+    psi2 = timoshenko_model(TABLE_I, layout=ej.ModeIsolating(2), **kw)
+    out = ej.verify_leakage(psi2, 2, inviscid=True, horizon=30.0)
+    assert 1e-5 < out["closed"] < 1e-3
+    assert out["relative_difference"] < 1e-2, out
+    exact = timoshenko_model(
+        TABLE_I, layout=ej.Chebyshev(jnp.asarray(isolating_chebyshev(N))), **kw
+    )
+    out = ej.verify_leakage(exact, 2, inviscid=True, horizon=30.0)
+    assert out["closed"] < 1e-20 and out["time"] < 1e-12, out
