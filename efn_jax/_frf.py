@@ -9,7 +9,11 @@ For a harmonic inlet ``P_in = P̄ e^{iνT}`` the steady state of the modal syste
     D_p = −K [I₂[Φ](X) + Σ_m d_m(X) (b_m − c_m)],   D = D_p + Σ_n A_n Ψ_n(X).
 
 The factor ``(2iζν − ν²)/(ω_n² − ν² + 2iζν)`` is the paper's acceleration-input resonance of
-(30): the resonances sit at ``ν ≈ α_n²`` whatever the fluid, which only filters ``q_n``.
+(30): the resonances sit at ``ν ≈ ω_n`` whatever the fluid, which only filters ``q_n``.
+
+The beam enters through its basis (:class:`efn_jax.BeamBasis`): Euler–Bernoulli ``ω_n = α_n²``
+and the mode shapes ``Ψ_n``; Timoshenko its own ``ω_n``, the deflection shapes ``W_n`` in place
+of ``Ψ_n`` and ``⟨·,·⟩`` the mass inner product ``∫(W W + r² Θ Θ)`` (docs/timoshenko.md §3).
 
 With ``pressure="exact"`` the modal pressure series is replaced by the exact harmonic field
 ``cosh(s(1 − X_f))/cosh(s)``, ``s = sqrt(iντ)``, so nothing is truncated in M.
@@ -172,11 +176,13 @@ def _pressure_frf(model, nu, X, checks=True):
 
 
 def modal_excitation(model, nu=0.0) -> jax.Array:
-    """Modal excitation ``q_n(ν)/P̄ = ⟨Ψ_n, K I₂[Φ P(·, ν)]⟩`` — what each beam mode is driven by.
+    """Modal excitation ``q_n(ν)/P̄ = ⟨φ_n, K I₂[Φ P(·, ν)]⟩`` — what each beam mode is driven by.
 
     Mode n's elastic amplitude is ``q_n`` times the resonance factor, so ``|q_n|/|q_k|`` for
     ``n ≠ k`` measures how well a layout isolates mode k. At ``ν = 0`` (or ``τ → 0``) the
-    pressure is uniform and ``q_n = K g_n = K α_n⁻⁴ ∫ Φ Ψ_n'' dX`` (paper (32)).
+    pressure is uniform and ``q_n = K g_n = K ω_n⁻² ∫ Φ Θ_n' dX`` — on a Euler–Bernoulli beam
+    ``K α_n⁻⁴ ∫ Φ Ψ_n'' dX`` (paper (32)); on a Timoshenko beam ``⟨·,·⟩`` is the mass inner
+    product ``∫(W W + r² Θ Θ)``, ``ω_n`` its frequencies and ``Θ_n'`` its bending curvature.
 
     Args:
         model: the :class:`Model` or a :class:`PreparedModel`.

@@ -6,7 +6,8 @@ parametrisation (:mod:`efn_jax._parametrisations`).
 
 Measures (all per unit inlet amplitude). ``a_n = ⟨Ψ_n, D⟩`` is mode n's share of the
 deflection (the total modal coordinate of :mod:`efn_jax._model`; ‖Ψ_n‖ = 1 so its energy is
-``|a_n|²``). For a harmonic inlet ``a_n(ν) = −ω_n² q_n(ν) / (ω_n² − ν² + 2iζν)`` with the
+``|a_n|²``; on a Timoshenko beam ``⟨·,·⟩`` is the mass inner product ``∫(W W + r² Θ Θ)``, under
+which its modes are orthonormal, and ``ω_n`` are its frequencies). For a harmonic inlet ``a_n(ν) = −ω_n² q_n(ν) / (ω_n² − ν² + 2iζν)`` with the
 modal excitation ``q_n(ν) = K[h_n + Σ_m j_nm λ_m c_m/(λ_m + iν)]``. Given a frequency weight
 ``w(ν)`` the energy of mode n is ``E_n = ∫ w(ν) |a_n(ν)|² dν`` and
 
@@ -17,7 +18,7 @@ modal excitation ``q_n(ν) = K[h_n + Σ_m j_nm λ_m c_m/(λ_m + iν)]``. Given a
 ``Bump(A, width)``, ``|P̂(ν)|²/π`` — then by Parseval ``E_n = ∫₀^∞ a_n(T)² dT`` exactly, which is
 what :func:`verify_leakage` recomputes from a time response. The frequency integrals use
 composite Gauss–Legendre panels graded geometrically around every resonance ``ω_n`` (the model basis's: ``α_n²`` for Euler–Bernoulli, the Timoshenko ``ω_n``).
-*Inviscid* objectives (τ → 0) use the ν-independent ``q_n = K g_n = K α_n⁻⁴ ∫ΦΨ_n''``: then
+*Inviscid* objectives (τ → 0) use the ν-independent ``q_n = K g_n = K ω_n⁻² ∫ΦΘ_n'`` (EB: ``α_n⁻⁴∫ΦΨ_n''``): then
 ``E_n = K² g_n² W_n`` with layout-independent weights ``W_n`` computed once. *Viscous* ones use
 the model's τ and its M pressure modes (consistent with ``frf``/``response``).
 
@@ -125,7 +126,7 @@ def _fixed_rule(layout, n_panels: int = 16, order: int = 16):
 
 
 def _inviscid_g(model):
-    """``g_n = α_n⁻⁴ ∫ Φ Ψ_n'' dX``, shape ``(N,)``."""
+    """``g_n = ω_n⁻² ∫ Φ Θ_n' dX`` (EB: ``α_n⁻⁴ ∫ Φ Ψ_n''``), shape ``(N,)``."""
     x, w = _fixed_rule(model.layout)
     alpha = model.basis.eigenvalues(x.dtype)
     curvature = model.basis.shape(x, derivative=2) / alpha[None, :] ** 4

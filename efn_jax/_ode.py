@@ -301,7 +301,9 @@ def pde_response(
     ``D_p(X)``, ``P(X)`` are built once from the model's quadrature rule.
 
     Beam: total modal coordinates ``a_n'' + 2ζa_n' + ω_n² a_n = −ω_n² q_n``,
-    ``q_n = K α_n⁻⁴ ∫ Φ Ψ_n'' P dX``; output ``D = D_p + Σ (a_n + q_n) Ψ_n``.
+    ``q_n = K ω_n⁻² ∫ Φ Θ_n' P dX`` (the basis's bending curvature ``Θ_n'``; for
+    Euler–Bernoulli ``ω_n² = α_n⁴`` and ``Θ_n' = Ψ_n''``); output
+    ``D = D_p + Σ (a_n + q_n) W_n`` (``W_n = Ψ_n`` for Euler–Bernoulli).
     The coupled semi-discrete system (eigenvalues up to ``~4n²/τ``) is integrated by an
     implicit diffrax solver (``"kvaerno3/4/5"``).
     """
