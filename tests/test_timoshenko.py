@@ -296,7 +296,7 @@ def fe_model(n_el, r2, s2):
 
     def load(kappa):  # ∫ κ η' dX on the rotation dofs, κ(x) of shape x.shape + (L,)
         contrib = np.einsum("q,qi,eql->eil", w * he / 2, dN, kappa(x))
-        out = np.zeros((ndof, contrib.shape[-1]))
+        out = np.zeros((ndof, contrib.shape[-1]), dtype=contrib.dtype)
         for e in range(n_el):
             out[2 * np.array([2 * e, 2 * e + 1, 2 * e + 2]) + 1] += contrib[e]
         return out[free]
@@ -519,3 +519,103 @@ def test_verify_leakage_on_timoshenko_uses_the_mass_inner_product():
     )
     out = ej.verify_leakage(exact, 2, inviscid=True, horizon=30.0)
     assert out["closed"] < 1e-20 and out["time"] < 1e-12, out
+
+
+# --------------------------------------------------------------------------------------------
+# solvers, FRF, excitation, parameters and fit on a Timoshenko model, each against a reference
+# that does not go through the library's modal system
+
+
+def test_poisson_ratio_and_shear_coefficient_against_closed_formulas():
+    """r² = (h/L)²/12 and s² = r²·E/(kG) = r²·2(1 + ν)/k, Cowper's k = 10(1 + ν)/(12 + 11ν)
+    or the given k; ω₁ of the resulting model is the mpmath root of the frequency equation."""
+    import dataclasses
+
+    base = ej.Actuator.gamus2018()
+    r2 = (float(base.h) / float(base.L)) ** 2 / 12
+    for nu, k_given in ((0.3, None), (0.3, 0.7), (0.45, 0.9)):
+        act = dataclasses.replace(base, poisson_ratio=nu, shear_coefficient=k_given)
+        k = 10 * (1 + nu) / (12 + 11 * nu) if k_given is None else k_given
+        groups_act = act.beam_parameters()
+        assert groups_act["rotary_inertia"] == pytest.approx(r2, rel=1e-12)
+        assert groups_act["shear_flexibility"] == pytest.approx(r2 * 2 * (1 + nu) / k, rel=1e-12)
+    model = ej.Model.from_actuator(act, "water", beam="timoshenko", n_modes=2, n_pressure_modes=4)
+    assert model.shear_flexibility == pytest.approx(r2 * 2 * 1.45 / 0.9, rel=1e-12)
+    with mp.workdps(30):
+        root = mp.findroot(
+            lambda w: mp_determinant(w, model.rotary_inertia, model.shear_flexibility), 3.5
+        )
+    assert float(model.basis.frequencies()[0]) == pytest.approx(float(root), rel=1e-12)
+
+
+def fe_frf_tip(nu, n_el, r2, s2, gain, tau, zeta):
+    """Tip D/P̄ of the FE model under P_in = e^{iνT}, Φ ≡ 1, X_f = X, in steady state.
+
+    The exact harmonic channel pressure P = cosh(σ(1 − X))/cosh σ, σ = √(iντ), loads the beam
+    as the moment ∫κη' (κ = −KP); (K − ν²M + 2iζνM)u = f, mass-proportional damping.
+    """
+    omega2, V, load, tip = fe_model(n_el, r2, s2)
+    out = []
+    for v in nu:
+        sig = np.sqrt(1j * v * tau)
+        f = V.T @ load(lambda x: -gain * (np.cosh(sig * (1 - x)) / np.cosh(sig))[..., None])
+        y = f[:, 0] / (omega2 - v**2 + 2j * zeta * v)
+        out.append((V @ y)[tip])
+    return np.asarray(out)
+
+
+@pytest.mark.slow
+def test_frf_against_finite_elements():
+    """FRF of a thick beam (h/L = 0.15) against the FE model solved at each ν (exact pressure).
+
+    FE self-convergence 80 → 160 elements is < 1e-7 relative at these ν. The library's modal
+    truncation (mode-acceleration split) is ~(ν/ω_{N+1})² q_{N+1}/q_1 of the static tip: at
+    ν = 70 it is 3e-3 of |D| with N = 12, 3e-4 with N = 24 and 1e-5 with N = 40 (both spectra,
+    ω_c = 285), so N = 40 and a tolerance of 1e-4 of |D|.
+    """
+    nu = np.array([0.5, 3.0, 10.0, 30.0, 70.0])
+    tau, zeta = 0.2, 0.11
+    reference = fe_frf_tip(nu, 80, *THICK, 1.0, tau, zeta)
+    model = timoshenko_model(THICK, tau=tau, zeta=zeta, n_modes=40)
+    got = np.asarray(ej.frf(model, jnp.asarray(nu), pressure="exact").tip)
+    np.testing.assert_allclose(got, reference, rtol=1e-4)
+    # The test can fail: the EB model at ν = 10 (near its mode 2) is far off.
+    eb = np.asarray(ej.frf(ej.Model(tau=tau, zeta=zeta, n_modes=12), jnp.asarray(nu)).tip)
+    assert np.abs(eb / reference - 1).max() > 1e-2
+
+
+@pytest.mark.slow
+def test_lti_matches_closed_on_timoshenko():
+    """First-order hold (lti) vs the closed form for a smoothed step on a thick beam.
+
+    The hold interpolates the inlet linearly between steps: its error is O(h²) (observed
+    4.6e-5 at h = 0.01 and 2.8e-6 at h = 0.0025, δ = 0.2; the EB model gives the same 4.9e-5 and
+    3.1e-6), so: second order (ratio 16 ± 4 per halving twice) and < 1e-5 at h = 0.0025."""
+    model = timoshenko_model(THICK, n_modes=6, n_pressure_modes=20, tau=0.3)
+    T = jnp.linspace(0, 8, 17)
+    inlet = ej.SmoothedStep(1.0, 0.2)
+    closed = np.asarray(ej.response(model, inlet, T).tip)
+    errors = [
+        np.abs(np.asarray(ej.response(model, inlet, T, method="lti", max_step=h).tip) - closed)
+        for h in (0.01, 0.0025)
+    ]
+    assert 12 < errors[0].max() / errors[1].max() < 20
+    assert errors[1].max() < 1e-5
+
+
+@pytest.mark.slow
+def test_modal_excitation_against_own_quadrature():
+    """q_n(0) = K ω_n⁻² ∫ΦΘ_n' (own 4000-node Gauss–Legendre of a Chebyshev Φ, ω_n mpmath-checked)."""
+    coefficients = np.array([0.7, -0.4, 0.25, 0.1])
+    layout = ej.Chebyshev(jnp.asarray(coefficients))
+    model = timoshenko_model(
+        THICK, tau=1e-3, gain=1.3, layout=layout, n_modes=6, n_pressure_modes=8
+    )
+    x, w = gauss()
+    phi = np.polynomial.chebyshev.chebval(2 * x - 1, coefficients)
+    omega = timoshenko_frequencies(6, *THICK)
+    reference = 1.3 * (w * phi) @ np.asarray(TimoshenkoBasis(6, *THICK).curvature(jnp.asarray(x)))
+    reference = reference / omega**2
+    got = np.asarray(ej.modal_excitation(model, 0.0))[0]
+    np.testing.assert_allclose(got.real, reference, rtol=1e-10, atol=1e-13 * abs(reference).max())
+    assert np.abs(got.imag).max() < 1e-14
