@@ -619,3 +619,22 @@ def test_modal_excitation_against_own_quadrature():
     got = np.asarray(ej.modal_excitation(model, 0.0))[0]
     np.testing.assert_allclose(got.real, reference, rtol=1e-10, atol=1e-13 * abs(reference).max())
     assert np.abs(got.imag).max() < 1e-14
+
+
+@pytest.mark.slow
+def test_fit_on_timoshenko_recovers_parameters_from_finite_element_data():
+    """ζ, K, τ of a thick beam (h/L = 0.15) from FE data (independent of the modal model) plus
+    1 % noise: each estimate within 3 standard errors and 2 % of the truth (tests/test_fit.py's
+    criterion; the FE–modal difference, ~1e-6 of the tip, is far below the noise)."""
+    from efn_jax._fit import TimeSeries, fit
+
+    truth = {"tau": 1.0, "zeta": 0.11, "gain": 1.0}
+    T = np.linspace(0.0, 15.0, 300)
+    clean = fe_tip(T, 80, *THICK, truth["gain"], truth["tau"], truth["zeta"], 0.1)
+    data = TimeSeries(T, clean + 0.005 * np.random.default_rng(3).standard_normal(T.size))
+    start = timoshenko_model(THICK, tau=1.5, zeta=0.15, gain=0.8, n_modes=12, n_pressure_modes=60)
+    result = fit(data, start, ej.SmoothedStep(1.0, 0.1))
+    assert result.converged
+    for name, true in truth.items():
+        est, se = result.estimates[name], result.stderr[name]
+        assert abs(est - true) <= 3 * se and abs(est - true) <= 0.02 * true, (name, est, se)
