@@ -638,3 +638,33 @@ def test_fit_on_timoshenko_recovers_parameters_from_finite_element_data():
     for name, true in truth.items():
         est, se = result.estimates[name], result.stderr[name]
         assert abs(est - true) <= 3 * se and abs(est - true) <= 0.02 * true, (name, est, se)
+
+
+@pytest.mark.slow
+def test_design_study_9_isolates_mode_2_on_the_timoshenko_beam():
+    """design/09_isolate_mode2_timoshenko.py, its core: the degree-9 Chebyshev layout designed
+    for N = 10 has inviscid band leakage ≤ 1e-6 on the Table I Timoshenko model with N = 20
+    (design/README.md: 2.3e-8), by the library and by the scipy-quad reference above."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "design" / "09_isolate_mode2_timoshenko.py"
+    spec = importlib.util.spec_from_file_location("study09", path)
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    coefficients = study.design_chebyshev(10)
+    # The same null vector as this file's own construction (up to sign).
+    mine = isolating_chebyshev(10)
+    np.testing.assert_allclose(np.abs(coefficients), np.abs(mine), rtol=1e-8, atol=1e-12)
+    N, band, zeta = 20, study.BAND, 0.11
+    model = study.model_for(ej.Chebyshev(jnp.asarray(coefficients)), N)
+    assert model.beam == "timoshenko" and model.rotary_inertia == TABLE_I[0]
+    library = ej.leakage(model, 2, band=band, inviscid=True)
+    x, w = gauss()
+    phi = np.polynomial.chebyshev.chebval(2 * x - 1, coefficients)
+    omega = timoshenko_frequencies(N, *TABLE_I)
+    g = (w * phi) @ np.asarray(TimoshenkoBasis(N, *TABLE_I).curvature(jnp.asarray(x))) / omega**2
+    reference = band_leakage_reference(g, omega, zeta, band, 2)
+    assert reference <= 1e-6 and library <= 1e-6
+    assert library == pytest.approx(reference, rel=1e-4)
+    assert reference == pytest.approx(2.3e-8, rel=0.05)
