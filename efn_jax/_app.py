@@ -134,7 +134,14 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
                 else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
             },
             "error_estimate": results["errors"],
-            "linearity": None if linearity is None else linearity.as_dict(),
+            "linearity": None
+            if linearity is None
+            else {
+                **linearity.as_dict(),
+                # What the numbers are of: the response over the horizon, or (no horizon,
+                # an FRF-only scene) the static shape at the inlet's peak pressure.
+                "basis": "response" if plan.T is not None else "static",
+            },
             "wall_s": wall,
             "files": sorted(written + ["summary.json"]),
         }
@@ -148,18 +155,29 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
 def _linearity(plan, deflection=None):
     """The limits of linear theory over the scene's horizon (physical scenes), or ``None``.
 
+    A physical scene without a time horizon (FRF only) gets the static numbers at the inlet's
+    peak pressure (:func:`efn_jax._validity.static_linearity_report`).
+
     ``deflection`` is the report's response when :func:`efn_jax._scene.execute` computed it
     already. ``[output] linearity = "error"`` turns an exceeded limit into a
     :class:`SceneError` (exit 2, nothing written); ``"off"`` skips the check.
     """
+    from ._validity import inlet_peak, linearity_report, static_linearity_report
+
     method = _scene.linearity_method(plan)
     if method is None:
-        return None
-    from ._validity import linearity_report
-
-    report = linearity_report(
-        plan.model, plan.inlet, plan.T, plan.actuator, method=method, deflection=deflection
-    )
+        if (
+            plan.T is not None
+            or plan.actuator is None
+            or plan.tables["output"].get("linearity", "warn") == "off"
+        ):
+            return None
+        # No time horizon (an FRF-only scene): the static shape at the inlet's peak pressure.
+        report = static_linearity_report(plan.model, inlet_peak(plan.inlet), plan.actuator)
+    else:
+        report = linearity_report(
+            plan.model, plan.inlet, plan.T, plan.actuator, method=method, deflection=deflection
+        )
     if plan.tables["output"].get("linearity") == "error" and report.exceeded:
         raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
     return report

@@ -42,6 +42,7 @@ __all__ = [
     "beam_theory_error_estimate",
     "elastica",
     "linearity_report",
+    "static_linearity_report",
 ]
 
 #: Where the linear theory stops being trustworthy (issue 13): peak ``|d|/L``, peak tip
@@ -285,6 +286,61 @@ def linearity_report(
         area_strain=float(area_compliance) * p_peak,
         elastica_tip_error=tip_error,
         limits=limits,
+    )
+
+
+def inlet_peak(inlet) -> float:
+    """``P_in`` of largest magnitude (signed) of an inlet: its amplitude, or its samples' peak."""
+    values = getattr(inlet, "values", None)
+    if values is not None:  # Samples
+        v = np.asarray(values, float)
+        return float(v[np.argmax(np.abs(v))])
+    amplitude = getattr(inlet, "amplitude", None)
+    if amplitude is None:
+        raise TypeError(f"inlet {inlet!r} has neither an amplitude nor sampled values")
+    return float(amplitude)
+
+
+def static_linearity_report(
+    model: Model,
+    pressure,
+    actuator=None,
+    *,
+    thickness_ratio=None,
+    area_compliance=None,
+    X=None,
+    limits=None,
+) -> LinearityReport:
+    """The limits of linear theory for the *static* shape under a uniform pressure.
+
+    For scenes without a time horizon (an FRF only): the same quantities as
+    :func:`linearity_report` for the steady deflection ``D_s = −K I₂[Φ] P`` at ``P = pressure``
+    (use the inlet's peak, :func:`inlet_peak`): peak ``|d|/L`` over ``X``, tip slope
+    ``(h/L)|D_s'(1)|``, channel-area strain ``A_P |P|`` and the elastica tip error. Dynamic
+    amplification (up to ``1/(2ζ)`` at a resonance) is not included: the FRF gives it.
+
+    Args:
+        model: the :class:`Model`.
+        pressure: the uniform pressure ``P = p/E`` (signed).
+        actuator, thickness_ratio, area_compliance, X, limits: as :func:`linearity_report`.
+
+    Returns:
+        :class:`LinearityReport`.
+    """
+    from ._inlets import Step
+
+    points = linearity_points(X)
+    static = np.asarray(model.static_deflection(points, float(pressure)))
+    return linearity_report(
+        model,
+        Step(jnp.asarray(float(pressure))),
+        np.ones(1),  # any T > 0: the step's value (T = 0 is the state before it acts)
+        actuator,
+        thickness_ratio=thickness_ratio,
+        area_compliance=area_compliance,
+        X=X,
+        limits=limits,
+        deflection=static[None, :],
     )
 
 

@@ -206,3 +206,42 @@ def test_linearity_in_summary_and_cli_warning(tmp_path):
     )
     assert code == 2 and "linearity" in err
     assert not (tmp_path / "strict" / "summary.json").exists()
+
+
+@pytest.mark.slow
+def test_frf_only_physical_scene_reports_static_linearity(tmp_path):
+    """A physical scene without a time horizon reports the static numbers at the inlet's peak.
+
+    Table I, uniform Φ̄, 1 bar: the static shape is the parabola D = −KΦ̄P X²/2, so with
+    Θ = (h/L)KΦ̄P (0.1875 rad/bar) the peak d/L is Θ/2 (at the tip), the tip slope Θ (the
+    one-sided stencil is exact on a parabola), the area strain A_P·P and the elastica tip error
+    Θ²/(2(1 − cos Θ)) − 1 (circular arc).
+    """
+    import contextlib
+    import io
+    import json
+
+    from efn_jax import cli
+    from efn_jax._scene import load_scene
+
+    sets = ["output.time_response=false", "output.plots=false", "output.n_nu=5"]
+    args = ["run", "--out", str(tmp_path / "frf")]
+    for s in sets:
+        args += ["--set", s]
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        assert cli.main(args) == 0
+    lin = json.loads((tmp_path / "frf" / "summary.json").read_text())["linearity"]
+    plan = load_scene(None, sets)
+    assert plan.T is None
+    act = plan.actuator
+    P = float(plan.inlet.amplitude)
+    h_over_L = float(act.h / act.L)
+    theta = h_over_L * float(act.gain) * float(act.phi_bar) * P
+    assert theta == pytest.approx(0.1875 * P * float(act.E) / 1e5, rel=1e-3)
+    assert lin["basis"] == "static"
+    assert lin["peak_deflection_over_length"] == pytest.approx(theta / 2, rel=1e-10)
+    assert lin["peak_tip_slope_rad"] == pytest.approx(theta, rel=1e-9)
+    assert lin["area_strain"] == pytest.approx(float(act.A_P) * abs(P), rel=1e-12)
+    exact = theta**2 / (2 * (1 - np.cos(theta))) - 1
+    assert lin["elastica_tip_error"] == pytest.approx(exact, rel=1e-6)
+    assert lin["exceeded"] == ["area_strain"]  # 0.485 > 0.25 at 1 bar; d/L 0.094 < 0.1
