@@ -104,6 +104,7 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     inputs = [path, plan.tables["inlet"].get("file")]
     with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
         written = _write_run(run, plan, results)
+        written += _write_elastica(run, plan, linearity)
         from . import __version__
 
         wall = dict(results["wall_s"])
@@ -181,6 +182,32 @@ def _linearity(plan, deflection=None):
     if plan.tables["output"].get("linearity") == "error" and report.exceeded:
         raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
     return report
+
+
+#: ``efn-jax run`` plots the exact static shape when the linear tip is off it by more than this.
+ELASTICA_PLOT_THRESHOLD = 0.01
+
+
+def _write_elastica(run, plan, linearity) -> list[str]:
+    """``elastica.png`` (exact vs linear static shape at the inlet's peak pressure) when the
+    linear static tip differs from the exact one by more than 1 % and plots are on."""
+    if (
+        linearity is None
+        or not plan.tables["output"]["plots"]
+        or not linearity.elastica_tip_error > ELASTICA_PLOT_THRESHOLD
+    ):
+        return []
+    from . import _plot
+    from ._validity import elastica, inlet_peak
+
+    shape = elastica(
+        plan.model,
+        inlet_peak(plan.inlet),
+        thickness_ratio=float(plan.actuator.h / plan.actuator.L),
+    )
+    fig = _plot.plot_elastica(shape, title=f"{plan.name}: static shape at the peak pressure")
+    run.write("elastica.png", _plot.png_bytes(fig, plan.tables["output"]["dpi"]))
+    return ["elastica.png"]
 
 
 def _write_run(run, plan, results) -> list[str]:

@@ -222,6 +222,29 @@ def plot_pressure(T, X, P, *, xlabel="$T = \\Omega t$"):
     return plot_time_response(T, curves, xlabel=xlabel, ylabel="$P = p/E$")
 
 
+def plot_elastica(shape, *, title=None):
+    """The exact static shape (elastica) and the linear theory's, in units of L.
+
+    Args:
+        shape: an :class:`efn_jax.Elastica` (``x, z`` exact; linear ``(X, z_linear)``).
+        title: optional title.
+    """
+    fig, axes = figure()
+    ax = axes[0, 0]
+    ax.plot(np.asarray(shape.x), np.asarray(shape.z), color="C0", label="exact (elastica)")
+    ax.plot(
+        np.asarray(shape.X), np.asarray(shape.z_linear), "--", color="C3", label="linear theory"
+    )
+    ax.plot([0.0, 1.0], [0.0, 0.0], color="0.6", linewidth=0.8, label="undeformed")
+    ax.set_xlabel("$x/L$")
+    ax.set_ylabel("$z/L$")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    error = 100 * float(shape.tip_error)
+    ax.set_title(title or f"static shape: linear tip off the exact one by {error:.2g} %")
+    return fig
+
+
 def plot_layout(layout, *, n_channels=60, title=None):
     """The channel layout: Φ(X) (top) and a sketch of the serpentine channels on the beam.
 

@@ -245,3 +245,36 @@ def test_frf_only_physical_scene_reports_static_linearity(tmp_path):
     exact = theta**2 / (2 * (1 - np.cos(theta))) - 1
     assert lin["elastica_tip_error"] == pytest.approx(exact, rel=1e-6)
     assert lin["exceeded"] == ["area_strain"]  # 0.485 > 0.25 at 1 bar; d/L 0.094 < 0.1
+
+
+@pytest.mark.slow
+def test_run_plots_the_elastica_when_the_linear_tip_is_off_by_more_than_one_percent(tmp_path):
+    """``efn-jax run`` (in-process) writes ``elastica.png`` when the linear static tip differs
+    from the exact one by > 1 %: at 10 bar (Θ = 1.875 rad, error Θ²/(2(1 − cos Θ)) − 1 = 35 %)
+    it does, at 1 bar (0.29 %) it does not."""
+    import contextlib
+    import io
+    import json
+
+    from efn_jax import cli
+
+    def run(out, *extra):
+        args = ["run", "--out", str(out), "--set", "output.n_times=41", "--set", "output.frf=false"]
+        for s in extra:
+            args += ["--set", s]
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            assert cli.main(args) == 0
+        return json.loads((out / "summary.json").read_text())
+
+    summary = run(tmp_path / "ten", "inlet.pressure_pa=1e6")
+    act = ej.Actuator.gamus2018()
+    theta = float(act.h / act.L) * float(act.gain) * float(act.phi_bar) * 1e6 / float(act.E)
+    exact = theta**2 / (2 * (1 - np.cos(theta))) - 1
+    assert summary["linearity"]["elastica_tip_error"] == pytest.approx(exact, rel=2e-3)
+    assert "elastica.png" in summary["files"]
+    png = (tmp_path / "ten" / "elastica.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000
+    summary = run(tmp_path / "one")
+    assert summary["linearity"]["elastica_tip_error"] < 0.01
+    assert "elastica.png" not in summary["files"]
+    assert not (tmp_path / "one" / "elastica.png").exists()
