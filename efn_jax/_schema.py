@@ -413,7 +413,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         ),
         "stroke_rho": _positive("stroke_floor: the penalty weight ρ", 1e4),
         "nu_star": Key(
-            "number", "peak_at: the target ν* (default ω_mode = α_mode²)", low=0.0, high=1e6
+            "number",
+            "peak_at: the target ν* (default the model's ω_mode: α_mode² for Euler–Bernoulli)",
+            low=0.0,
+            high=1e6,
         ),
         "resonance_bound": Key(
             "number",
