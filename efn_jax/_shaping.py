@@ -38,7 +38,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._frf import frf
-from ._modes import cantilever_eigenvalues
 
 __all__ = ["MatchMagnitude", "PeakAt"]
 
@@ -58,8 +57,9 @@ def _check_point(X):
     return X
 
 
-def _omega(n_modes):
-    return np.asarray(cantilever_eigenvalues(n_modes), dtype=float) ** 2
+def _omega(model):
+    """The model's own resonances ``ω_n`` (its basis: EB ``α_n²``, or Timoshenko), ``(N,)``."""
+    return np.asarray(model.basis.frequencies(np.float64), dtype=float)
 
 
 def _magnitude(model, nu, X):
@@ -90,7 +90,7 @@ class PeakAt:
         self._nu = None
 
     def check(self, model):
-        omega = _omega(model.n_modes)
+        omega = _omega(model)
         if self.nu_star >= omega[-1]:
             raise ValueError(
                 f"nu_star = {self.nu_star:g} is not below the model's highest resonance "
@@ -171,7 +171,7 @@ class MatchMagnitude:
         self.X = _check_point(X)
 
     def check(self, model):
-        omega = _omega(model.n_modes)
+        omega = _omega(model)
         if self.nu.max() >= omega[-1]:
             raise ValueError(
                 f"nu reaches {self.nu.max():g}, not below the model's highest resonance "

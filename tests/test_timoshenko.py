@@ -668,3 +668,17 @@ def test_design_study_9_isolates_mode_2_on_the_timoshenko_beam():
     assert reference <= 1e-6 and library <= 1e-6
     assert library == pytest.approx(reference, rel=1e-4)
     assert reference == pytest.approx(2.3e-8, rel=0.05)
+
+
+def test_peak_at_bounds_the_timoshenko_resonances():
+    """PeakAt evaluates the other resonances at the model's own ω_n (mpmath-checked Timoshenko
+    frequencies), not at the EB α_n² — 2.1 % (4 peak half-widths ζ at mode 2) off on Table I."""
+    model = timoshenko_model(TABLE_I, n_modes=4, n_pressure_modes=8)
+    omega = timoshenko_frequencies(4, *TABLE_I)
+    peak = ej.PeakAt(float(omega[1]), bound=0.1).check(model)
+    np.testing.assert_allclose(peak._nu, [omega[1], omega[0], omega[2], omega[3]], rtol=1e-14)
+    between = 0.5 * (omega[3] + float(ej.cantilever_eigenvalues(4)[-1]) ** 2)  # ω_4 < · < α_4²
+    with pytest.raises(ValueError, match="highest resonance"):
+        ej.PeakAt(between).check(model)
+    with pytest.raises(ValueError, match="highest resonance"):
+        ej.MatchMagnitude([1.0, between], [0.0, 0.0]).check(model)
