@@ -99,7 +99,8 @@ def _cmd_info(args) -> int:
     if plan.actuator is not None:
         lines += [
             f"  Ω = {derived['omega_rad_per_s']:.6g} rad/s "
-            f"(f₁ = {derived['f1_hz']:.4g} Hz, f₂ = {derived['f2_hz']:.4g} Hz)",
+            f"(f₁ = {derived['f1_hz']:.4g} Hz, f₂ = {derived['f2_hz']:.4g} Hz, "
+            f"{plan.model.beam} beam)",
             f"  fluid μ = {derived['viscosity_pa_s']:.3g} Pa·s; τ = {derived['tau']:.4g} "
             f"(tau_source = {derived['tau_source']}; Table I τ = {derived['tau_table']:.4g}"
             + (f", paper τ = {derived['tau_paper']:.3g}" if derived["tau_paper"] else "")

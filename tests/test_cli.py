@@ -162,7 +162,8 @@ def test_info():
     result = efn("info", "--set", "fluid.name=glycerol", "--set", "fluid.tau_source=table")
     assert result.returncode == 0, result.stderr
     assert "regime: quasi-static" in result.stdout and "method = closed" in result.stdout
-    assert "f₁ = 2.066 Hz" in result.stdout
+    # The planner chooses Timoshenko for Table I: f₁ = ω₁Ω/(2π) = 2.05998 Hz (EB: 2.066)
+    assert "f₁ = 2.06 Hz, f₂ = 12.68 Hz, timoshenko beam" in result.stdout
     result = efn("info", "--json")
     info = json.loads(result.stdout)
     assert info["model"]["method"] == "closed" and info["derived"]["regime"] == "coupled"
