@@ -104,6 +104,7 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     inputs = [path, plan.tables["inlet"].get("file")]
     with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
         written = _write_run(run, plan, results)
+        written += _write_elastica(run, plan, linearity)
         from . import __version__
 
         wall = dict(results["wall_s"])
@@ -134,7 +135,14 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
                 else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
             },
             "error_estimate": results["errors"],
-            "linearity": None if linearity is None else linearity.as_dict(),
+            "linearity": None
+            if linearity is None
+            else {
+                **linearity.as_dict(),
+                # What the numbers are of: the response over the horizon, or (no horizon,
+                # an FRF-only scene) the static shape at the inlet's peak pressure.
+                "basis": "response" if plan.T is not None else "static",
+            },
             "wall_s": wall,
             "files": sorted(written + ["summary.json"]),
         }
@@ -148,21 +156,58 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
 def _linearity(plan, deflection=None):
     """The limits of linear theory over the scene's horizon (physical scenes), or ``None``.
 
+    A physical scene without a time horizon (FRF only) gets the static numbers at the inlet's
+    peak pressure (:func:`efn_jax._validity.static_linearity_report`).
+
     ``deflection`` is the report's response when :func:`efn_jax._scene.execute` computed it
     already. ``[output] linearity = "error"`` turns an exceeded limit into a
     :class:`SceneError` (exit 2, nothing written); ``"off"`` skips the check.
     """
+    from ._validity import inlet_peak, linearity_report, static_linearity_report
+
     method = _scene.linearity_method(plan)
     if method is None:
-        return None
-    from ._validity import linearity_report
-
-    report = linearity_report(
-        plan.model, plan.inlet, plan.T, plan.actuator, method=method, deflection=deflection
-    )
+        if (
+            plan.T is not None
+            or plan.actuator is None
+            or plan.tables["output"].get("linearity", "warn") == "off"
+        ):
+            return None
+        # No time horizon (an FRF-only scene): the static shape at the inlet's peak pressure.
+        report = static_linearity_report(plan.model, inlet_peak(plan.inlet), plan.actuator)
+    else:
+        report = linearity_report(
+            plan.model, plan.inlet, plan.T, plan.actuator, method=method, deflection=deflection
+        )
     if plan.tables["output"].get("linearity") == "error" and report.exceeded:
         raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
     return report
+
+
+#: ``efn-jax run`` plots the exact static shape when the linear tip is off it by more than this.
+ELASTICA_PLOT_THRESHOLD = 0.01
+
+
+def _write_elastica(run, plan, linearity) -> list[str]:
+    """``elastica.png`` (exact vs linear static shape at the inlet's peak pressure) when the
+    linear static tip differs from the exact one by more than 1 % and plots are on."""
+    if (
+        linearity is None
+        or not plan.tables["output"]["plots"]
+        or not linearity.elastica_tip_error > ELASTICA_PLOT_THRESHOLD
+    ):
+        return []
+    from . import _plot
+    from ._validity import elastica, inlet_peak
+
+    shape = elastica(
+        plan.model,
+        inlet_peak(plan.inlet),
+        thickness_ratio=float(plan.actuator.h / plan.actuator.L),
+    )
+    fig = _plot.plot_elastica(shape, title=f"{plan.name}: static shape at the peak pressure")
+    run.write("elastica.png", _plot.png_bytes(fig, plan.tables["output"]["dpi"]))
+    return ["elastica.png"]
 
 
 def _write_run(run, plan, results) -> list[str]:
@@ -248,6 +293,7 @@ def _write_run(run, plan, results) -> list[str]:
                 {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
                 title=f"{plan.name}: frequency response",
                 phase=True,
+                resonances=np.asarray(plan.model.basis.frequencies(), float)[:8],
             )
             put("frf.png", _plot.png_bytes(fig, dpi))
     if "snapshots" in results:

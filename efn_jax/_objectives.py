@@ -6,7 +6,8 @@ parametrisation (:mod:`efn_jax._parametrisations`).
 
 Measures (all per unit inlet amplitude). ``a_n = ⟨Ψ_n, D⟩`` is mode n's share of the
 deflection (the total modal coordinate of :mod:`efn_jax._model`; ‖Ψ_n‖ = 1 so its energy is
-``|a_n|²``). For a harmonic inlet ``a_n(ν) = −ω_n² q_n(ν) / (ω_n² − ν² + 2iζν)`` with the
+``|a_n|²``; on a Timoshenko beam ``⟨·,·⟩`` is the mass inner product ``∫(W W + r² Θ Θ)``, under
+which its modes are orthonormal, and ``ω_n`` are its frequencies). For a harmonic inlet ``a_n(ν) = −ω_n² q_n(ν) / (ω_n² − ν² + 2iζν)`` with the
 modal excitation ``q_n(ν) = K[h_n + Σ_m j_nm λ_m c_m/(λ_m + iν)]``. Given a frequency weight
 ``w(ν)`` the energy of mode n is ``E_n = ∫ w(ν) |a_n(ν)|² dν`` and
 
@@ -16,8 +17,8 @@ modal excitation ``q_n(ν) = K[h_n + Σ_m j_nm λ_m c_m/(λ_m + iν)]``. Given a
 ``w`` is a band indicator (``band=(ν_lo, ν_hi)``) or, for the impulse-like inlet
 ``Bump(A, width)``, ``|P̂(ν)|²/π`` — then by Parseval ``E_n = ∫₀^∞ a_n(T)² dT`` exactly, which is
 what :func:`verify_leakage` recomputes from a time response. The frequency integrals use
-composite Gauss–Legendre panels graded geometrically around every resonance ``ω_n = α_n²``.
-*Inviscid* objectives (τ → 0) use the ν-independent ``q_n = K g_n = K α_n⁻⁴ ∫ΦΨ_n''``: then
+composite Gauss–Legendre panels graded geometrically around every resonance ``ω_n`` (the model basis's: ``α_n²`` for Euler–Bernoulli, the Timoshenko ``ω_n``).
+*Inviscid* objectives (τ → 0) use the ν-independent ``q_n = K g_n = K ω_n⁻² ∫ΦΘ_n'`` (EB: ``α_n⁻⁴∫ΦΨ_n''``): then
 ``E_n = K² g_n² W_n`` with layout-independent weights ``W_n`` computed once. *Viscous* ones use
 the model's τ and its M pressure modes (consistent with ``frf``/``response``).
 
@@ -41,7 +42,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._inlets import Bump
-from ._modes import cantilever_eigenvalues, mode_shape
+from ._modes import mode_shape
 
 __all__ = [
     "Eliminate",
@@ -125,7 +126,7 @@ def _fixed_rule(layout, n_panels: int = 16, order: int = 16):
 
 
 def _inviscid_g(model):
-    """``g_n = α_n⁻⁴ ∫ Φ Ψ_n'' dX``, shape ``(N,)``."""
+    """``g_n = ω_n⁻² ∫ Φ Θ_n' dX`` (EB: ``α_n⁻⁴ ∫ Φ Ψ_n''``), shape ``(N,)``."""
     x, w = _fixed_rule(model.layout)
     alpha = model.basis.eigenvalues(x.dtype)
     curvature = model.basis.shape(x, derivative=2) / alpha[None, :] ** 4
@@ -165,10 +166,15 @@ def _check_mode(mode, model):
         )
 
 
+def _resonances(model) -> np.ndarray:
+    """The model's own natural frequencies ``ω_n`` (its basis: EB ``α_n²`` or Timoshenko), ``(N,)``."""
+    return np.asarray(model.basis.frequencies(np.float64), dtype=float)
+
+
 def _check_band(band, model, mode):
-    omega = np.asarray(cantilever_eigenvalues(model.n_modes)) ** 2
     if band is None:
         return
+    omega = _resonances(model)
     lo, hi = (float(v) for v in band)
     if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo < hi):
         raise ValueError(f"band must be (lo, hi) with 0 <= lo < hi, got {tuple(band)!r}")
@@ -198,7 +204,7 @@ class _Measure:
     def check(self, model):
         _check_mode(self.mode, model)
         _check_band(self.band, model, self.mode)
-        omega = np.asarray(cantilever_eigenvalues(model.n_modes)) ** 2
+        omega = _resonances(model)
         self._rule = frequency_rule(omega, float(model.zeta), self.band, self.bump)
         return self
 
@@ -318,6 +324,25 @@ def leakage(model, mode: int, band=None, bump=None, inviscid=False) -> float:
 # second path: a time response
 
 
+def _timoshenko_amplitudes(model, bump, T, X, WX, method, options) -> np.ndarray:
+    """Total modal coordinates ``a_n(T)`` of a Timoshenko response (``verify_leakage``), ``(n_T, N)``."""
+    from ._response import response
+
+    points = np.concatenate([X, [1.0]])  # the tip for the boundary term r² D_p(1) Θ_n(1)
+    r = response(
+        model, bump, T, points, method=method, fields=("elastic", "quasi_static"), **options
+    )
+    basis = model.basis
+    r2 = basis.mass_rotary_weight
+    W = np.asarray(basis.deflection(jnp.asarray(X)))  # (P, N)
+    kernel = W - r2 * np.asarray(basis.curvature(jnp.asarray(X)))  # W_n − r² Θ_n'
+    theta_tip = np.asarray(basis.rotation(jnp.asarray([1.0])))[0]  # Θ_n(1), (N,)
+    elastic, quasi = np.asarray(r.elastic), np.asarray(r.quasi_static)  # (n_T, P + 1)
+    gram = W.T @ (WX[:, None] * W)  # ∫W_m W_n, ≈ I − O(r²)
+    c = np.linalg.solve(gram, (elastic[:, :-1] @ (WX[:, None] * W)).T).T
+    return c + quasi[:, :-1] @ (WX[:, None] * kernel) + r2 * quasi[:, -1:] * theta_tip[None, :]
+
+
 def verify_leakage(
     model,
     mode: int,
@@ -330,11 +355,20 @@ def verify_leakage(
 ) -> dict:
     """Recompute ``L_k`` for a bump inlet from a time response and compare with the closed form.
 
-    The deflection snapshots ``D(X, T)`` of ``response(model, bump, T, X, method)`` are projected
-    onto the modes, ``a_n(T) = ∫Ψ_n D dX`` by composite Gauss–Legendre quadrature (panels at the
-    layout's breakpoints, ``n_points`` nodes each), and ``E_n = ∫₀^{horizon} a_n² dT`` by Simpson's
-    rule on a grid with ``points_per_period`` samples per period of the highest mode. Every mode
-    decays as ``e^{−ζT}``, so the horizon's truncation nearly cancels in the ratio.
+    The snapshots of ``response(model, bump, T, X, method)`` give the total modal coordinates
+    ``a_n(T)`` (composite Gauss–Legendre quadrature, panels at the layout's breakpoints,
+    ``n_points`` nodes each), and ``E_n = ∫₀^{horizon} a_n² dT`` by Simpson's rule on a grid
+    with ``points_per_period`` samples per period of the model's highest mode ``ω_N``. Every
+    mode decays as ``e^{−ζT}``, so the horizon's truncation nearly cancels in the ratio.
+
+    Euler–Bernoulli: ``a_n = ∫Ψ_n D dX``. Timoshenko: ``a_n = ⟨(W_n, Θ_n), (D, Θ)⟩`` under the
+    mass inner product ``∫(W W + r² Θ Θ)``, but a response carries no rotation Θ, so it is
+    assembled exactly from its parts: the elastic part ``D_e = Σ c_n W_n`` (in the span of the
+    W_n; ``c`` by solving the ``L²`` Gram system ``∫W_mW_n c = ∫W_m D_e``, with rotation
+    ``Σ c_n Θ_n``) and the quasi-static part ``D_p`` (rotation ``D_p'``, no shear at rest),
+    whose mass product, integrated by parts with ``D_p(0) = 0``, is
+    ``∫D_p (W_n − r²Θ_n') dX + r² D_p(1) Θ_n(1)``. So
+    ``a_n = c_n + ∫D_p (W_n − r²Θ_n') dX + r² D_p(1) Θ_n(1)`` (for EB, ``∫Ψ_n D``).
 
     ``inviscid=True`` evaluates the model with a tiny τ (1e-9) in the time response (the
     limit the inviscid objective describes).
@@ -350,7 +384,7 @@ def verify_leakage(
     if inviscid:
         model = eqx.tree_at(lambda m: m.tau, model, jnp.asarray(1e-9))
     closed = leakage(model, mode, bump=bump, inviscid=False)
-    omega_max = float(cantilever_eigenvalues(model.n_modes)[-1]) ** 2
+    omega_max = float(_resonances(model)[-1])  # the model's own ω_N (Timoshenko ω_N < α_N²)
     h = 2 * np.pi / omega_max / points_per_period
     n = int(np.ceil(horizon / h / 2)) * 2
     T = np.linspace(0.0, horizon, n + 1)
@@ -360,15 +394,18 @@ def verify_leakage(
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
     options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
-    r = response(model, bump, T, X, method=method, **options)
-    psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
-    amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)
+    if model.beam == "euler-bernoulli":
+        r = response(model, bump, T, X, method=method, **options)
+        psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
+        amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)
+    else:
+        amplitudes = _timoshenko_amplitudes(model, bump, T, X, WX, method, options)
     simpson = np.ones(n + 1)
     simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
     E = (simpson * (h_ := T[1] - T[0]) / 3.0) @ amplitudes**2
     del h_
     k = mode - 1
-    timed = float((E.sum() - E[k]) / E[k])
+    timed = float(np.delete(E, k).sum() / E[k])  # not (ΣE − E_k)/E_k: no cancellation
     return {
         "closed": closed,
         "time": timed,

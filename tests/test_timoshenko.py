@@ -296,7 +296,7 @@ def fe_model(n_el, r2, s2):
 
     def load(kappa):  # ∫ κ η' dX on the rotation dofs, κ(x) of shape x.shape + (L,)
         contrib = np.einsum("q,qi,eql->eil", w * he / 2, dN, kappa(x))
-        out = np.zeros((ndof, contrib.shape[-1]))
+        out = np.zeros((ndof, contrib.shape[-1]), dtype=contrib.dtype)
         for e in range(n_el):
             out[2 * np.array([2 * e, 2 * e + 1, 2 * e + 2]) + 1] += contrib[e]
         return out[free]
@@ -412,3 +412,273 @@ def test_from_actuator_and_isolation_leakage_of_psi2():
     eb = ej.EulerBernoulliBasis(10)
     g_eb = (w * phi) @ np.asarray(eb.curvature(jnp.asarray(x))) / np.asarray(eb.frequencies()) ** 2
     assert np.abs(np.delete(g_eb, 1)).max() / abs(g_eb[1]) < 1e-12
+
+
+# --------------------------------------------------------------------------------------------
+# audit of issue 13: every frequency-dependent path uses the model's own (Timoshenko) ω_n
+
+
+def band_leakage_reference(g, omega, zeta, band, mode):
+    """``L_k`` of the inviscid band objective by adaptive quadrature (tests/README.md).
+
+    ``E_n = g_n² ∫_band ω_n⁴ / ((ω_n² − ν²)² + 4ζ²ν²) dν`` (scipy ``quad``, the resonance as a
+    breakpoint), ``L_k = Σ_{n≠k} E_n / E_k``.
+    """
+    from scipy.integrate import quad
+
+    lo, hi = band
+    E = []
+    for g_n, w in zip(g, omega):
+        f = lambda nu, w=w: w**4 / ((w**2 - nu**2) ** 2 + 4 * zeta**2 * nu**2)
+        points = [w] if lo < w < hi else None
+        E.append(g_n**2 * quad(f, lo, hi, points=points, limit=400, epsabs=0, epsrel=1e-13)[0])
+    E = np.asarray(E)
+    k = mode - 1
+    return (E.sum() - E[k]) / E[k]
+
+
+@pytest.mark.slow
+def test_band_leakage_uses_timoshenko_resonances():
+    """Φ = Ψ₂'' on Table I: the band leakage with the Timoshenko ω_n (5.35e-4), not EB α_n²."""
+    N, band, zeta = 6, (0.0, 91.0), 0.11
+    model = timoshenko_model(
+        TABLE_I, tau=1e-6, zeta=zeta, layout=ej.ModeIsolating(2), n_modes=N, n_pressure_modes=8
+    )
+    x, w = gauss()
+    phi = np.asarray(ej.mode_shape(jnp.asarray(x), 2, 2))[:, -1]
+    omega = timoshenko_frequencies(N, *TABLE_I)  # mpmath-checked above
+    g = (w * phi) @ np.asarray(model.basis.curvature(jnp.asarray(x))) / omega**2
+    reference = band_leakage_reference(g, omega, zeta, band, 2)
+    got = ej.leakage(model, 2, band=band, inviscid=True)
+    assert got == pytest.approx(reference, rel=1e-8)
+    assert got == pytest.approx(5.349e-4, rel=1e-3)
+    # The test can fail: the frequency rule graded at the EB α_n² (the old code) misses the
+    # Timoshenko peaks and gives 4.35e-4.
+    from efn_jax._objectives import frequency_rule, modal_energies
+
+    alpha2 = np.asarray(ej.cantilever_eigenvalues(N)) ** 2
+    E = np.asarray(modal_energies(model, *frequency_rule(alpha2, zeta, band), inviscid=True))
+    assert (E.sum() - E[1]) / E[1] == pytest.approx(4.35e-4, rel=1e-2)
+    # The band is checked against the model's own ω_N (Timoshenko ω_6 < EB α_6²).
+    top = float(omega[-1])
+    with pytest.raises(ValueError, match="highest mode"):
+        ej.leakage(model, 2, band=(0.0, 0.5 * (top + alpha2[-1])), inviscid=True)
+
+
+def test_frf_plot_resonance_lines_at_the_given_frequencies():
+    """``plot_frf(..., resonances=ω)`` draws the lines at the model's ω_n, labelled ω_n."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from efn_jax import _plot
+
+    omega = timoshenko_frequencies(3, *TABLE_I)
+    nu = np.geomspace(1.0, 100.0, 20)
+    fig = _plot.plot_frf(nu, {"x": np.ones(20)}, resonances=omega)
+    ax = fig.axes[0]
+    lines = [line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == "--"]
+    np.testing.assert_array_equal(lines, omega)
+    assert [t.get_text() for t in ax.texts] == [r"$\omega_{1}$", r"$\omega_{2}$", r"$\omega_{3}$"]
+    eb = _plot.plot_frf(nu, {"x": np.ones(20)})  # default: the EB α_n²
+    eb_lines = [line.get_xdata()[0] for line in eb.axes[0].lines if line.get_linestyle() == "--"]
+    np.testing.assert_allclose(eb_lines, np.asarray(ej.cantilever_eigenvalues(3)) ** 2)
+
+
+def isolating_chebyshev(n_modes, r2s2=TABLE_I, mode=2):
+    """Chebyshev coefficients (degree N − 1) with g_n = ω_n⁻²∫ΦΘ_n' = 0 for n ≤ N, n ≠ mode.
+
+    The null vector of the (N − 1) × N matrix ``ω_n⁻² ∫ T_j(2X − 1) Θ_n' dX`` (by 4000-node
+    Gauss–Legendre), normalised to ∫Φ² = 1 — design study 9's construction, written here.
+    """
+    x, w = gauss()
+    V = np.polynomial.chebyshev.chebvander(2 * x - 1, n_modes - 1)
+    basis = TimoshenkoBasis(n_modes, *r2s2)
+    omega = timoshenko_frequencies(n_modes, *r2s2)
+    A = (np.asarray(basis.curvature(jnp.asarray(x))) / omega**2).T @ (w[:, None] * V)
+    c = np.linalg.svd(np.delete(A, mode - 1, axis=0))[2][-1]
+    return c / np.sqrt(w @ (V @ c) ** 2)
+
+
+@pytest.mark.slow
+def test_verify_leakage_on_timoshenko_uses_the_mass_inner_product():
+    """The time-domain leakage of a Timoshenko model agrees with the closed form.
+
+    Ψ₂'' leaks ~1.4e-4 on Table I (bump, inviscid): time and closed form agree to 1e-2 (the
+    Simpson/horizon/FOH budget of test_design's EB check). A layout with g_n = 0 (n ≠ 2, n ≤ N)
+    is an exact isolator: the projection must give ~0 — the old L² projection on the EB Ψ_n
+    reported 8.6e-5 for it (N = 6).
+    """
+    N = 4
+    kw = {"tau": 1e-6, "n_modes": N, "n_pressure_modes": 16}
+    psi2 = timoshenko_model(TABLE_I, layout=ej.ModeIsolating(2), **kw)
+    out = ej.verify_leakage(psi2, 2, inviscid=True, horizon=30.0)
+    assert 1e-5 < out["closed"] < 1e-3
+    assert out["relative_difference"] < 1e-2, out
+    exact = timoshenko_model(
+        TABLE_I, layout=ej.Chebyshev(jnp.asarray(isolating_chebyshev(N))), **kw
+    )
+    out = ej.verify_leakage(exact, 2, inviscid=True, horizon=30.0)
+    assert out["closed"] < 1e-20 and out["time"] < 1e-12, out
+
+
+# --------------------------------------------------------------------------------------------
+# solvers, FRF, excitation, parameters and fit on a Timoshenko model, each against a reference
+# that does not go through the library's modal system
+
+
+def test_poisson_ratio_and_shear_coefficient_against_closed_formulas():
+    """r² = (h/L)²/12 and s² = r²·E/(kG) = r²·2(1 + ν)/k, Cowper's k = 10(1 + ν)/(12 + 11ν)
+    or the given k; ω₁ of the resulting model is the mpmath root of the frequency equation."""
+    import dataclasses
+
+    base = ej.Actuator.gamus2018()
+    r2 = (float(base.h) / float(base.L)) ** 2 / 12
+    for nu, k_given in ((0.3, None), (0.3, 0.7), (0.45, 0.9)):
+        act = dataclasses.replace(base, poisson_ratio=nu, shear_coefficient=k_given)
+        k = 10 * (1 + nu) / (12 + 11 * nu) if k_given is None else k_given
+        groups_act = act.beam_parameters()
+        assert groups_act["rotary_inertia"] == pytest.approx(r2, rel=1e-12)
+        assert groups_act["shear_flexibility"] == pytest.approx(r2 * 2 * (1 + nu) / k, rel=1e-12)
+    model = ej.Model.from_actuator(act, "water", beam="timoshenko", n_modes=2, n_pressure_modes=4)
+    assert model.shear_flexibility == pytest.approx(r2 * 2 * 1.45 / 0.9, rel=1e-12)
+    with mp.workdps(30):
+        root = mp.findroot(
+            lambda w: mp_determinant(w, model.rotary_inertia, model.shear_flexibility), 3.5
+        )
+    assert float(model.basis.frequencies()[0]) == pytest.approx(float(root), rel=1e-12)
+
+
+def fe_frf_tip(nu, n_el, r2, s2, gain, tau, zeta):
+    """Tip D/P̄ of the FE model under P_in = e^{iνT}, Φ ≡ 1, X_f = X, in steady state.
+
+    The exact harmonic channel pressure P = cosh(σ(1 − X))/cosh σ, σ = √(iντ), loads the beam
+    as the moment ∫κη' (κ = −KP); (K − ν²M + 2iζνM)u = f, mass-proportional damping.
+    """
+    omega2, V, load, tip = fe_model(n_el, r2, s2)
+    out = []
+    for v in nu:
+        sig = np.sqrt(1j * v * tau)
+        f = V.T @ load(lambda x: -gain * (np.cosh(sig * (1 - x)) / np.cosh(sig))[..., None])
+        y = f[:, 0] / (omega2 - v**2 + 2j * zeta * v)
+        out.append((V @ y)[tip])
+    return np.asarray(out)
+
+
+@pytest.mark.slow
+def test_frf_against_finite_elements():
+    """FRF of a thick beam (h/L = 0.15) against the FE model solved at each ν (exact pressure).
+
+    FE self-convergence 80 → 160 elements is < 1e-7 relative at these ν. The library's modal
+    truncation (mode-acceleration split) is ~(ν/ω_{N+1})² q_{N+1}/q_1 of the static tip: at
+    ν = 70 it is 3e-3 of |D| with N = 12, 3e-4 with N = 24 and 1e-5 with N = 40 (both spectra,
+    ω_c = 285), so N = 40 and a tolerance of 1e-4 of |D|.
+    """
+    nu = np.array([0.5, 3.0, 10.0, 30.0, 70.0])
+    tau, zeta = 0.2, 0.11
+    reference = fe_frf_tip(nu, 80, *THICK, 1.0, tau, zeta)
+    model = timoshenko_model(THICK, tau=tau, zeta=zeta, n_modes=40)
+    got = np.asarray(ej.frf(model, jnp.asarray(nu), pressure="exact").tip)
+    np.testing.assert_allclose(got, reference, rtol=1e-4)
+    # The test can fail: the EB model at ν = 10 (near its mode 2) is far off.
+    eb = np.asarray(ej.frf(ej.Model(tau=tau, zeta=zeta, n_modes=12), jnp.asarray(nu)).tip)
+    assert np.abs(eb / reference - 1).max() > 1e-2
+
+
+@pytest.mark.slow
+def test_lti_matches_closed_on_timoshenko():
+    """First-order hold (lti) vs the closed form for a smoothed step on a thick beam.
+
+    The hold interpolates the inlet linearly between steps: its error is O(h²) (observed
+    4.6e-5 at h = 0.01 and 2.8e-6 at h = 0.0025, δ = 0.2; the EB model gives the same 4.9e-5 and
+    3.1e-6), so: second order (ratio 16 ± 4 per halving twice) and < 1e-5 at h = 0.0025."""
+    model = timoshenko_model(THICK, n_modes=6, n_pressure_modes=20, tau=0.3)
+    T = jnp.linspace(0, 8, 17)
+    inlet = ej.SmoothedStep(1.0, 0.2)
+    closed = np.asarray(ej.response(model, inlet, T).tip)
+    errors = [
+        np.abs(np.asarray(ej.response(model, inlet, T, method="lti", max_step=h).tip) - closed)
+        for h in (0.01, 0.0025)
+    ]
+    assert 12 < errors[0].max() / errors[1].max() < 20
+    assert errors[1].max() < 1e-5
+
+
+@pytest.mark.slow
+def test_modal_excitation_against_own_quadrature():
+    """q_n(0) = K ω_n⁻² ∫ΦΘ_n' (own 4000-node Gauss–Legendre of a Chebyshev Φ, ω_n mpmath-checked)."""
+    coefficients = np.array([0.7, -0.4, 0.25, 0.1])
+    layout = ej.Chebyshev(jnp.asarray(coefficients))
+    model = timoshenko_model(
+        THICK, tau=1e-3, gain=1.3, layout=layout, n_modes=6, n_pressure_modes=8
+    )
+    x, w = gauss()
+    phi = np.polynomial.chebyshev.chebval(2 * x - 1, coefficients)
+    omega = timoshenko_frequencies(6, *THICK)
+    reference = 1.3 * (w * phi) @ np.asarray(TimoshenkoBasis(6, *THICK).curvature(jnp.asarray(x)))
+    reference = reference / omega**2
+    got = np.asarray(ej.modal_excitation(model, 0.0))[0]
+    np.testing.assert_allclose(got.real, reference, rtol=1e-10, atol=1e-13 * abs(reference).max())
+    assert np.abs(got.imag).max() < 1e-14
+
+
+@pytest.mark.slow
+def test_fit_on_timoshenko_recovers_parameters_from_finite_element_data():
+    """ζ, K, τ of a thick beam (h/L = 0.15) from FE data (independent of the modal model) plus
+    1 % noise: each estimate within 3 standard errors and 2 % of the truth (tests/test_fit.py's
+    criterion; the FE–modal difference, ~1e-6 of the tip, is far below the noise)."""
+    from efn_jax._fit import TimeSeries, fit
+
+    truth = {"tau": 1.0, "zeta": 0.11, "gain": 1.0}
+    T = np.linspace(0.0, 15.0, 300)
+    clean = fe_tip(T, 80, *THICK, truth["gain"], truth["tau"], truth["zeta"], 0.1)
+    data = TimeSeries(T, clean + 0.005 * np.random.default_rng(3).standard_normal(T.size))
+    start = timoshenko_model(THICK, tau=1.5, zeta=0.15, gain=0.8, n_modes=12, n_pressure_modes=60)
+    result = fit(data, start, ej.SmoothedStep(1.0, 0.1))
+    assert result.converged
+    for name, true in truth.items():
+        est, se = result.estimates[name], result.stderr[name]
+        assert abs(est - true) <= 3 * se and abs(est - true) <= 0.02 * true, (name, est, se)
+
+
+@pytest.mark.slow
+def test_design_study_9_isolates_mode_2_on_the_timoshenko_beam():
+    """design/09_isolate_mode2_timoshenko.py, its core: the degree-9 Chebyshev layout designed
+    for N = 10 has inviscid band leakage ≤ 1e-6 on the Table I Timoshenko model with N = 20
+    (design/README.md: 2.3e-8), by the library and by the scipy-quad reference above."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "design" / "09_isolate_mode2_timoshenko.py"
+    spec = importlib.util.spec_from_file_location("study09", path)
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    coefficients = study.design_chebyshev(10)
+    # The same null vector as this file's own construction (up to sign).
+    mine = isolating_chebyshev(10)
+    np.testing.assert_allclose(np.abs(coefficients), np.abs(mine), rtol=1e-8, atol=1e-12)
+    N, band, zeta = 20, study.BAND, 0.11
+    model = study.model_for(ej.Chebyshev(jnp.asarray(coefficients)), N)
+    assert model.beam == "timoshenko" and model.rotary_inertia == TABLE_I[0]
+    library = ej.leakage(model, 2, band=band, inviscid=True)
+    x, w = gauss()
+    phi = np.polynomial.chebyshev.chebval(2 * x - 1, coefficients)
+    omega = timoshenko_frequencies(N, *TABLE_I)
+    g = (w * phi) @ np.asarray(TimoshenkoBasis(N, *TABLE_I).curvature(jnp.asarray(x))) / omega**2
+    reference = band_leakage_reference(g, omega, zeta, band, 2)
+    assert reference <= 1e-6 and library <= 1e-6
+    assert library == pytest.approx(reference, rel=1e-4)
+    assert reference == pytest.approx(2.3e-8, rel=0.05)
+
+
+def test_peak_at_bounds_the_timoshenko_resonances():
+    """PeakAt evaluates the other resonances at the model's own ω_n (mpmath-checked Timoshenko
+    frequencies), not at the EB α_n² — 2.1 % (4 peak half-widths ζ at mode 2) off on Table I."""
+    model = timoshenko_model(TABLE_I, n_modes=4, n_pressure_modes=8)
+    omega = timoshenko_frequencies(4, *TABLE_I)
+    peak = ej.PeakAt(float(omega[1]), bound=0.1).check(model)
+    np.testing.assert_allclose(peak._nu, [omega[1], omega[0], omega[2], omega[3]], rtol=1e-14)
+    between = 0.5 * (omega[3] + float(ej.cantilever_eigenvalues(4)[-1]) ** 2)  # ω_4 < · < α_4²
+    with pytest.raises(ValueError, match="highest resonance"):
+        ej.PeakAt(between).check(model)
+    with pytest.raises(ValueError, match="highest resonance"):
+        ej.MatchMagnitude([1.0, between], [0.0, 0.0]).check(model)
