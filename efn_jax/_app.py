@@ -561,6 +561,7 @@ def run_fit_scene(
             "by this model from the initial values in [fit] initial); nothing was written"
         )
     summary["warnings"] = diagnose(result, plan.actuator)
+    summary["linearity"] = _fit_linearity(plan, result)
     if strict and summary["warnings"]:
         raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(summary['warnings'])}")
     contents = result.files()
@@ -568,6 +569,25 @@ def run_fit_scene(
     with _files.RunFolder(out, command="fit", force=force, inputs=[path, data_path]) as run:
         files = {name.split(".")[0]: str(run.write(name, data)) for name, data in contents.items()}
     return {"summary": summary, "files": files, "result": result, "out": str(out)}
+
+
+def _fit_linearity(plan, result) -> dict | None:
+    """The limits of linear theory for the fitted model, or ``None``.
+
+    The static shape of the fitted model at the inlet's peak pressure
+    (:func:`efn_jax._validity.static_linearity_report`; ``"basis": "static"``): the data fix the
+    horizon and the pressure, and the fitted model's static tip is what the linear theory is
+    asked to hold for. ``None`` without an actuator (no ``h/L``, ``A_P``), without an inlet
+    (frequency data: a transfer function has no amplitude) or with ``[output] linearity = "off"``.
+    """
+    if plan.actuator is None or result.inlet is None:
+        return None
+    if plan.tables["output"].get("linearity", "warn") == "off":
+        return None
+    from ._validity import inlet_peak, static_linearity_report
+
+    report = static_linearity_report(result.model, inlet_peak(result.inlet), plan.actuator)
+    return {**report.as_dict(), "basis": "static"}
 
 
 def _runtime_reason(error) -> str:

@@ -232,6 +232,18 @@ def test_fit_command_recovers_the_example_and_rejects_bad_data(tmp_path):
     summary = json.loads((tmp_path / "fit" / "summary.json").read_text())
     # make_data.py generated the file with ζ = 0.11 (fd, Table I water, 1% noise).
     assert abs(summary["estimates"]["zeta"] - 0.11) < 3 * summary["stderr"]["zeta"] + 2e-3
+    # The fitted model's static linearity at the 1 bar release. Reference: the closed forms of
+    # the uniform layout, |d|/L = (h/L)·K·Φ̄·P/2 at the tip (D_s = −K Φ̄ P X²/2) and A_P·P, with
+    # the fitted K, Table I's h/L = 0.06, A_P·E = 9.7 and Φ̄ (P = 1e5 Pa / E).
+    lin = summary["linearity"]
+    act = ej.Actuator.gamus2018()
+    P = 1e5 / float(act.E)
+    K = summary["estimates"]["gain"]
+    phi_bar = float(ej.Model.from_actuator(act, "water").layout.value)
+    assert lin["basis"] == "static"
+    expected = 0.06 * K * phi_bar * P / 2
+    assert lin["peak_deflection_over_length"] == pytest.approx(expected, rel=1e-9)
+    assert lin["area_strain"] == pytest.approx(float(act.A_P) * P, rel=1e-12)
     bad = tmp_path / "bad.csv"
     bad.write_text("# units: si\nt,d\n0.0,0.0\n0.1,nan\n0.2,0.001\n")
     done = efn("fit", scene, "--data", bad, "--out", tmp_path / "fit2")
