@@ -20,7 +20,9 @@ where ``J_0`` is the isolation objective (``log10 L_k`` by default). :class:`Str
 any objective with it for :func:`efn_jax.optimise`; :func:`trace_front` follows the Pareto
 front leakage vs stroke by **continuation** over ``f_min`` (each point warm-started from the
 last, one compiled L-BFGS step for the whole front; by default the stroke is held *at* the
-floor, ``λc + ρc²/2``, which traces the front and cannot stall where the floor is slack) and :func:`mode_isolating_reference` gives
+floor, ``λc + ρc²/2``, which traces the front and cannot stall where the floor is slack;
+each point returns its best feasible iterate, its start and the start rescaled to the floor
+counted, so the leakage cannot rise as the floor falls) and :func:`mode_isolating_reference` gives
 ``Ψ_k''`` at equal stroke. The channel budget is held (τ fixed, DESIGN.md §2), so ``Ψ_k''``'s
 leakage does not depend on its scale while its stroke does: under the bound it reaches at most
 ``f = |Ψ_k(1)| Φ_max / (max|Ψ_k''| Φ_ref/2)``.
@@ -57,6 +59,7 @@ __all__ = [
     "FrontPoint",
     "StrokeFloor",
     "TanhChebyshev",
+    "front_envelope",
     "front_figure",
     "front_table",
     "mode_isolating_reference",
@@ -242,6 +245,16 @@ class FrontPoint:
     dominated: bool = False
 
 
+class _Rescaled(Layout):
+    """``factor · base(X)`` (to refit a design at another stroke; leakage unchanged at τ fixed)."""
+
+    base: Layout
+    factor: float = eqx.field(static=True)
+
+    def __call__(self, X):
+        return self.factor * self.base(X)
+
+
 def _model_with(base, layout):
     return eqx.tree_at(lambda m: m.layout, base, layout)
 
@@ -260,6 +273,7 @@ def trace_front(
     tol: float = 1e-9,
     constraint: str = "equality",
     warm_start: bool = True,
+    feasibility: float = 1e-2,
     progress: bool = False,
     callback=None,
 ) -> list[FrontPoint]:
@@ -283,6 +297,14 @@ def trace_front(
             ``dominated``.
         warm_start: start each point from the previous optimum (the continuation; default);
             ``False`` starts every point from ``start``.
+        feasibility: a design is feasible at floor ``f_min`` when its stroke is at least
+            ``f_min (1 − feasibility)`` (relative; default 1e-2, about what ρ = 100 holds).
+            Each point returns its best feasible iterate, counting its start and the start
+            rescaled to the floor (at fixed τ the leakage does not depend on the scale of Φ,
+            the stroke is linear in it): so a point is never worse than a feasible start, and
+            with ``warm_start`` the leakage cannot rise as the floor decreases. Only when no
+            iterate is feasible (a floor above what ``|Φ| < Φ_max`` allows) is the last one
+            returned.
         progress: print one line per point.
         callback: ``callback(index, point)`` after each point (0-based; a checkpoint, a
             progress line); an exception it raises stops the front.
@@ -299,6 +321,8 @@ def trace_front(
     for name, count in (("rounds", rounds), ("steps", steps)):
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {count!r}")
+    if not (math.isfinite(float(feasibility)) and 0 <= float(feasibility) < 1):
+        raise ValueError(f"feasibility must be in [0, 1), got {feasibility!r}")
     if hasattr(measure, "check"):
         measure.check(_model_with(base, parametrisation.constrain(parametrisation.init(start))))
     tx = optax.lbfgs()
@@ -308,6 +332,8 @@ def trace_front(
         c = (floor - stroke_fraction(model, reference)) / floor
         term = _augmented_equality(c, lam, rho) if equality else _augmented(c, lam, rho)
         return measure(model) + term
+
+    loss_jit = eqx.filter_jit(loss)
 
     @eqx.filter_jit
     def step(theta, state, floor, lam):
@@ -326,6 +352,9 @@ def trace_front(
             lambda x: jnp.asarray(x, dtype=x.dtype) + jnp.zeros((), x.dtype), tx.init(theta)
         )
 
+    def feasible(f, floor):
+        return math.isfinite(f) and f >= floor * (1.0 - feasibility)
+
     theta = parametrisation.init(start)
     points: list[FrontPoint] = []
     t0 = time.perf_counter()
@@ -334,6 +363,24 @@ def trace_front(
             theta = parametrisation.init(start)
         lam, spent = 0.0, 0
         f_arr = jnp.asarray(floor)
+        # The candidates this point must not be worse than: its start (the previous design,
+        # feasible at a lower floor) and that start rescaled to the floor (τ fixed: the same
+        # leakage, the stroke times the factor; refitted to the family within |Φ| < Φ_max).
+        candidates = [theta]
+        L0, f0 = (float(v) for v in evaluate(theta))
+        if math.isfinite(f0) and f0 > 0 and abs(floor / f0 - 1.0) > 1e-12:
+            rescaled = parametrisation.init(_Rescaled(parametrisation.constrain(theta), floor / f0))
+            if bool(jnp.all(jnp.isfinite(rescaled))):
+                candidates.append(rescaled)
+        values = [float(loss_jit(c, f_arr, jnp.asarray(0.0))) for c in candidates]
+        best, best_L, best_f = None, math.inf, math.nan
+        for c in candidates:
+            L_c, f_c = (float(v) for v in evaluate(c))
+            if feasible(f_c, floor) and L_c < best_L:
+                best, best_L, best_f = c, L_c, f_c
+        # Optimise from the candidate of least augmented objective (the rescaled start, when
+        # the floor moved: it holds the stroke at the floor with the previous leakage).
+        theta = candidates[int(np.nanargmin(values))] if np.any(np.isfinite(values)) else theta
         for _ in range(rounds):
             state = fresh_state(theta)
             previous, quiet = math.inf, 0
@@ -344,6 +391,9 @@ def trace_front(
                     break
                 theta = new_theta
                 spent += 1
+                L_k, f_k = (float(v) for v in evaluate(theta))
+                if feasible(f_k, floor) and L_k < best_L:
+                    best, best_L, best_f = theta, L_k, f_k
                 # A fresh L-BFGS state can creep for a few steps (short first line searches):
                 # stop only after three quiet steps in a row, and never in the first five.
                 quiet = quiet + 1 if abs(previous - value) <= tol * max(1.0, abs(value)) else 0
@@ -354,7 +404,10 @@ def trace_front(
             lam = lam + rho * (floor - float(f)) / floor
             if not equality:
                 lam = max(0.0, lam)
-        L, f = (float(v) for v in evaluate(theta))
+        if best is None:  # nothing feasible (a floor above what the bound allows): the last
+            L, f = (float(v) for v in evaluate(theta))
+        else:  # the best feasible iterate, at least as good as the (feasible) start
+            theta, L, f = best, best_L, best_f
         dominated = any(q.stroke >= f and q.leakage <= L for q in points)
         layout = parametrisation.constrain(theta)
         points.append(FrontPoint(floor, f, L, theta, layout, spent, lam, dominated))
@@ -395,15 +448,50 @@ def mode_isolating_reference(measure, base: Model, mode: int, phi_max, reference
     }
 
 
-def front_table(fronts: dict) -> str:
-    """Fronts ``{label: [FrontPoint, ...]}`` as CSV text, one row per point (17 digits)."""
+def front_envelope(points, feasibility: float = 1e-2) -> list[tuple[float, int]]:
+    """The non-dominated envelope at each point's floor: the least leakage of any traced design
+    feasible there (stroke ``≥ floor (1 − feasibility)``), and which point gave it.
+
+    A floor is a lower bound, so a design traced at a higher floor is a candidate at a lower
+    one: the envelope is what a designer asking for at least that stroke gets. Returns one
+    ``(leakage, index)`` per point (``(nan, -1)`` where no design is feasible).
+    """
+    out = []
+    for p in points:
+        feasible = [
+            (q.leakage, j)
+            for j, q in enumerate(points)
+            if math.isfinite(q.leakage) and q.stroke >= p.floor * (1.0 - feasibility)
+        ]
+        out.append(min(feasible) if feasible else (math.nan, -1))
+    return out
+
+
+def front_table(fronts: dict, feasibility: float = 1e-2) -> str:
+    """Fronts ``{label: [FrontPoint, ...]}`` as CSV text, one row per point (17 digits).
+
+    ``leakage`` and ``stroke_fraction`` are the point's own design; ``envelope_leakage`` the
+    non-dominated envelope at its floor (:func:`front_envelope`: the least leakage of any
+    design of the front with at least that stroke) and ``envelope_floor`` the floor of the
+    design that gives it.
+    """
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(
-        ["label", "floor", "stroke_fraction", "leakage", "steps", "multiplier", "dominated"]
+        [
+            "label",
+            "floor",
+            "stroke_fraction",
+            "leakage",
+            "steps",
+            "multiplier",
+            "dominated",
+            "envelope_leakage",
+            "envelope_floor",
+        ]
     )
     for label, points in fronts.items():
-        for p in points:
+        for p, (L_env, j) in zip(points, front_envelope(points, feasibility)):
             writer.writerow(
                 [
                     label,
@@ -413,6 +501,8 @@ def front_table(fronts: dict) -> str:
                     p.steps,
                     repr(float(p.multiplier)),
                     int(p.dominated),
+                    repr(float(L_env)),
+                    repr(float(points[j].floor)) if j >= 0 else "nan",
                 ]
             )
     return buffer.getvalue()

@@ -676,7 +676,13 @@ def run_front(run, study: Study, resume: bool) -> dict:
     """Trace one front per τ by continuation, checkpointing after every point."""
     from . import _plot
     from ._layouts import Uniform
-    from ._stroke import front_figure, front_table, mode_isolating_reference, trace_front
+    from ._stroke import (
+        front_envelope,
+        front_figure,
+        front_table,
+        mode_isolating_reference,
+        trace_front,
+    )
 
     front, spec = study.front, study.spec
     assert front is not None
@@ -754,13 +760,26 @@ def run_front(run, study: Study, resume: bool) -> dict:
         references[label] = (ref["max_stroke"], ref["leakage"])
         uniform = eqx.tree_at(lambda m: m.layout, base, Uniform(jnp.asarray(study.reference)))
         rows = {}
+        envelope = front_envelope(points)
         for floor in report_at:
-            p = next(q for q in points if abs(q.floor - floor) <= 1e-12 * max(1.0, floor))
+            i = next(
+                i for i, q in enumerate(points) if abs(q.floor - floor) <= 1e-12 * max(1.0, floor)
+            )
+            own, (_, j) = points[i], envelope[i]
+            # The row reports the envelope's design at this floor (the least leakage of any
+            # traced design with at least this stroke; the point's own unless it is dominated).
+            p = points[j] if j >= 0 else own
             row: dict[str, Any] = {
-                "floor": p.floor,
+                "floor": own.floor,
                 "stroke": p.stroke,
                 "leakage": p.leakage,
-                "dominated": p.dominated,
+                "design_floor": p.floor,
+                "traced": {
+                    "stroke": own.stroke,
+                    "leakage": own.leakage,
+                    "dominated": own.dominated,
+                },
+                "dominated": own.dominated,
                 "psi_at_equal_stroke": ref["leakage"] if p.stroke <= ref["max_stroke"] else None,
             }
             if row["psi_at_equal_stroke"] is not None:
@@ -781,14 +800,25 @@ def run_front(run, study: Study, resume: bool) -> dict:
         key_numbers[label]["psi_max_stroke"] = ref["max_stroke"]
         key_numbers[label]["uniform"] = per_tau[label]["uniform_leakage"]
         if fab_floors is not None:
-            for floor in fab_floors:
-                p = next(q for q in points if abs(q.floor - floor) <= 1e-12 * max(1.0, floor))
+            for floor in fab_floors:  # the envelope's design at the floor (as reported)
+                i = next(
+                    i
+                    for i, q in enumerate(points)
+                    if abs(q.floor - floor) <= 1e-12 * max(1.0, floor)
+                )
+                p = points[envelope[i][1]] if envelope[i][1] >= 0 else points[i]
                 tag = f"{label}_floor={floor:g}"
                 builds.append(
                     fabricate(run, study, p.layout, base, tag, f"_tau{tau:g}_floor{floor:g}")
                 )
     summary["fronts"] = per_tau
-    summary["key_numbers"] = {"leakage_at_stroke": key_numbers}
+    summary["key_numbers"] = {
+        "leakage_at_stroke": key_numbers,
+        "leakage_at_stroke_is": (
+            "the non-dominated envelope: at each floor the least leakage of any traced design "
+            "whose stroke is at least that floor (within 1 %); front.csv's envelope_leakage"
+        ),
+    }
     if builds:
         summary["fabrication"] = builds
         summary["key_numbers"]["fabrication"] = _fabrication_numbers(builds)

@@ -72,24 +72,56 @@ def test_stroke_floor_gradient_and_inactive_term():
 
 @pytest.mark.slow
 def test_front_by_continuation_is_checked_in_time():
+    # A floor is a lower bound and, at fixed τ, the leakage does not depend on the scale of Φ
+    # while the stroke is linear in it: the design traced at a higher floor (or it rescaled)
+    # is feasible at a lower one, so a continued front cannot get worse going down (below its
+    # knee the equality-held continuation used to: 9.05e-3 at 10 % vs 8.33e-4 at 30 %, study 5).
     iso = ej.Isolate(2)  # bump-weighted, viscous τ = 0.1
     param = ej.BoundedChebyshev(6, phi_max=2.0)
-    points = ej.trace_front(iso, BASE, param, [1.0, 0.4], rounds=2, steps=25)
-    f = [p.stroke for p in points]
+    points = ej.trace_front(iso, BASE, param, [1.0, 0.4, 0.2, 0.1], rounds=2, steps=25)
     L = [p.leakage for p in points]
-    assert f[0] >= 1.0 - 2e-2 and f[1] >= 0.4 - 2e-2, f
-    assert L[1] < L[0], L  # less stroke asked, less leakage
+    assert all(b <= a for a, b in zip(L, L[1:])), L  # less stroke asked, never more leakage
+    assert L[1] < L[0], L
     uniform = eqx.tree_at(lambda m: m.layout, BASE, ej.Uniform(1.0))
     assert L[0] < iso.leakage(uniform)
-    # Independent evaluation of the last design: leakage from an lti bump response projected
-    # on the modes, stroke from the settled tip of an lti step response (ζT = 0.11·300 = 33).
+    for p in points:
+        # Each point on a fresh model from its own θ: the stated leakage to 1e-12; feasible at
+        # its floor within trace_front's tolerance (1 %); the stroke again from the settled
+        # tip of an lti step response (ζT = 0.11·300 = 33).
+        fresh = ej.Model(tau=0.1, zeta=0.11, n_modes=4, n_pressure_modes=8)
+        model = eqx.tree_at(lambda m: m.layout, fresh, param.constrain(jnp.asarray(p.params)))
+        leak = float(ej.Isolate(2).check(model).leakage(model))
+        assert abs(leak - p.leakage) <= 1e-12 * leak
+        assert p.stroke >= p.floor * (1 - 1e-2), (p.floor, p.stroke)
+        r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 150.0, 300.0]), method="lti")
+        assert float(r.tip[-1]) / -0.5 == pytest.approx(p.stroke, rel=1e-9)
+    # Independent evaluation of the last design's leakage: an lti bump response projected on
+    # the modes (1 %: the bump check's quadrature and horizon).
     model = eqx.tree_at(lambda m: m.layout, BASE, points[-1].layout)
     check = ej.verify_leakage(model, 2, horizon=30.0)
-    assert check["time"] == pytest.approx(L[1], rel=1e-2), check
-    r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 150.0, 300.0]), method="lti")
-    assert float(r.tip[-1]) / -0.5 == pytest.approx(f[1], rel=1e-9)
+    assert check["time"] == pytest.approx(L[-1], rel=1e-2), check
 
 
 def test_front_rejects_bad_floors():
     with pytest.raises(ValueError, match="floors must be stroke fractions > 0"):
         ej.trace_front(ej.Isolate(2), BASE, ej.BoundedChebyshev(3), [0.5, -1.0])
+
+
+def test_front_envelope_is_the_least_leakage_with_enough_stroke():
+    # Hand-made points: the 0.1 point is worse than the 0.3 one, which has more stroke.
+    from efn_jax._stroke import FrontPoint, front_envelope, front_table
+
+    layout = ej.Uniform(1.0)
+
+    def point(floor, stroke, leakage):
+        return FrontPoint(floor, stroke, leakage, jnp.zeros(1), layout, 1, 0.0)
+
+    points = [point(1.0, 0.999, 0.2), point(0.3, 0.2995, 8e-4), point(0.1, 0.1, 9e-3)]
+    # 0.999 ≥ 1.0·(1 − 1e-2): the first point counts at its own floor (the tolerance)
+    assert front_envelope(points) == [(0.2, 0), (8e-4, 1), (8e-4, 1)]
+    # with no tolerance the first point (stroke 0.999 < 1) is infeasible at floor 1
+    L0, j0 = front_envelope(points, feasibility=0.0)[0]
+    assert np.isnan(L0) and j0 == -1
+    rows = front_table({"a": points}).splitlines()
+    assert rows[0].endswith("dominated,envelope_leakage,envelope_floor")
+    assert rows[3].split(",")[-2:] == ["0.0008", "0.3"]

@@ -55,11 +55,11 @@ parametrisation = "bounded_chebyshev"
 degree = 4
 verify = true
 [front]
-floors = [1.0, 0.5]
+# report_at left out: its default is the floors among 0.1, 0.3 and 1
+floors = [1.0, 0.1]
 taus = [0.1]
 steps = 10
 rounds = 2
-report_at = [1.0, 0.5]
 """
 
 FABRICATE = """\
@@ -177,11 +177,20 @@ def test_front_scene_points_reevaluate_and_resume(tmp_path):
     out = tmp_path / "front"
     s = design(scene, out)
     rows = list(csv.DictReader((out / "front.csv").open()))
-    assert [float(r["floor"]) for r in rows] == [1.0, 0.5]
+    assert [float(r["floor"]) for r in rows] == [1.0, 0.1]
+    assert s["report_at"] == [0.1, 1.0]  # the default
     saved = json.loads((out / "front_layouts.json").read_text())["tau=0.1"]
     base = ej.Model(tau=0.1, zeta=0.11, n_modes=4, n_pressure_modes=8)
     iso = ej.Isolate(2).check(base)
     param = ej.BoundedChebyshev(4, phi_max=s["phi_max"], level=1.0)
+    # Ψ₂'' re-derived: I₂[sΨ₂''](1) = sΨ₂(1), so its stroke fraction is linear in the scale s
+    # and its leakage (τ fixed) is not; at the density bound max|sΨ₂''| = Φ_max.
+    x = jnp.linspace(0.0, 1.0, 20001)
+    peak = float(jnp.max(jnp.abs(ej.mode_shape(x, 2, derivative=2)[:, -1])))
+    unit = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2, 1.0))
+    f_unit = float(ej.stroke_fraction(unit))  # the stroke of s = 1
+    ref = s["fronts"]["tau=0.1"]["mode_isolating_reference"]
+    assert ref["max_stroke"] == pytest.approx(abs(f_unit) * s["phi_max"] / peak, rel=1e-9)
     for row, layout in zip(rows, saved):
         model = eqx.tree_at(lambda m: m.layout, base, param.constrain(layout["coefficients"]))
         leak, stroke = float(iso.leakage(model)), float(ej.stroke_fraction(model))
@@ -191,12 +200,31 @@ def test_front_scene_points_reevaluate_and_resume(tmp_path):
         r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
         assert float(r.tip[-1]) / -0.5 == pytest.approx(stroke, rel=1e-9)
         report = s["fronts"]["tau=0.1"]["report"][f"{float(row['floor']):g}"]
+        assert report["design_floor"] == float(row["floor"])  # a monotone front: its own
         check = report["time_domain"]["leakage"]
         assert check["time"] == pytest.approx(leak, rel=1e-2), check
-    # less stroke asked, less leakage; the key numbers are the rows
+        # Ψ₂'' at this design's stroke (within |sΨ₂''| ≤ Φ_max), evaluated on its own model:
+        # scale-free leakage to 1e-12 (the reference's scale is another one)
+        scale = stroke / f_unit
+        psi = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2, scale))
+        assert float(ej.stroke_fraction(psi)) == pytest.approx(stroke, rel=1e-12)
+        if abs(scale) * peak <= s["phi_max"]:
+            L_psi = float(iso.leakage(psi))
+            assert report["psi_at_equal_stroke"] == pytest.approx(L_psi, rel=1e-12)
+            assert report["psi_over_design"] == pytest.approx(L_psi / leak, rel=1e-12)
+        else:  # Ψ₂'' cannot reach this stroke under the bound: no comparison
+            assert report["psi_at_equal_stroke"] is None and "psi_over_design" not in report
+    assert [
+        r["psi_at_equal_stroke"] is None for r in s["fronts"]["tau=0.1"]["report"].values()
+    ] == [
+        False,
+        True,
+    ]
+    # less stroke asked, less leakage; the key numbers are the rows (the envelope)
     assert float(rows[1]["leakage"]) < float(rows[0]["leakage"])
+    assert [float(r["envelope_leakage"]) for r in rows] == [float(r["leakage"]) for r in rows]
     numbers = s["key_numbers"]["leakage_at_stroke"]["tau=0.1"]
-    assert numbers["0.5"] == float(rows[1]["leakage"]) and numbers["1"] == float(rows[0]["leakage"])
+    assert numbers["0.1"] == float(rows[1]["leakage"]) and numbers["1"] == float(rows[0]["leakage"])
     assert (out / "front.png").stat().st_size > 1000
     # Resume after a kill that left one point in the checkpoint: the same front, byte for byte.
     cut = tmp_path / "cut"
