@@ -320,6 +320,7 @@ def load_study(path, overrides: Sequence[str] = ()) -> _studies.Study:
     front = tables.pop("front", None)
     fabrication = tables.pop("fabrication", None)
     networks = tables.pop("network", None)
+    _studies.check_dxf(fabrication, source)  # before a model is built or a design spent
     plan = _scene.build(tables, source, name=Path(source).stem)
     tables.update({k: v for k, v in (("front", front), ("network", networks)) if v is not None})
     spec["scene_hash"] = scene_hash(tables, spec)

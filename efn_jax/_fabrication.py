@@ -409,14 +409,10 @@ class ChamberPattern:
         Layers: ``OUTLINE`` (beam), ``CHAMBERS_NEAR``, ``CHAMBERS_FAR`` (dashed), ``CHANNEL``
         (the serpentine's centre line), ``DIMENSIONS`` (L, w and a chain of chamber pitches).
         """
-        try:
-            import ezdxf
-            from ezdxf import units
-        except ImportError as err:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                "writing DXF needs the 'ezdxf' package: pip install 'efn_jax[cad]' "
-                "(or pip install ezdxf)"
-            ) from err
+        require_ezdxf()
+        import ezdxf
+        from ezdxf import units
+
         g = self.geometry
         doc = ezdxf.new("R2010", setup=True)
         doc.units = units.MM
@@ -474,13 +470,46 @@ class ChamberPattern:
         doc.write(buffer)
         return buffer.getvalue()
 
-    def write(self, out_dir, stem: str = "chambers") -> dict:
-        """Write ``<stem>.csv``, ``<stem>.svg`` and ``<stem>.dxf`` (DXF if ezdxf is present)."""
+    def write(self, out_dir, stem: str = "chambers", kinds=("csv", "svg", "dxf")) -> dict:
+        """Write ``<stem>.csv``, ``<stem>.svg`` and ``<stem>.dxf`` into ``out_dir``.
+
+        Args:
+            out_dir: the folder (created if missing).
+            stem: the files' name without the suffix.
+            kinds: which of ``"csv"``, ``"svg"``, ``"dxf"`` to write (default all three).
+
+        Returns:
+            ``{kind: Path}`` of the files written.
+
+        Raises:
+            ImportError: ``"dxf"`` asked for and ``ezdxf`` (extra ``cad``) not installed;
+                checked before anything is written, so nothing is left half done.
+            ValueError: an unknown kind.
+        """
+        kinds = tuple(kinds)
+        unknown = [k for k in kinds if k not in ("csv", "svg", "dxf")]
+        if unknown:
+            raise ValueError(f"kinds must be among 'csv', 'svg', 'dxf', got {unknown!r}")
+        if "dxf" in kinds:
+            require_ezdxf()
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = {"csv": self.to_csv(out / f"{stem}.csv"), "svg": self.to_svg(out / f"{stem}.svg")}
-        paths["dxf"] = self.to_dxf(out / f"{stem}.dxf")
-        return paths
+        writers = {"csv": self.to_csv, "svg": self.to_svg, "dxf": self.to_dxf}
+        return {k: writers[k](out / f"{stem}.{k}") for k in kinds}
+
+
+DXF_NEEDS = (
+    "writing DXF needs the 'ezdxf' package: pip install 'efn_jax[cad]' (or pip install ezdxf)"
+)
+
+
+def require_ezdxf() -> None:
+    """Raise ``ImportError`` (:data:`DXF_NEEDS`) unless ``ezdxf`` can be imported."""
+    try:
+        import ezdxf  # noqa: F401
+        from ezdxf import units  # noqa: F401
+    except ImportError as err:
+        raise ImportError(DXF_NEEDS) from err
 
 
 def _parse_table(text: str, source: str) -> ChamberPattern:

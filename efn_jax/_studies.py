@@ -399,6 +399,26 @@ def check_frf_in_time(model, measure) -> dict:
     return {"method": "lti sine, least squares over two periods", "points": rows}
 
 
+def check_dxf(fabrication, source: str) -> None:
+    """A ``[fabrication]`` that writes DXF needs ``ezdxf``: a scene error if it is missing.
+
+    Raises:
+        SceneError: one line naming the key, the value and the two ways out.
+    """
+    from ._fabrication import require_ezdxf
+
+    if fabrication is None or "dxf" not in fabrication.get("write", ("csv", "svg", "dxf")):
+        return
+    try:
+        require_ezdxf()
+    except ImportError:
+        raise SceneError(
+            f"{source}: [fabrication] write: 'dxf' needs the 'ezdxf' package, which is not "
+            "installed: pip install 'efn_jax[cad]' (or pip install ezdxf), or leave 'dxf' out "
+            "of write (e.g. write = ['csv', 'svg'])"
+        ) from None
+
+
 def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
     """Build ``layout`` as chambers: write its table/drawings, report the loss and round trip.
 
@@ -415,6 +435,7 @@ def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
 
     fab, geometry = study.fabrication, study.geometry
     assert fab is not None and geometry is not None
+    check_dxf(fab, study.source)
     own = round(geometry.chambers_per_unit_phi * float(layout.arc_length(1.0)))
     if fab["n_chambers"] == "auto":
         n = max(1, min(own, geometry.max_chambers))

@@ -6,6 +6,7 @@ independent constrained least-squares solve (scipy SLSQP) for the wall projectio
 ezdxf read-backs of the drawings, and a time-domain (lti) re-simulation of the built design.
 """
 
+import sys
 import xml.etree.ElementTree as ET
 
 import equinox as eqx
@@ -189,3 +190,50 @@ def test_bad_input_is_named():
         ej.read_chamber_table("# something else\n")
     with pytest.raises(ValueError, match="chambers 1 and 2 are 1 mm apart"):
         ej.ChamberPattern(GEOM, [10.0, 11.0], [1, 1])
+
+
+def _hide_ezdxf(monkeypatch):
+    # ``import ezdxf`` raises ImportError when its sys.modules entry is None
+    monkeypatch.setitem(sys.modules, "ezdxf", None)
+    monkeypatch.setitem(sys.modules, "ezdxf.units", None)
+
+
+def test_write_without_ezdxf_refuses_dxf_before_writing(tmp_path, monkeypatch):
+    _hide_ezdxf(monkeypatch)
+    # a hand-made pattern (no layout to place: quick), 4 mm pitch within the 2 mm end walls
+    pattern = ej.ChamberPattern(GEOM, np.array([5.0, 9.0, 30.0, 50.0]), np.array([1, 1, -1, 1]))
+    with pytest.raises(ImportError, match="writing DXF needs the 'ezdxf' package"):
+        pattern.write(tmp_path / "all")
+    assert not (tmp_path / "all").exists()  # nothing half written
+    paths = pattern.write(tmp_path / "two", kinds=("csv", "svg"))
+    assert sorted(p.name for p in paths.values()) == ["chambers.csv", "chambers.svg"]
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == ["chambers.csv", "chambers.svg"]
+    with pytest.raises(ValueError, match="kinds must be among"):
+        pattern.write(tmp_path / "x", kinds=("pdf",))
+
+
+def test_scene_writing_dxf_without_ezdxf_is_a_scene_error(tmp_path, monkeypatch):
+    # exit 2 and one line naming [fabrication] write, before any design is computed
+    import contextlib
+    import io
+
+    from efn_jax.cli import main
+
+    _hide_ezdxf(monkeypatch)
+    scene = tmp_path / "s.toml"
+    scene.write_text(
+        "[actuator]\npreset = 'gamus2018'\n[fluid]\nname = 'water'\n"
+        "[layout]\nkind = 'mode_isolating'\nmode = 2\n"
+        "[solver]\nbeam = 'euler-bernoulli'\nn_modes = 4\nn_pressure_modes = 8\n"
+        "[design]\nobjective = 'isolate'\nmode = 2\nregime = 'inviscid'\nband = [0.0, 91.0]\n"
+        "parametrisation = 'fixed'\nverify = false\nfigures = false\n"
+        "[fabrication]\nn_chambers = 10\n"
+    )
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["design", str(scene), "--out", str(tmp_path / "o")])
+    lines = [line for line in err.getvalue().splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1, (code, lines)
+    assert "[fabrication] write: 'dxf' needs the 'ezdxf' package" in lines[0]
+    assert "write = ['csv', 'svg']" in lines[0]
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
