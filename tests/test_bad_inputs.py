@@ -525,6 +525,42 @@ def _(f):
     return ["fit", _scene(f, SI_FIT), "--data", str(data), "--out", str(f / "o"), "--strict"]
 
 
+# -- design scenes: tables that cannot go together (issue 14 audit) ---------------------------
+
+_STUDY_MODEL = "[model]\ntau = 0.1\nzeta = 0.11\n[solver]\nn_modes = 4\nn_pressure_modes = 8\n"
+_STUDY_ACTUATOR = (
+    "[actuator]\npreset = 'gamus2018'\n[fluid]\nname = 'water'\ntau_source = 'paper'\n"
+    "[solver]\nbeam = 'euler-bernoulli'\nn_modes = 4\nn_pressure_modes = 8\n"
+)
+_ISOLATE = (
+    "[design]\nobjective = 'isolate'\nmode = 2\nregime = 'inviscid'\nband = [0.0, 91.0]\n"
+    "parametrisation = 'bounded_chebyshev'\ndegree = 4\nverify = false\nfigures = false\n"
+)
+_NETWORK = "[[network]]\nmode = 1\ninlet = { kind = 'step' }\n"
+
+
+@case(
+    "front-with-peak-at", "[front]: a front isolates a mode: needs [design] objective = 'isolate'"
+)
+def _(f):
+    text = _STUDY_MODEL + _ISOLATE.replace("'isolate'", "'peak_at'") + "[front]\nfloors = [1.0]\n"
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case("front-with-networks", "[[network]]: a scene traces a front or designs networks, not both")
+def _(f):
+    text = _STUDY_MODEL + _ISOLATE + "[front]\nfloors = [1.0]\n" + _NETWORK
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
+@case(
+    "fabrication-with-networks", "[[network]]: [fabrication] of several networks is not supported"
+)
+def _(f):
+    text = _STUDY_ACTUATOR + _ISOLATE + "[fabrication]\nn_chambers = 10\n" + _NETWORK
+    return ["design", _scene(f, text), "--out", str(f / "o")]
+
+
 def run_case(make, folder):
     """Run one case in ``folder``; returns ``(exit code, stderr lines, files left in o/)``."""
     import contextlib
