@@ -155,3 +155,21 @@ def test_write_atomic(tmp_path):
     target = write_atomic(tmp_path / "a.txt", "hello")
     assert target.read_text() == "hello"
     assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+@pytest.mark.parametrize("table", ["design", "front", "fabrication", "network"])
+def test_scenes_md_documents_exactly_the_schema_keys(table):
+    # The reference is efn_jax._schema.SCHEMA itself: docs/scenes.md's key table of the section
+    # "### `[table]`" (or "### `[[network]]`") lists each of its keys once, and no other.
+    import re
+
+    text = (Path(__file__).parents[1] / "docs" / "scenes.md").read_text(encoding="utf-8")
+    heading = f"### `[[{table}]]`" if table == "network" else f"### `[{table}]`"
+    assert text.count(heading + "\n") == 1, heading
+    section = text.split(heading + "\n", 1)[1].split("\n#", 1)[0]
+    documented = re.findall(r"^\| `([A-Za-z_0-9]+)` \|", section, flags=re.M)
+    assert len(documented) == len(set(documented)), sorted(documented)
+    assert set(documented) == set(SCHEMA[table]), (
+        sorted(set(SCHEMA[table]) - set(documented)),
+        sorted(set(documented) - set(SCHEMA[table])),
+    )
