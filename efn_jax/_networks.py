@@ -58,7 +58,8 @@ class Networks(eqx.Module):
             τ, gain, layout and length ratio describe its own network.
 
     Raises:
-        ValueError: if the models disagree on ζ or on the number of beam modes.
+        ValueError: if the models disagree on ζ, on the number of beam modes or on the beam
+            theory (``beam``, ``rotary_inertia`` r², ``shear_flexibility`` s²).
     """
 
     models: tuple
@@ -84,6 +85,15 @@ class Networks(eqx.Module):
                 raise ValueError(
                     f"Networks.models[{i}].zeta = {float(m.zeta)!r} differs from models[0].zeta "
                     f"= {float(first.zeta)!r}: the networks share one beam (one damping ratio)"
+                )
+            theory = (m.beam, m.rotary_inertia, m.shear_flexibility)
+            if theory != (first.beam, first.rotary_inertia, first.shear_flexibility):
+                raise ValueError(
+                    f"Networks.models[{i}] is on the beam (beam={m.beam!r}, rotary_inertia="
+                    f"{m.rotary_inertia!r}, shear_flexibility={m.shear_flexibility!r}) but "
+                    f"models[0] on (beam={first.beam!r}, rotary_inertia="
+                    f"{first.rotary_inertia!r}, shear_flexibility={first.shear_flexibility!r}): "
+                    "the networks share one beam (one theory, one r², one s²)"
                 )
 
     @classmethod

@@ -558,6 +558,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "mode": Key("integer", "the mode this network's inlet drives", low=1, high=2000),
         "tau": _positive("this network's τ (its channel length and fluid; default the model's)"),
         "gain": _number("this network's gain K (default the model's)"),
+        "length_ratio": _number(
+            "this network's L/l in its channel coordinate X_f (default the model's)", low=0.0
+        ),
         "side": Key(
             "choice",
             "side of the neutral plane: 'far' flips the sign of Φ",

@@ -297,7 +297,10 @@ def _with(model, **changes):
     return eqx.tree_at(
         lambda m: tuple(getattr(m, n) for n in names),
         model,
-        tuple(jnp.asarray(v) if n in ("tau", "gain") else v for n, v in changes.items()),
+        tuple(
+            jnp.asarray(v) if n in ("tau", "gain", "length_ratio") else v
+            for n, v in changes.items()
+        ),
     )
 
 
@@ -894,6 +897,8 @@ def run_networks(run, study: Study, resume: bool) -> dict:
             changes["tau"] = net["tau"]
         if net.get("gain") is not None:
             changes["gain"] = net["gain"]
+        if net.get("length_ratio") is not None:
+            changes["length_ratio"] = float(net["length_ratio"])
         base = _with(study.model, **changes) if changes else study.model
         measure = Isolate(
             net["mode"], band=spec["band"], bump=bump, inviscid=inviscid, log=spec["log"]
@@ -905,7 +910,12 @@ def run_networks(run, study: Study, resume: bool) -> dict:
             )
         except ValueError as err:
             raise _scene._prefix(study.source, where, err) from None
-        entry: dict[str, Any] = {"mode": net["mode"], "tau": float(base.tau), "side": net["side"]}
+        entry: dict[str, Any] = {
+            "mode": net["mode"],
+            "tau": float(base.tau),
+            "length_ratio": float(base.length_ratio),
+            "side": net["side"],
+        }
         if "layout" in net:
             try:
                 layout = _scene._layout(ej, net["layout"], study.plan.actuator)

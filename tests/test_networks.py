@@ -112,3 +112,14 @@ def test_networks_must_share_the_beam():
         ej.network_response(ej.Networks([BASE, BASE]), [ej.Step(1.0)], T)
     with pytest.raises(ValueError, match="at least one network"):
         ej.Networks([])
+    # one beam, one theory: Timoshenko next to Euler–Bernoulli, or other r², s², is refused
+    thick = dict(beam="timoshenko", rotary_inertia=3e-4, shear_flexibility=1.05e-3)
+    timo = ej.Model(tau=1e-2, zeta=0.11, n_modes=4, n_pressure_modes=8, **thick)
+    with pytest.raises(ValueError, match=r"models\[1\] is on the beam \(beam='timoshenko'"):
+        ej.Networks([BASE, timo])
+    thicker = ej.Model(
+        tau=1e-2, zeta=0.11, n_modes=4, n_pressure_modes=8, **thick | {"rotary_inertia": 6e-4}
+    )
+    with pytest.raises(ValueError, match=r"rotary_inertia=0\.0006.*one theory, one r², one s²"):
+        ej.Networks([timo, thicker])
+    assert len(ej.Networks([timo, timo]).models) == 2  # the same thick beam twice is fine

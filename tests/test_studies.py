@@ -392,3 +392,48 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     rebuilt = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+
+
+NETWORK_LENGTHS = """\
+[model]
+tau = 0.1
+zeta = 0.11
+length_ratio = 0.2
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "isolate"
+regime = "viscous"
+verify = false
+figures = false
+[[network]]
+mode = 1
+layout = { kind = "uniform" }
+[[network]]
+mode = 2
+length_ratio = 3.0
+layout = { kind = "mode_isolating", mode = 2 }
+"""
+
+
+@pytest.mark.slow
+def test_network_length_ratio_is_its_own_channel_coordinate(tmp_path):
+    # [[network]] length_ratio: that network's L/l (its X_f), the other keeps the model's. The
+    # viscous (τ = 0.1) leakage depends on X_f through the pressure: each network's reported
+    # leakage is recomputed on a fresh single model with its own L/l (1e-12), and the second
+    # differs from what the model's L/l would give (so the key is not ignored).
+    s = design(_write(tmp_path, NETWORK_LENGTHS), tmp_path / "o")
+    assert [n["length_ratio"] for n in s["networks"]] == [0.2, 3.0]
+    layouts = [ej.Uniform(1.0), ej.ModeIsolating(2)]
+    for entry, layout, ratio in zip(s["networks"], layouts, (0.2, 3.0)):
+        model = ej.Model(
+            tau=0.1, zeta=0.11, length_ratio=ratio, layout=layout, n_modes=4, n_pressure_modes=8
+        )
+        iso = ej.Isolate(entry["mode"]).check(model)
+        assert entry["report"]["leakage"] == pytest.approx(float(iso.leakage(model)), rel=1e-12)
+    shared = ej.Model(
+        tau=0.1, zeta=0.11, length_ratio=0.2, layout=layouts[1], n_modes=4, n_pressure_modes=8
+    )
+    other = float(ej.Isolate(2).check(shared).leakage(shared))
+    assert abs(other - s["networks"][1]["report"]["leakage"]) > 1e-3 * other
