@@ -149,15 +149,18 @@ def test_every_study_scene_is_valid():
     # nothing is built).
     from efn_jax import _scene, _studies
 
-    kinds = {}
+    kinds, builds = {}, {}
     for path in STUDIES:
         data, source, base = _scene.read_scene(path)
         tables = _scene.validate(data, source, base)
         spec = tables.pop("design")
         _studies.check_study(tables, spec, source)
         kinds[path.stem] = "front" if "front" in tables else "network" in tables
+        builds[path.stem] = "fabrication" in tables
     assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] is True
     assert len(kinds) == 7
+    # every study writes its chamber tables and drawings, except the two networks (refused)
+    assert [k for k, v in builds.items() if not v] == ["06_two_networks"]
 
 
 @pytest.mark.slow
