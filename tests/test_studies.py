@@ -81,7 +81,7 @@ mode = 2
 regime = "inviscid"
 band = [0.0, 91.0]
 parametrisation = "fixed"
-verify = false
+verify = true
 [fabrication]
 n_chambers = 25
 """
@@ -283,6 +283,23 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     np.testing.assert_allclose(centres, pattern.x_mm, atol=1e-9)
     key = s["key_numbers"]["fabrication"]["design"]
     assert key["leakage_buildable"] == reported["leakage"] and key["leakage_continuous"] < 1e-20
+    # verify = true: the continuous Ψ₂'' and the built design again in time. The time-domain
+    # leakage is bump-weighted (Bump(1, 0.1), inviscid): its closed form is recomputed here
+    # with ej.Isolate on the read-back layout (1e-12), and the lti bump response must give it
+    # within 1e-3 (quadrature in X and Simpson in T; README: 1.1e-5 on the full study).
+    timed = built["time_domain"]
+    bump = ej.Isolate(2, inviscid=True).check(model)
+    assert timed["leakage"]["closed"] == pytest.approx(float(bump.leakage(model)), rel=1e-12)
+    assert timed["leakage"]["time"] == pytest.approx(timed["leakage"]["closed"], rel=1e-3)
+    assert timed["static_tip_time_domain"] == pytest.approx(reported["static_tip"], rel=1e-9)
+    # Ψ₂'' itself isolates mode 2 exactly: its bump leakage in time is round-off sized
+    continuous = s["verification"]
+    assert continuous["leakage"]["closed"] < 1e-20, continuous
+    assert continuous["leakage"]["time"] < 1e-10 * float(bump.leakage(model)) + 1e-12, continuous
+    psi = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2))
+    assert continuous["static_tip_time_domain"] == pytest.approx(
+        float(psi.static_deflection(1.0)), rel=1e-9
+    )
 
 
 @pytest.mark.slow
@@ -349,7 +366,7 @@ stroke_floor = 0.8
 parametrisation = "bounded_chebyshev"
 degree = 4
 steps = 10
-verify = false
+verify = true
 figures = false
 [fabrication]
 write = ["csv"]
@@ -395,6 +412,17 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     rebuilt = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+    # verify = true: the built design settles at that tip in an lti step response (1e-9), and
+    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 40) is recomputed with
+    # ej.frf (1e-12) and matched by lti sine responses to 1e-3 (the e^{−ζT} transient left
+    # after T = 9/ζ and the hold; README study 8b: ≤ 1.6e-4)
+    assert built["time_domain"]["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
+    points = s["verification"]["points"]
+    assert [p["nu"] for p in points] == pytest.approx(list(nu[[0, 3, 7, 11]]), rel=1e-12)
+    for p in points:
+        H = abs(complex(np.asarray(ej.frf(model, p["nu"]).tip).reshape(-1)[0]))
+        assert p["frf"] == pytest.approx(H, rel=1e-12)
+        assert p["relative_difference"] < 1e-3, p
 
 
 NETWORK_LENGTHS = """\
