@@ -298,7 +298,10 @@ def _with(model, **changes):
     return eqx.tree_at(
         lambda m: tuple(getattr(m, n) for n in names),
         model,
-        tuple(jnp.asarray(v) if n in ("tau", "gain") else v for n, v in changes.items()),
+        tuple(
+            jnp.asarray(v) if n in ("tau", "gain", "length_ratio") else v
+            for n, v in changes.items()
+        ),
     )
 
 
@@ -400,6 +403,26 @@ def check_frf_in_time(model, measure) -> dict:
     return {"method": "lti sine, least squares over two periods", "points": rows}
 
 
+def check_dxf(fabrication, source: str) -> None:
+    """A ``[fabrication]`` that writes DXF needs ``ezdxf``: a scene error if it is missing.
+
+    Raises:
+        SceneError: one line naming the key, the value and the two ways out.
+    """
+    from ._fabrication import require_ezdxf
+
+    if fabrication is None or "dxf" not in fabrication.get("write", ("csv", "svg", "dxf")):
+        return
+    try:
+        require_ezdxf()
+    except ImportError:
+        raise SceneError(
+            f"{source}: [fabrication] write: 'dxf' needs the 'ezdxf' package, which is not "
+            "installed: pip install 'efn_jax[cad]' (or pip install ezdxf), or leave 'dxf' out "
+            "of write (e.g. write = ['csv', 'svg'])"
+        ) from None
+
+
 def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
     """Build ``layout`` as chambers: write its table/drawings, report the loss and round trip.
 
@@ -416,6 +439,7 @@ def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
 
     fab, geometry = study.fabrication, study.geometry
     assert fab is not None and geometry is not None
+    check_dxf(fab, study.source)
     own = round(geometry.chambers_per_unit_phi * float(layout.arc_length(1.0)))
     if fab["n_chambers"] == "auto":
         n = max(1, min(own, geometry.max_chambers))
@@ -677,7 +701,13 @@ def run_front(run, study: Study, resume: bool) -> dict:
     """Trace one front per τ by continuation, checkpointing after every point."""
     from . import _plot
     from ._layouts import Uniform
-    from ._stroke import front_figure, front_table, mode_isolating_reference, trace_front
+    from ._stroke import (
+        front_envelope,
+        front_figure,
+        front_table,
+        mode_isolating_reference,
+        trace_front,
+    )
 
     front, spec = study.front, study.spec
     assert front is not None
@@ -755,13 +785,26 @@ def run_front(run, study: Study, resume: bool) -> dict:
         references[label] = (ref["max_stroke"], ref["leakage"])
         uniform = eqx.tree_at(lambda m: m.layout, base, Uniform(jnp.asarray(study.reference)))
         rows = {}
+        envelope = front_envelope(points)
         for floor in report_at:
-            p = next(q for q in points if abs(q.floor - floor) <= 1e-12 * max(1.0, floor))
+            i = next(
+                i for i, q in enumerate(points) if abs(q.floor - floor) <= 1e-12 * max(1.0, floor)
+            )
+            own, (_, j) = points[i], envelope[i]
+            # The row reports the envelope's design at this floor (the least leakage of any
+            # traced design with at least this stroke; the point's own unless it is dominated).
+            p = points[j] if j >= 0 else own
             row: dict[str, Any] = {
-                "floor": p.floor,
+                "floor": own.floor,
                 "stroke": p.stroke,
                 "leakage": p.leakage,
-                "dominated": p.dominated,
+                "design_floor": p.floor,
+                "traced": {
+                    "stroke": own.stroke,
+                    "leakage": own.leakage,
+                    "dominated": own.dominated,
+                },
+                "dominated": own.dominated,
                 "psi_at_equal_stroke": ref["leakage"] if p.stroke <= ref["max_stroke"] else None,
             }
             if row["psi_at_equal_stroke"] is not None:
@@ -782,14 +825,25 @@ def run_front(run, study: Study, resume: bool) -> dict:
         key_numbers[label]["psi_max_stroke"] = ref["max_stroke"]
         key_numbers[label]["uniform"] = per_tau[label]["uniform_leakage"]
         if fab_floors is not None:
-            for floor in fab_floors:
-                p = next(q for q in points if abs(q.floor - floor) <= 1e-12 * max(1.0, floor))
+            for floor in fab_floors:  # the envelope's design at the floor (as reported)
+                i = next(
+                    i
+                    for i, q in enumerate(points)
+                    if abs(q.floor - floor) <= 1e-12 * max(1.0, floor)
+                )
+                p = points[envelope[i][1]] if envelope[i][1] >= 0 else points[i]
                 tag = f"{label}_floor={floor:g}"
                 builds.append(
                     fabricate(run, study, p.layout, base, tag, f"_tau{tau:g}_floor{floor:g}")
                 )
     summary["fronts"] = per_tau
-    summary["key_numbers"] = {"leakage_at_stroke": key_numbers}
+    summary["key_numbers"] = {
+        "leakage_at_stroke": key_numbers,
+        "leakage_at_stroke_is": (
+            "the non-dominated envelope: at each floor the least leakage of any traced design "
+            "whose stroke is at least that floor (within 1 %); front.csv's envelope_leakage"
+        ),
+    }
     if builds:
         summary["fabrication"] = builds
         summary["key_numbers"]["fabrication"] = _fabrication_numbers(builds)
@@ -844,6 +898,8 @@ def run_networks(run, study: Study, resume: bool) -> dict:
             changes["tau"] = net["tau"]
         if net.get("gain") is not None:
             changes["gain"] = net["gain"]
+        if net.get("length_ratio") is not None:
+            changes["length_ratio"] = float(net["length_ratio"])
         base = _with(study.model, **changes) if changes else study.model
         measure = Isolate(
             net["mode"], band=spec["band"], bump=bump, inviscid=inviscid, log=spec["log"]
@@ -855,7 +911,12 @@ def run_networks(run, study: Study, resume: bool) -> dict:
             )
         except ValueError as err:
             raise _scene._prefix(study.source, where, err) from None
-        entry: dict[str, Any] = {"mode": net["mode"], "tau": float(base.tau), "side": net["side"]}
+        entry: dict[str, Any] = {
+            "mode": net["mode"],
+            "tau": float(base.tau),
+            "length_ratio": float(base.length_ratio),
+            "side": net["side"],
+        }
         if "layout" in net:
             try:
                 layout = _scene._layout(ej, net["layout"], study.plan.actuator)

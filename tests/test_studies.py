@@ -55,11 +55,11 @@ parametrisation = "bounded_chebyshev"
 degree = 4
 verify = true
 [front]
-floors = [1.0, 0.5]
+# report_at left out: its default is the floors among 0.1, 0.3 and 1
+floors = [1.0, 0.1]
 taus = [0.1]
 steps = 10
 rounds = 2
-report_at = [1.0, 0.5]
 """
 
 FABRICATE = """\
@@ -81,7 +81,7 @@ mode = 2
 regime = "inviscid"
 band = [0.0, 91.0]
 parametrisation = "fixed"
-verify = false
+verify = true
 [fabrication]
 n_chambers = 25
 """
@@ -149,15 +149,18 @@ def test_every_study_scene_is_valid():
     # nothing is built).
     from efn_jax import _scene, _studies
 
-    kinds = {}
+    kinds, builds = {}, {}
     for path in STUDIES:
         data, source, base = _scene.read_scene(path)
         tables = _scene.validate(data, source, base)
         spec = tables.pop("design")
         _studies.check_study(tables, spec, source)
         kinds[path.stem] = "front" if "front" in tables else "network" in tables
+        builds[path.stem] = "fabrication" in tables
     assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] is True
     assert len(kinds) == 7
+    # every study writes its chamber tables and drawings, except the two networks (refused)
+    assert [k for k, v in builds.items() if not v] == ["06_two_networks"]
 
 
 @pytest.mark.slow
@@ -177,11 +180,20 @@ def test_front_scene_points_reevaluate_and_resume(tmp_path):
     out = tmp_path / "front"
     s = design(scene, out)
     rows = list(csv.DictReader((out / "front.csv").open()))
-    assert [float(r["floor"]) for r in rows] == [1.0, 0.5]
+    assert [float(r["floor"]) for r in rows] == [1.0, 0.1]
+    assert s["report_at"] == [0.1, 1.0]  # the default
     saved = json.loads((out / "front_layouts.json").read_text())["tau=0.1"]
     base = ej.Model(tau=0.1, zeta=0.11, n_modes=4, n_pressure_modes=8)
     iso = ej.Isolate(2).check(base)
     param = ej.BoundedChebyshev(4, phi_max=s["phi_max"], level=1.0)
+    # Ψ₂'' re-derived: I₂[sΨ₂''](1) = sΨ₂(1), so its stroke fraction is linear in the scale s
+    # and its leakage (τ fixed) is not; at the density bound max|sΨ₂''| = Φ_max.
+    x = jnp.linspace(0.0, 1.0, 20001)
+    peak = float(jnp.max(jnp.abs(ej.mode_shape(x, 2, derivative=2)[:, -1])))
+    unit = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2, 1.0))
+    f_unit = float(ej.stroke_fraction(unit))  # the stroke of s = 1
+    ref = s["fronts"]["tau=0.1"]["mode_isolating_reference"]
+    assert ref["max_stroke"] == pytest.approx(abs(f_unit) * s["phi_max"] / peak, rel=1e-9)
     for row, layout in zip(rows, saved):
         model = eqx.tree_at(lambda m: m.layout, base, param.constrain(layout["coefficients"]))
         leak, stroke = float(iso.leakage(model)), float(ej.stroke_fraction(model))
@@ -191,12 +203,31 @@ def test_front_scene_points_reevaluate_and_resume(tmp_path):
         r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
         assert float(r.tip[-1]) / -0.5 == pytest.approx(stroke, rel=1e-9)
         report = s["fronts"]["tau=0.1"]["report"][f"{float(row['floor']):g}"]
+        assert report["design_floor"] == float(row["floor"])  # a monotone front: its own
         check = report["time_domain"]["leakage"]
         assert check["time"] == pytest.approx(leak, rel=1e-2), check
-    # less stroke asked, less leakage; the key numbers are the rows
+        # Ψ₂'' at this design's stroke (within |sΨ₂''| ≤ Φ_max), evaluated on its own model:
+        # scale-free leakage to 1e-12 (the reference's scale is another one)
+        scale = stroke / f_unit
+        psi = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2, scale))
+        assert float(ej.stroke_fraction(psi)) == pytest.approx(stroke, rel=1e-12)
+        if abs(scale) * peak <= s["phi_max"]:
+            L_psi = float(iso.leakage(psi))
+            assert report["psi_at_equal_stroke"] == pytest.approx(L_psi, rel=1e-12)
+            assert report["psi_over_design"] == pytest.approx(L_psi / leak, rel=1e-12)
+        else:  # Ψ₂'' cannot reach this stroke under the bound: no comparison
+            assert report["psi_at_equal_stroke"] is None and "psi_over_design" not in report
+    assert [
+        r["psi_at_equal_stroke"] is None for r in s["fronts"]["tau=0.1"]["report"].values()
+    ] == [
+        False,
+        True,
+    ]
+    # less stroke asked, less leakage; the key numbers are the rows (the envelope)
     assert float(rows[1]["leakage"]) < float(rows[0]["leakage"])
+    assert [float(r["envelope_leakage"]) for r in rows] == [float(r["leakage"]) for r in rows]
     numbers = s["key_numbers"]["leakage_at_stroke"]["tau=0.1"]
-    assert numbers["0.5"] == float(rows[1]["leakage"]) and numbers["1"] == float(rows[0]["leakage"])
+    assert numbers["0.1"] == float(rows[1]["leakage"]) and numbers["1"] == float(rows[0]["leakage"])
     assert (out / "front.png").stat().st_size > 1000
     # Resume after a kill that left one point in the checkpoint: the same front, byte for byte.
     cut = tmp_path / "cut"
@@ -252,6 +283,23 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     np.testing.assert_allclose(centres, pattern.x_mm, atol=1e-9)
     key = s["key_numbers"]["fabrication"]["design"]
     assert key["leakage_buildable"] == reported["leakage"] and key["leakage_continuous"] < 1e-20
+    # verify = true: the continuous Ψ₂'' and the built design again in time. The time-domain
+    # leakage is bump-weighted (Bump(1, 0.1), inviscid): its closed form is recomputed here
+    # with ej.Isolate on the read-back layout (1e-12), and the lti bump response must give it
+    # within 1e-3 (quadrature in X and Simpson in T; README: 1.1e-5 on the full study).
+    timed = built["time_domain"]
+    bump = ej.Isolate(2, inviscid=True).check(model)
+    assert timed["leakage"]["closed"] == pytest.approx(float(bump.leakage(model)), rel=1e-12)
+    assert timed["leakage"]["time"] == pytest.approx(timed["leakage"]["closed"], rel=1e-3)
+    assert timed["static_tip_time_domain"] == pytest.approx(reported["static_tip"], rel=1e-9)
+    # Ψ₂'' itself isolates mode 2 exactly: its bump leakage in time is round-off sized
+    continuous = s["verification"]
+    assert continuous["leakage"]["closed"] < 1e-20, continuous
+    assert continuous["leakage"]["time"] < 1e-10 * float(bump.leakage(model)) + 1e-12, continuous
+    psi = eqx.tree_at(lambda m: m.layout, base, ej.ModeIsolating(2))
+    assert continuous["static_tip_time_domain"] == pytest.approx(
+        float(psi.static_deflection(1.0)), rel=1e-9
+    )
 
 
 @pytest.mark.slow
@@ -318,7 +366,7 @@ stroke_floor = 0.8
 parametrisation = "bounded_chebyshev"
 degree = 4
 steps = 10
-verify = false
+verify = true
 figures = false
 [fabrication]
 write = ["csv"]
@@ -364,6 +412,17 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     rebuilt = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+    # verify = true: the built design settles at that tip in an lti step response (1e-9), and
+    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 40) is recomputed with
+    # ej.frf (1e-12) and matched by lti sine responses to 1e-3 (the e^{−ζT} transient left
+    # after T = 9/ζ and the hold; README study 8b: ≤ 1.6e-4)
+    assert built["time_domain"]["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
+    points = s["verification"]["points"]
+    assert [p["nu"] for p in points] == pytest.approx(list(nu[[0, 3, 7, 11]]), rel=1e-12)
+    for p in points:
+        H = abs(complex(np.asarray(ej.frf(model, p["nu"]).tip).reshape(-1)[0]))
+        assert p["frf"] == pytest.approx(H, rel=1e-12)
+        assert p["relative_difference"] < 1e-3, p
 
 
 @pytest.mark.slow
@@ -383,3 +442,48 @@ def test_peak_at_default_target_is_the_models_own_resonance(tmp_path):
     assert study.measure.nu_star == pytest.approx(21.56844, rel=1e-6)
     eb = load_study(_write(tmp_path, PEAK, "eb.toml"))
     assert eb.measure.nu_star == pytest.approx(4.6940911329741745**2, rel=1e-14)
+
+
+NETWORK_LENGTHS = """\
+[model]
+tau = 0.1
+zeta = 0.11
+length_ratio = 0.2
+[solver]
+n_modes = 4
+n_pressure_modes = 8
+[design]
+objective = "isolate"
+regime = "viscous"
+verify = false
+figures = false
+[[network]]
+mode = 1
+layout = { kind = "uniform" }
+[[network]]
+mode = 2
+length_ratio = 3.0
+layout = { kind = "mode_isolating", mode = 2 }
+"""
+
+
+@pytest.mark.slow
+def test_network_length_ratio_is_its_own_channel_coordinate(tmp_path):
+    # [[network]] length_ratio: that network's L/l (its X_f), the other keeps the model's. The
+    # viscous (τ = 0.1) leakage depends on X_f through the pressure: each network's reported
+    # leakage is recomputed on a fresh single model with its own L/l (1e-12), and the second
+    # differs from what the model's L/l would give (so the key is not ignored).
+    s = design(_write(tmp_path, NETWORK_LENGTHS), tmp_path / "o")
+    assert [n["length_ratio"] for n in s["networks"]] == [0.2, 3.0]
+    layouts = [ej.Uniform(1.0), ej.ModeIsolating(2)]
+    for entry, layout, ratio in zip(s["networks"], layouts, (0.2, 3.0)):
+        model = ej.Model(
+            tau=0.1, zeta=0.11, length_ratio=ratio, layout=layout, n_modes=4, n_pressure_modes=8
+        )
+        iso = ej.Isolate(entry["mode"]).check(model)
+        assert entry["report"]["leakage"] == pytest.approx(float(iso.leakage(model)), rel=1e-12)
+    shared = ej.Model(
+        tau=0.1, zeta=0.11, length_ratio=0.2, layout=layouts[1], n_modes=4, n_pressure_modes=8
+    )
+    other = float(ej.Isolate(2).check(shared).leakage(shared))
+    assert abs(other - s["networks"][1]["report"]["leakage"]) > 1e-3 * other
