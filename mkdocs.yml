@@ -65,6 +65,7 @@ plugins:
 nav:
   - Home: index.md
   - Physics and conventions: physics.md
+  - Thick beams and the limits of linear theory: timoshenko.md
   - Scene files and the CLI: scenes.md
   - Calibration data: fit.md
   - Design studies: design-studies.md

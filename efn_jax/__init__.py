@@ -86,6 +86,7 @@ from ._validity import Elastica as Elastica
 from ._validity import LinearityReport as LinearityReport
 from ._validity import beam_theory_error_estimate as beam_theory_error_estimate
 from ._validity import elastica as elastica
+from ._validity import linear_range as linear_range
 from ._validity import linearity_report as linearity_report
 from ._validity import static_linearity_report as static_linearity_report
 

@@ -627,6 +627,11 @@ def run_single(run, study: Study, resume: bool) -> dict:
                 summary["verification"] = check_frf_in_time(model, study.measure)
     summary["stroke_reference_phi"] = study.reference
     summary["phi_max"] = study.phi_max
+    if study.plan.actuator is not None:
+        # A design is made per unit pressure: where its static shape leaves linear theory.
+        from ._validity import linear_range
+
+        summary["linear_range"] = linear_range(model, study.plan.actuator)
     if study.fabrication is not None:
         built = fabricate(run, study, layout, model, "design", "")
         summary["fabrication"] = [built]

@@ -41,6 +41,7 @@ __all__ = [
     "LinearityReport",
     "beam_theory_error_estimate",
     "elastica",
+    "linear_range",
     "linearity_report",
     "static_linearity_report",
 ]
@@ -238,7 +239,8 @@ def linearity_report(
         thickness_ratio: ``h/L`` and
         area_compliance: ``A_P`` directly.
         X: beam points for the peak deflection (default ``linspace(0, 1, 21)``).
-        method, **options: passed to :func:`efn_jax.response`.
+        method: passed to :func:`efn_jax.response`.
+        **options: passed to :func:`efn_jax.response`.
         limits: thresholds (default :data:`LINEARITY_LIMITS`).
         deflection: the response ``D`` already computed on :func:`linearity_points` ``(X)``
             over ``T``, shape ``(n_T, len(X) + 3)``, which is then not computed again
@@ -322,7 +324,11 @@ def static_linearity_report(
     Args:
         model: the :class:`Model`.
         pressure: the uniform pressure ``P = p/E`` (signed).
-        actuator, thickness_ratio, area_compliance, X, limits: as :func:`linearity_report`.
+        actuator: as :func:`linearity_report`.
+        thickness_ratio: as :func:`linearity_report`.
+        area_compliance: as :func:`linearity_report`.
+        X: as :func:`linearity_report`.
+        limits: as :func:`linearity_report`.
 
     Returns:
         :class:`LinearityReport`.
@@ -342,6 +348,49 @@ def static_linearity_report(
         limits=limits,
         deflection=static[None, :],
     )
+
+
+def linear_range(model: Model, actuator, limits=None) -> dict:
+    """The uniform pressure at which a layout's static shape reaches each limit of linear theory.
+
+    For a design, which is made per unit pressure: the static ``|d|/L``, the tip slope and the
+    channel-area strain ``A_P p/E`` are all proportional to ``p`` (``D_s = −K I₂[Φ] p/E``), so
+    each limit of :data:`LINEARITY_LIMITS` (or ``limits``) is reached at
+    ``p = E · limit / value(p/E = 1)``. Dynamic overshoot (up to ~2× for a step) comes on top.
+
+    Args:
+        model: the :class:`Model` (its layout and gain).
+        actuator: the :class:`Actuator` (``E``, ``h/L``, ``A_P``).
+        limits: thresholds (default :data:`LINEARITY_LIMITS`).
+
+    Returns:
+        ``{"pressure_pa": {limit name: Pa or None (never reached)}, "first": name of the
+        limit reached first, "first_pressure_pa": its pressure, "basis": "static"}``.
+
+    Example:
+        >>> import efn_jax as ej
+        >>> act = ej.Actuator.gamus2018()
+        >>> r = ej.linear_range(ej.Model.from_actuator(act, "water"), act)
+        >>> r["first"], round(r["first_pressure_pa"] / 1e5, 3)  # bar
+        ('area_strain', 0.515)
+    """
+    limits = dict(LINEARITY_LIMITS if limits is None else limits)
+    unit = static_linearity_report(model, 1.0, actuator, limits=limits)
+    values = {
+        "deflection_over_length": unit.peak_deflection_over_length,
+        "tip_slope_rad": unit.peak_tip_slope_rad,
+        "area_strain": unit.area_strain,
+    }
+    E = float(actuator.E)
+    pressure = {k: (E * limits[k] / v if v > 0 else None) for k, v in values.items()}
+    reached = {k: v for k, v in pressure.items() if v is not None}
+    first = min(reached, key=lambda k: reached[k]) if reached else None
+    return {
+        "pressure_pa": pressure,
+        "first": first,
+        "first_pressure_pa": None if first is None else reached[first],
+        "basis": "static",
+    }
 
 
 def beam_error_terms(
@@ -439,8 +488,8 @@ def beam_theory_error_estimate(
     Args:
         model: the (Euler–Bernoulli or Timoshenko) :class:`Model` of the scene.
         horizon: the scene's last time (beam time, ≥ 0; ignored for a frequency response).
-        rotary_inertia, shear_flexibility: ``r²``, ``s²`` of the real beam
-            (:meth:`Actuator.beam_parameters`).
+        rotary_inertia: ``r²`` of the real beam (:meth:`Actuator.beam_parameters`).
+        shear_flexibility: ``s²`` of the real beam.
         nu_max: the scene's highest frequency (beam time); modes above it count only if
             none is below.
         frequency_response: estimate the error of an FRF on ``ν ≤ nu_max``.

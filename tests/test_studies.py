@@ -264,6 +264,11 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     tip = float(model.static_deflection(1.0))
     assert abs(tip - reported["static_tip"]) <= 1e-12 * abs(tip)
     assert built["round_trip"] == {"static_tip_difference": 0.0, "leakage_difference": 0.0}
+    # where the design leaves linear theory (per unit pressure): the channel strain
+    # A_P p/E = 0.25 does not depend on the layout (p = 0.25 E/A_P = 0.515 bar)
+    reach = s["linear_range"]["pressure_pa"]
+    assert reach["area_strain"] == pytest.approx(0.25 * float(act.E) / float(act.A_P), rel=1e-12)
+    assert s["linear_range"]["first_pressure_pa"] == min(v for v in reach.values() if v)
     # the same pattern as the library builds from Ψ₂'' directly (25 chambers, 2 mm walls)
     direct = ej.chamber_pattern(ej.ModeIsolating(2), ej.ChamberGeometry.from_actuator(act), 25)
     np.testing.assert_allclose(pattern.x_mm, direct.x_mm, rtol=0, atol=1e-12)

@@ -74,6 +74,26 @@ def test_table_i_thresholds():
     assert err(0.99 * p1) < 0.01 < err(1.01 * p1)
 
 
+def test_linear_range_of_table_i_in_closed_form():
+    """Where the uniform Table I layout leaves linear theory, per unit pressure.
+
+    Independent: the tip angle Θ = (h/L) K Φ̄ p/E is both the tip slope and twice the tip's
+    d/L, so |d|/L = 0.1 and slope = 0.2 rad are both reached at Θ = 0.2 (1.0667 bar, as
+    above); the channel strain A_P p/E = 0.25 at p = 0.25 E/A_P (A_P = 9.7: 0.515 bar).
+    """
+    act = ej.Actuator.gamus2018()
+    model = ej.Model.from_actuator(act, "water", n_pressure_modes=8)
+    per_pa = float(act.h / act.L) * float(act.gain) * float(act.phi_bar) / float(act.E)
+    r = ej.linear_range(model, act)
+    assert r["basis"] == "static"
+    assert r["pressure_pa"]["deflection_over_length"] == pytest.approx(0.2 / per_pa, rel=1e-12)
+    assert r["pressure_pa"]["tip_slope_rad"] == pytest.approx(0.2 / per_pa, rel=1e-9)
+    strain = 0.25 * float(act.E) / float(act.A_P)
+    assert r["pressure_pa"]["area_strain"] == pytest.approx(strain, rel=1e-12)
+    assert r["first"] == "area_strain" and r["first_pressure_pa"] == r["pressure_pa"]["area_strain"]
+    assert strain / 1e5 == pytest.approx(0.515, abs=1e-3)
+
+
 @pytest.mark.slow
 def test_linearity_report_table_i():
     act = ej.Actuator.gamus2018()
