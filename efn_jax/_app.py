@@ -296,6 +296,28 @@ def scene_hash(tables: dict, spec: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _check_design_budget(model, spec, front, networks, source) -> None:
+    """Refuse a design scene too big for the resource budget before anything is compiled."""
+    from ._budget import ResourceError, check_design
+
+    if front is not None:
+        steps = int(front.get("steps", 40))
+        runs = len(front.get("floors", ())) * int(front.get("rounds", 3))
+    else:
+        steps, runs = int(spec["steps"]), len(networks) if networks else 1
+    try:
+        check_design(
+            model,
+            steps,
+            spec.get("n_frequencies") or 64,
+            runs=max(1, runs),
+            viscous=spec.get("regime") == "viscous",
+            verify=bool(spec.get("verify", True)),
+        )
+    except ResourceError as e:
+        raise _scene._prefix(source, "[solver]", e) from None
+
+
 def load_study(path, overrides: Sequence[str] = ()) -> _studies.Study:
     """Read a design scene into a :class:`efn_jax._studies.Study`.
 
@@ -321,6 +343,7 @@ def load_study(path, overrides: Sequence[str] = ()) -> _studies.Study:
     fabrication = tables.pop("fabrication", None)
     networks = tables.pop("network", None)
     plan = _scene.build(tables, source, name=Path(source).stem)
+    _check_design_budget(plan.model, spec, front, networks, source)
     tables.update({k: v for k, v in (("front", front), ("network", networks)) if v is not None})
     spec["scene_hash"] = scene_hash(tables, spec)
     reference = float(plan.actuator.phi_bar) if plan.actuator is not None else 1.0
@@ -446,6 +469,8 @@ def run_fit_scene(
         raise SceneError(
             f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
         )
+    if Path(data_path).is_dir():
+        raise SceneError(f"{source}: --data {data_path}: is a folder, not a data file")
     if not Path(data_path).is_file():
         raise SceneError(f"{source}: data file not found: {data_path}")
     # The fitted model has its own N and M: give them to the scene so that it is not planned.

@@ -274,14 +274,17 @@ class Samples(Inlet):
             )
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
             bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(v)))[0])
-            raise ValueError(f"Samples: non-finite sample at index {bad}")
+            raise ValueError(
+                f"Samples: sample {bad} is not finite (T = {float(t[bad])!r}, "
+                f"value {float(v[bad])!r}); every time and value must be a finite number"
+            )
         if t[0] < 0:
-            raise ValueError(f"Samples.times must start at T >= 0, got {t[0]!r}")
+            raise ValueError(f"Samples.times must start at T >= 0, got {float(t[0])!r}")
         if np.any(np.diff(t) <= 0):
             bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
             raise ValueError(
-                f"Samples.times must be strictly increasing; entry {bad} ({t[bad]!r}) "
-                f"does not exceed entry {bad - 1} ({t[bad - 1]!r})"
+                f"Samples.times must be strictly increasing; entry {bad} ({float(t[bad])!r}) "
+                f"does not exceed entry {bad - 1} ({float(t[bad - 1])!r})"
             )
 
     def __call__(self, T):

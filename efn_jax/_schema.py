@@ -20,6 +20,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,8 @@ def show(value) -> str:
     """A value as a user wrote it: ``1.0``, not ``np.float64(1.0)``; strings quoted."""
     if isinstance(value, str):
         return f"the string {value!r}"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
     if isinstance(value, dict):
         return "a table"
     if isinstance(value, list | tuple):
@@ -130,7 +133,8 @@ class Key:
         if t == "names":
             items = [value] if isinstance(value, str) else value
             if not (isinstance(items, list) and items and all(isinstance(v, str) for v in items)):
-                raise _Invalid(f"expected a list of names, got {show(value)}")
+                shown = "[]" if items == [] else show(value)
+                raise _Invalid(f"expected a name or a non-empty list of names, got {shown}")
             for v in items:
                 if v not in self.choices:
                     raise _Invalid(
@@ -174,6 +178,8 @@ class Key:
         if t == "auto_int":
             if value == "auto":
                 return value
+            if isinstance(value, str):
+                raise _Invalid(f"expected an integer or 'auto', got {show(value)}")
             return self._number(value, integer=True)
         if t == "numbers":
             if isinstance(value, list):
@@ -681,7 +687,9 @@ def validate(data: dict, source: str, base: Path) -> dict:
         keys_given[table] = set(content)
         for key, value in content.items():
             if key not in specs:
-                err(f"[{table}] {key}", f"unknown key{suggest(key, specs)}")
+                hint = suggest(key, specs)
+                err(f"[{table}] {key}", f"unknown key{hint}")
+                keys_given[table] |= set(re.findall(r"'([^']+)'", hint))  # the intended key
                 continue
             try:
                 checked[key] = specs[key].check(value)
@@ -743,12 +751,12 @@ def validate(data: dict, source: str, base: Path) -> dict:
         "sampled": ("X", "values"),
     }
     for key in required.get(lkind, ()):
-        if key not in layout:
+        if key not in keys_given.get("layout", ()):  # a key given with a bad value: one line
             err(f"[layout] {key}", f"missing (needed by kind {lkind!r})")
 
     inlet = out.setdefault("inlet", {})
     ikind = inlet.get("kind", "step")
-    if ikind == "sine" and not ({"frequency", "frequency_hz"} & set(inlet)):
+    if ikind == "sine" and not ({"frequency", "frequency_hz"} & keys_given.get("inlet", set())):
         err("[inlet] frequency", "missing (needed by kind 'sine')")
     if ikind == "samples":
         if "file" in inlet:
@@ -757,7 +765,9 @@ def validate(data: dict, source: str, base: Path) -> dict:
                 if not Path(inlet["file"]).is_absolute()
                 else Path(inlet["file"])
             )
-            if not file.is_file():
+            if file.is_dir():
+                err("[inlet] file", f"{inlet['file']!r} is a folder, not a CSV file")
+            elif not file.is_file():
                 err("[inlet] file", f"file not found: {inlet['file']!r} (looked at {file})")
             else:
                 inlet["file"] = str(file)
@@ -769,7 +779,7 @@ def validate(data: dict, source: str, base: Path) -> dict:
                     "[inlet] values",
                     f"has {len(inlet['values'])} entries but times has {len(inlet['times'])}",
                 )
-        else:
+        elif not {"file", "times", "values"} & keys_given.get("inlet", set()):
             err("[inlet] file", "missing (kind 'samples' needs a file, or times and values)")
         if physical is False and (inlet.get("time_unit") == "s" or inlet.get("value_unit") == "Pa"):
             err("[inlet] time_unit", "SI units need a physical [actuator]")

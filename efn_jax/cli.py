@@ -378,6 +378,10 @@ def main(argv=None) -> int:
     from ._scene import SceneError
 
     try:
+        if getattr(args, "out", None) is not None and not str(args.out).strip():
+            raise InputError(
+                f"--out {args.out!r}: empty folder name; give a folder (or leave --out out)"
+            )
         return args.func(args)
     except (SceneError, InputError, OutputError, CheckpointError) as err:
         print(str(err), file=sys.stderr)

@@ -485,6 +485,748 @@ def _(f):
     return ["design", _scene(f, NETWORKS + "inlet = { kind = 'stpe' }\n"), "--out", str(f / "o")]
 
 
+# -- every table and key (issue 12, second round): wrong types, ranges, typos, conflicts -----
+# Each row: id, the text the one line must hold, the subcommand, the scene text (None: the
+# default scene) and extra argv. All are refused while the scene is read or checked, before
+# anything is compiled; a refused ``run`` never reaches its (tiny) computation.
+D_CSV = "# units: nondimensional\nT,D\n0,0\n1,0.5\n2,1\n"
+TABLE_CASES = [
+    # [scene]
+    (
+        "scene-name-number",
+        "[scene] name: expected a string, got 3",
+        "run",
+        "[scene]\nname = 3\n" + MODEL,
+        [],
+    ),
+    (
+        "scene-key-typo",
+        "[scene] nmae: unknown key (did you mean 'name'?)",
+        "run",
+        "[scene]\nnmae = 'x'\n" + MODEL,
+        [],
+    ),
+    ("table-is-a-value", "[model]: expected a table", "run", "model = 3\n", []),
+    # [actuator]
+    (
+        "actuator-preset-typo",
+        "[actuator] preset: unknown value 'gamus2019' (did you mean 'gamus2018'?)",
+        "run",
+        "[actuator]\npreset = 'gamus2019'\n",
+        [],
+    ),
+    (
+        "actuator-rho-string",
+        "[actuator] rho: expected a number, got the string 'heavy'",
+        "run",
+        "[actuator]\nrho = 'heavy'\n",
+        [],
+    ),
+    (
+        "actuator-h-huge",
+        "[actuator] h: must be in [1e-09, 1000], got 10000.0",
+        "run",
+        "[actuator]\nh = 1e4\n",
+        [],
+    ),
+    ("actuator-w-zero", "[actuator] w: must be > 0, got 0", "run", "[actuator]\nw = 0\n", []),
+    (
+        "actuator-zeta-one",
+        "[actuator]: Actuator.zeta must be a finite damping ratio in [0, 1), got 1.0",
+        "run",
+        "[actuator]\nzeta = 1.0\n",
+        [],
+    ),
+    (
+        "actuator-lam-negative",
+        "[actuator] lam: must be > 0, got -1",
+        "run",
+        "[actuator]\nlam = -1\n",
+        [],
+    ),
+    ("actuator-phi-zero", "[actuator] phi: must be > 0, got 0", "run", "[actuator]\nphi = 0\n", []),
+    (
+        "actuator-E-boolean",
+        "[actuator] E: expected a number, got the boolean true",
+        "run",
+        "[actuator]\nE = true\n",
+        [],
+    ),
+    ("actuator-E-nan", "[actuator] E: must be finite, got nan", "run", "[actuator]\nE = nan\n", []),
+    (
+        "actuator-key-typo",
+        "[actuator] hf: unknown key (did you mean 'h_f'?)",
+        "run",
+        "[actuator]\nhf = 0.001\n",
+        [],
+    ),
+    ("actuator-l-below-L", "[actuator]: Actuator.l", "run", "[actuator]\nL = 0.2\nl = 0.1\n", []),
+    # [fluid]
+    (
+        "fluid-viscosity-negative",
+        "[fluid] viscosity: must be > 0, got -0.001",
+        "run",
+        "[actuator]\n[fluid]\nviscosity = -0.001\n",
+        [],
+    ),
+    (
+        "fluid-name-number",
+        "[fluid] name: expected one of 'air', 'water'",
+        "run",
+        "[actuator]\n[fluid]\nname = 3\n",
+        [],
+    ),
+    (
+        "fluid-key-typo",
+        "[fluid] nmae: unknown key (did you mean 'name'?)",
+        "run",
+        "[actuator]\n[fluid]\nnmae = 'water'\n",
+        [],
+    ),
+    (
+        "fluid-tau-source-typo",
+        "[fluid] tau_source: unknown value",
+        "run",
+        "[actuator]\n[fluid]\nname = 'water'\ntau_source = 'papr'\n",
+        [],
+    ),
+    # [model]
+    ("zeta-negative", "[model] zeta: must be >= 0, got -0.1", "run", MODEL + "zeta = -0.1\n", []),
+    (
+        "gain-string",
+        "[model] gain: expected a number, got the string 'big'",
+        "run",
+        MODEL + "gain = 'big'\n",
+        [],
+    ),
+    ("gain-nan", "[model] gain: must be finite, got nan", "run", MODEL + "gain = nan\n", []),
+    ("tau-inf", "[model] tau: must be finite, got inf", "run", "[model]\ntau = inf\n", []),
+    (
+        "tau-array",
+        "[model] tau: expected a number, got a list",
+        "run",
+        "[model]\ntau = [1, 2]\n",
+        [],
+    ),
+    (
+        "length-ratio-negative",
+        "[model] length_ratio: must be >= 0, got -0.5",
+        "run",
+        MODEL + "length_ratio = -0.5\n",
+        [],
+    ),
+    (
+        "model-key-typo",
+        "[model] tua: unknown key (did you mean 'tau'?)",
+        "run",
+        "[model]\ntua = 0.1\n",
+        [],
+    ),
+    (
+        "rotary-inertia-negative",
+        "[model] rotary_inertia: must be >= 0, got -1",
+        "run",
+        MODEL + "rotary_inertia = -1\n",
+        [],
+    ),
+    # [layout]
+    (
+        "layout-kind-typo",
+        "[layout] kind: unknown value 'unifrom' (did you mean 'uniform'?)",
+        "run",
+        MODEL + "[layout]\nkind = 'unifrom'\n",
+        [],
+    ),
+    (
+        "layout-mode-zero",
+        "[layout] mode: must be >= 1, got 0",
+        "run",
+        MODEL + "[layout]\nkind = 'mode_isolating'\nmode = 0\n",
+        [],
+    ),
+    (
+        "layout-mode-float",
+        "[layout] mode: expected an integer, got 2.5",
+        "run",
+        MODEL + "[layout]\nkind = 'mode_isolating'\nmode = 2.5\n",
+        [],
+    ),
+    (
+        "layout-chebyshev-no-coefficients",
+        "[layout] coefficients: missing",
+        "run",
+        MODEL + "[layout]\nkind = 'chebyshev'\n",
+        [],
+    ),
+    (
+        "layout-sampled-X-above-1",
+        "[layout] X: entry 1: must be <= 1, got 1.5",
+        "run",
+        MODEL + "[layout]\nkind = 'sampled'\nX = [0.0, 1.5]\nvalues = [1, 2]\n",
+        [],
+    ),
+    (
+        "layout-values-strings",
+        "[layout] values: entry 0: expected a number, got the string 'a'",
+        "run",
+        MODEL + "[layout]\nkind = 'segments'\nvalues = ['a', 'b']\n",
+        [],
+    ),
+    (
+        "layout-sampled-length-mismatch",
+        "[layout] (sampled): ",
+        "run",
+        MODEL + "[layout]\nkind = 'sampled'\nX = [0.0, 0.5, 1.0]\nvalues = [1, 2]\n",
+        [],
+    ),
+    (
+        "layout-uniform-value-inf",
+        "[layout] value: must be finite, got inf",
+        "run",
+        MODEL + "[layout]\nvalue = inf\n",
+        [],
+    ),
+    (
+        "layout-segments-no-values",
+        "[layout] values: missing",
+        "run",
+        MODEL + "[layout]\nkind = 'segments'\n",
+        [],
+    ),
+    # [inlet]
+    (
+        "inlet-delta-zero",
+        "[inlet] delta: must be >= 1e-09, got 0",
+        "run",
+        MODEL + "[inlet]\nkind = 'smoothed_step'\ndelta = 0\n",
+        [],
+    ),
+    (
+        "inlet-frequency-negative",
+        "[inlet] frequency: must be >= 0, got -3",
+        "run",
+        MODEL + "[inlet]\nkind = 'sine'\nfrequency = -3\n",
+        [],
+    ),
+    (
+        "inlet-amplitude-string",
+        "[inlet] amplitude: expected a number, got the string 'x'",
+        "run",
+        MODEL + "[inlet]\namplitude = 'x'\n",
+        [],
+    ),
+    (
+        "inlet-pressure-pa-without-actuator",
+        "[inlet] pressure_pa: needs a physical [actuator]",
+        "run",
+        MODEL + "[inlet]\npressure_pa = 1e5\n",
+        [],
+    ),
+    (
+        "inlet-samples-nothing",
+        "[inlet] file: missing (kind 'samples' needs a file, or times and values)",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\n",
+        [],
+    ),
+    (
+        "inlet-samples-times-decreasing",
+        "Samples.times must be strictly increasing; entry 2 (1.0) does not exceed entry 1 (2.0)",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\ntimes = [0, 2, 1]\nvalues = [0, 1, 1]\n",
+        [],
+    ),
+    (
+        "inlet-samples-length-mismatch",
+        "[inlet] values: ",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\ntimes = [0, 1, 2]\nvalues = [0, 1]\n",
+        [],
+    ),
+    (
+        "inlet-time-unit-typo",
+        "[inlet] time_unit: unknown value 'sec'",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\ntimes = [0, 1]\nvalues = [0, 1]\ntime_unit = 'sec'\n",
+        [],
+    ),
+    (
+        "inlet-samples-file-is-a-folder",
+        "[inlet] file: '.' is a folder, not a CSV file",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\nfile = '.'\n",
+        [],
+    ),
+    (
+        "inlet-samples-file-empty",
+        "[inlet] file: ",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\nfile = 'e.csv'\n",
+        ["+e.csv="],
+    ),
+    (
+        "inlet-samples-file-one-column",
+        "[inlet] file: ",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\nfile = 'c.csv'\n",
+        ["+c.csv=T\n0\n1\n"],
+    ),
+    (
+        "inlet-samples-file-nan",
+        "sample 1 is not finite (T = 1.0, value nan)",
+        "run",
+        MODEL + "[inlet]\nkind = 'samples'\nfile = 'n.csv'\n",
+        ["+n.csv=T,P\n0,0\n1,nan\n"],
+    ),
+    (
+        "inlet-phase-inf",
+        "[inlet] phase: must be finite, got inf",
+        "run",
+        MODEL + "[inlet]\nkind = 'sine'\nfrequency = 1\nphase = inf\n",
+        [],
+    ),
+    (
+        "inlet-key-typo",
+        "[inlet] widht: unknown key (did you mean 'width'?)",
+        "run",
+        MODEL + "[inlet]\nkind = 'bump'\nwidht = 1\n",
+        [],
+    ),
+    # [output]
+    (
+        "n-times-float",
+        "[output] n_times: expected an integer, got 10.5",
+        "run",
+        MODEL + "[output]\nn_times = 10.5\n",
+        [],
+    ),
+    (
+        "n-times-huge",
+        "[output] n_times: must be <= 1e+06, got 10000000",
+        "run",
+        MODEL + "[output]\nn_times = 10000000\n",
+        [],
+    ),
+    (
+        "output-X-above-1",
+        "[output] X: entry 0: must be <= 1, got 2.0",
+        "run",
+        MODEL + "[output]\nX = [2.0]\n",
+        [],
+    ),
+    (
+        "output-times-decreasing",
+        "[output] times: must be non-decreasing",
+        "run",
+        MODEL + "[output]\ntimes = [0, 2, 1]\n",
+        [],
+    ),
+    (
+        "output-t-end-negative",
+        "[output] t_end: must be > 0, got -5",
+        "run",
+        MODEL + "[output]\nt_end = -5\n",
+        [],
+    ),
+    (
+        "output-dpi-low",
+        "[output] dpi: must be >= 30, got 1",
+        "run",
+        MODEL + "[output]\ndpi = 1\n",
+        [],
+    ),
+    (
+        "output-plots-string",
+        "[output] plots: expected true or false, got the string 'yes'",
+        "run",
+        MODEL + "[output]\nplots = 'yes'\n",
+        [],
+    ),
+    (
+        "output-nu-min-zero",
+        "[output] nu_min: must be > 0, got 0",
+        "run",
+        MODEL + "[output]\nnu_min = 0\n",
+        [],
+    ),
+    (
+        "output-n-nu-zero",
+        "[output] n_nu: must be >= 1, got 0",
+        "run",
+        MODEL + "[output]\nn_nu = 0\n",
+        [],
+    ),
+    (
+        "output-t-end-s-without-actuator",
+        "[output] t_end_s: needs a physical [actuator]",
+        "run",
+        MODEL + "[output]\nt_end_s = 1.0\n",
+        [],
+    ),
+    ("output-X-empty", "[output] X: ", "run", MODEL + "[output]\nX = []\n", []),
+    # [solver]
+    (
+        "solver-method-typo",
+        "[solver] method: unknown value 'closd' (did you mean 'closed'?)",
+        "run",
+        MODEL + "[solver]\nmethod = 'closd'\n",
+        [],
+    ),
+    (
+        "solver-n-modes-zero",
+        "[solver] n_modes: must be >= 1, got 0",
+        "run",
+        MODEL + "[solver]\nn_modes = 0\n",
+        [],
+    ),
+    (
+        "solver-n-modes-string",
+        "[solver] n_modes: expected an integer or 'auto', got the string 'many'",
+        "run",
+        MODEL + "[solver]\nn_modes = 'many'\n",
+        [],
+    ),
+    (
+        "solver-n-modes-above-5000",
+        "[solver] n_modes: must be <= 5000, got 6000",
+        "run",
+        MODEL + "[solver]\nn_modes = 6000\n",
+        [],
+    ),
+    (
+        "solver-accuracy-negative",
+        "[solver] accuracy: must be > 0, got -0.01",
+        "run",
+        MODEL + "[solver]\naccuracy = -0.01\n",
+        [],
+    ),
+    (
+        "solver-beam-typo",
+        "[solver] beam: unknown value 'timoshenk' (did you mean 'timoshenko'?)",
+        "run",
+        MODEL + "[solver]\nbeam = 'timoshenk'\n",
+        [],
+    ),
+    (
+        "solver-max-step-negative",
+        "[solver] max_step: must be > 0, got -1",
+        "run",
+        MODEL + "[solver]\nmethod = 'lti'\nmax_step = -1\n",
+        [],
+    ),
+    (
+        "solver-frf-pressure-typo",
+        "[solver] frf_pressure: unknown value 'exakt' (did you mean 'exact'?)",
+        "run",
+        MODEL + "[solver]\nfrf_pressure = 'exakt'\n",
+        [],
+    ),
+    # --set
+    (
+        "set-unknown-table",
+        "[modle]: unknown table (did you mean [model]?)",
+        "run",
+        None,
+        ["--set", "modle.tau=1"],
+    ),
+    ("set-empty-key", "--set '=1': bad key ''", "run", None, ["--set", "=1"]),
+    (
+        "set-bad-value",
+        "[output] X: expected a number, got the string '[1,'",
+        "run",
+        None,
+        ["--set", "output.X=[1,"],
+    ),
+    (
+        "set-key-typo",
+        "[solver] n_mode: unknown key (did you mean 'n_modes'?)",
+        "run",
+        None,
+        ["--set", "solver.n_mode=4"],
+    ),
+    (
+        "set-n-times-word",
+        "[output] n_times: expected an integer, got the string 'abc'",
+        "run",
+        None,
+        ["--set", "output.n_times=abc"],
+    ),
+    # paths
+    ("out-empty-string", "--out '': empty folder name", "run", None, ["--out", ""]),
+    ("scene-is-dev-null-dir", "is a folder", "run", "/", []),
+    # [design]
+    (
+        "design-optimizer-typo",
+        "[design] optimizer: unknown value 'adma' (did you mean 'adam'?)",
+        "design",
+        DESIGN,
+        ["--set", "design.optimizer=adma"],
+    ),
+    (
+        "design-degree-negative",
+        "[design] degree: must be >= 0, got -1",
+        "design",
+        DESIGN,
+        ["--set", "design.degree=-1"],
+    ),
+    (
+        "design-tol-negative",
+        "[design] tol: must be >= 0, got -1",
+        "design",
+        DESIGN,
+        ["--set", "design.tol=-1"],
+    ),
+    (
+        "design-checkpoint-every-zero",
+        "[design] checkpoint_every: must be >= 1, got 0",
+        "design",
+        DESIGN,
+        ["--set", "design.checkpoint_every=0"],
+    ),
+    (
+        "design-parametrisation-typo",
+        "[design] parametrisation: unknown value 'chebychev' (did you mean 'chebyshev'?)",
+        "design",
+        DESIGN,
+        ["--set", "design.parametrisation=chebychev"],
+    ),
+    (
+        "design-regime-typo",
+        "[design] regime: unknown value",
+        "design",
+        DESIGN,
+        ["--set", "design.regime=invisid"],
+    ),
+    (
+        "design-n-segments-zero",
+        "[design] n_segments: must be >= 1, got 0",
+        "design",
+        DESIGN,
+        ["--set", "design.n_segments=0"],
+    ),
+    (
+        "design-learning-rate-huge",
+        "[design] learning_rate: must be <= 1000, got 10000.0",
+        "design",
+        DESIGN,
+        ["--set", "design.learning_rate=1e4"],
+    ),
+    (
+        "design-learning-rate-nan",
+        "[design] learning_rate: must be finite, got nan",
+        "design",
+        DESIGN,
+        ["--set", "design.learning_rate=nan"],
+    ),
+    ("design-band-one-value", "[design] band: ", "design", DESIGN, ["--set", "design.band=[10]"]),
+    (
+        "design-start-mode-zero",
+        "[design] start: ",
+        "design",
+        DESIGN,
+        ["--set", "design.start=mode:0"],
+    ),
+    (
+        "design-phi-max-zero",
+        "[design] phi_max: must be > 0, got 0",
+        "design",
+        DESIGN,
+        ["--set", "design.phi_max=0"],
+    ),
+    (
+        "design-penalty-negative",
+        "[design] penalty: must be > 0, got -1",
+        "design",
+        DESIGN,
+        ["--set", "design.penalty=-1"],
+    ),
+    (
+        "design-mode-string",
+        "[design] mode: expected an integer, got the string 'two'",
+        "design",
+        DESIGN,
+        ["--set", "design.mode=two"],
+    ),
+    (
+        "design-steps-float",
+        "[design] steps: expected an integer, got 2.5",
+        "design",
+        DESIGN,
+        ["--set", "design.steps=2.5"],
+    ),
+    (
+        "design-viscous-n-pressure-modes-1e5",
+        "(viscous objective) would",
+        "design",
+        DESIGN,
+        ["--set", "solver.n_pressure_modes=100000", "--set", "design.regime=viscous"],
+    ),
+    (
+        "design-n-pressure-modes-1e5",
+        "N=5, M=100000 over 2 optimiser steps and its verification would take about",
+        "design",
+        DESIGN,
+        ["--set", "solver.n_pressure_modes=100000", "--set", "design.verify=true"],
+    ),
+    # [front], [fabrication], [[network]]
+    ("front-floors-empty", "[front] floors: ", "design", FRONT, ["--set", "front.floors=[]"]),
+    (
+        "front-rounds-zero",
+        "[front] rounds: must be >= 1, got 0",
+        "design",
+        FRONT,
+        ["--set", "front.rounds=0"],
+    ),
+    (
+        "front-constraint-typo",
+        "[front] constraint: unknown value",
+        "design",
+        FRONT,
+        ["--set", "front.constraint=strok"],
+    ),
+    (
+        "fabrication-key-typo",
+        "[fabrication] min_wal_mm: unknown key (did you mean 'min_wall_mm'?)",
+        "design",
+        ACTUATOR_FIXED + "min_wal_mm = 1\n",
+        [],
+    ),
+    (
+        "fabrication-n-chambers-zero",
+        "[fabrication] n_chambers: must be >= 1, got 0",
+        "design",
+        ACTUATOR_FIXED,
+        ["--set", "fabrication.n_chambers=0"],
+    ),
+    (
+        "network-mode-zero",
+        "[[network]] 1 mode: must be >= 1, got 0",
+        "design",
+        DESIGN + "[[network]]\nmode = 0\n",
+        [],
+    ),
+    (
+        "network-side-typo",
+        "[[network]] 1 side: unknown value 'farr'",
+        "design",
+        DESIGN + "[[network]]\nmode = 1\nside = 'farr'\n",
+        [],
+    ),
+    # fit
+    (
+        "fit-key-typo",
+        "[fit] parms: unknown key (did you mean 'params'?)",
+        "fit",
+        FIT + "parms = ['zeta']\n",
+        ["--data", "@d.csv=" + D_CSV],
+    ),
+    (
+        "fit-n-modes-zero",
+        "[fit] n_modes: must be >= 1, got 0",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=" + D_CSV, "--set", "fit.n_modes=0"],
+    ),
+    (
+        "fit-X-above-1",
+        "[fit] X: must be <= 1, got 2",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=" + D_CSV, "--set", "fit.X=2"],
+    ),
+    (
+        "fit-initial-typo",
+        "[fit] initial: zet: unknown parameter (did you mean 'zeta'?)",
+        "fit",
+        FIT + "initial = { zet = 0.1 }\n",
+        ["--data", "@d.csv=" + D_CSV],
+    ),
+    (
+        "fit-params-empty",
+        "[fit] params: expected a name or a non-empty list of names, got []",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=" + D_CSV, "--set", "fit.params=[]"],
+    ),
+    (
+        "fit-initial-nan",
+        "[fit] initial: zeta: expected a finite number, got nan",
+        "fit",
+        FIT + "initial = { zeta = nan }\n",
+        ["--data", "@d.csv=" + D_CSV],
+    ),
+    ("fit-data-is-a-folder", "--data .: is a folder, not a data file", "fit", FIT, ["--data", "."]),
+    ("fit-data-empty", "d.csv: ", "fit", FIT, ["--data", "@d.csv="]),
+    (
+        "fit-data-one-column",
+        "d.csv: ",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=# units: nondimensional\nT\n0\n1\n"],
+    ),
+    (
+        "fit-data-times-decreasing",
+        "d.csv: ",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=# units: nondimensional\nT,D\n0,0\n2,1\n1,1\n"],
+    ),
+    (
+        "fit-data-nan",
+        "d.csv: ",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=# units: nondimensional\nT,D\n0,0\n1,nan\n2,1\n"],
+    ),
+    (
+        "fit-data-units-unknown",
+        "d.csv: ",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=# units: furlongs\nT,D\n0,0\n1,1\n"],
+    ),
+    (
+        "fit-data-one-row",
+        "d.csv: ",
+        "fit",
+        FIT,
+        ["--data", "@d.csv=# units: nondimensional\nT,D\n0,0\n"],
+    ),
+]
+
+
+def _table_case(command, text, extra):
+    """The argv of a :data:`TABLE_CASES` row.
+
+    In ``extra``, ``+name=content`` writes a file beside the scene and ``@name=content`` also
+    passes its path.
+    """
+
+    def make(folder):
+        argv = [command]
+        if text == "/":
+            argv.append(str(folder))
+        elif text is not None:
+            argv.append(_scene(folder, text))
+        for item in extra:
+            if item[:1] in "@+" and "=" in item:
+                name, content = item[1:].split("=", 1)
+                (folder / name).write_text(content)
+                if item[0] == "+":
+                    continue
+                item = str(folder / name)
+            argv.append(item)
+        if "--out" not in argv:
+            argv += ["--out", str(folder / "o")]
+        return argv
+
+    return make
+
+
+for _ident, _expected, _command, _text, _extra in TABLE_CASES:
+    case(_ident, _expected)(_table_case(_command, _text, _extra))
+
+
 # -- fit ---------------------------------------------------------------------------------------
 
 
@@ -598,7 +1340,12 @@ if __name__ == "__main__":  # pragma: no cover - the table of tests/README.md
     jax.config.update("jax_enable_x64", True)
     counts = {"clean": 0, "wrong code": 0, "silent": 0, "wrong message": 0}
     print("| case | exit | verdict | stderr (first line) |\n| --- | --- | --- | --- |")
+    only = set(sys.argv[1:])  # case ids, or "table" for the rows of TABLE_CASES
+    if "table" in only:
+        only |= {row[0] for row in TABLE_CASES}
     for param in CASES:
+        if only and param.id not in only:
+            continue
         make, expected = param.values
         with tempfile.TemporaryDirectory() as tmp:
             try:
@@ -616,5 +1363,5 @@ if __name__ == "__main__":  # pragma: no cover - the table of tests/README.md
         counts[verdict] += 1
         first = (lines[0] if lines else "").replace("|", "\\|")
         first = first.replace(tmp, "…")[:150]
-        print(f"| {param.id} | {code} | {verdict} | `{first}` |")
+        print(f"| {param.id} | {code} | {verdict} | `{first}` |", flush=True)
     print(f"\n{counts}", file=sys.stderr)
