@@ -57,6 +57,9 @@ __all__ = [
     "check_design",
     "check_frf",
     "check_memory",
+    "check_modal_excitation",
+    "check_prepare",
+    "check_pressure",
     "check_response",
     "check_work",
     "memory_budget",
@@ -241,7 +244,7 @@ def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
         N * M
         + 3.0 * P * M
         + 3.0 * Q * N
-        + P * Q
+        + 4.0 * P * Q  # the (P, Q) integration weights of I₂ and their blocked products
         + 4.0 * Q * root
         + 2.0 * min(2.0 * Q * root, _BLOCK)
     )
@@ -520,3 +523,50 @@ def check_design(
         knob += ", or set [design] verify = false"
     check_memory(what, mem, knob)
     check_work(what, flops, knob)
+
+
+def check_prepare(model, P: int = 1, n_fields: int = 1, what: str = "prepare") -> None:
+    """Refuse preparing ``model`` (its coupling and output operators at P points) when the
+    estimate exceeds the budget: :func:`efn_jax.prepare`, :meth:`Model.coupling`.
+
+    Raises:
+        ResourceError: with the estimate and the knob.
+    """
+    N, M, Q = _counts(model)
+    flops, mem = prepare_estimate(model, P, n_fields)
+    label = f"{what} with N={N}, M={M} ({Q} quadrature nodes)" + (f" at {P} points" if P else "")
+    knob = (f"pass fewer points, or {_knob_modes(N, M)}") if P else _knob_modes(N, M)
+    check_memory(label, mem, knob)
+    check_work(label, flops, knob)
+
+
+def check_modal_excitation(model, nu) -> None:
+    """Refuse :func:`efn_jax.modal_excitation` (and the leakage built on it) over budget.
+
+    The coupling is prepared once; each frequency then needs the ``(F, M)`` pressure-mode
+    response and its product with the ``(M, N)`` coupling (complex).
+    """
+    base = _model_of(model)
+    N, M, _ = _counts(base)
+    F = max(1, int(np.size(nu)))
+    flops, mem = (0.0, 0.0) if base is not model else prepare_estimate(base, 1, 1)
+    flops += 8.0 * F * M * N + TRANSCENDENTAL * F * M
+    mem += 16.0 * (F * M + F * N)
+    what = f"modal_excitation with N={N}, M={M} at {F:.3g} frequencies"
+    knob = f"pass fewer frequencies, or {_knob_modes(N, M)}"
+    check_memory(what, mem, knob)
+    check_work(what, flops, knob)
+
+
+#: entries per (time, point) of the exact channel pressure (64 modal terms, 8 image terms,
+#: their intermediates; measured: 74.4 GB at 1e6 times × 100 points)
+PRESSURE_TERMS = 96.0
+
+
+def check_pressure(n_times: int, n_points: int) -> None:
+    """Refuse the exact channel pressure ``P(X, T)`` of :func:`efn_jax.pressure` over budget."""
+    entries = PRESSURE_TERMS * max(1, int(n_times)) * max(1, int(n_points))
+    what = f"pressure at {n_times:.3g} times and {n_points} points"
+    knob = "pass fewer times or points (or call it in chunks of T)"
+    check_memory(what, 8.0 * entries, knob)
+    check_work(what, TRANSCENDENTAL * entries, knob)

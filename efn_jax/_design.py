@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -212,6 +213,57 @@ def _progress(step, steps, value, start, enabled, end=False):
     sys.stderr.flush()
 
 
+def _check_number(name, value, low, high, low_open=False) -> None:
+    """Raise ``ValueError`` unless ``value`` is a finite real number in the range."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"design: {name} must be a real number, got {value!r}")
+    value = float(value)
+    inside = (value > low if low_open else value >= low) and value <= high
+    if not (math.isfinite(value) and inside):
+        lo = "(" if low_open else "["
+        raise ValueError(
+            f"design: {name} must be finite and in {lo}{low:g}, {high:g}], got {value!r}"
+        )
+
+
+def _check_design_call(objective, start, options) -> None:
+    """The arguments of :func:`design` that fail before anything is traced (one line each)."""
+    import inspect
+
+    from ._validate import suggest
+
+    if not callable(objective):
+        raise TypeError(f"design: objective must be callable (model -> scalar), got {objective!r}")
+    valid = [k for k in inspect.signature(optimise).parameters if k not in _NOT_OPTIONS]
+    for key in options:
+        if key not in valid:
+            raise TypeError(
+                f"design: unknown option {key!r}{suggest(key, valid)}; valid: {', '.join(valid)}"
+            )
+    for name, low, high, low_open in (
+        ("learning_rate", 0.0, 1e3, True),
+        ("tol", 0.0, math.inf, False),
+        ("rounding", 0.0, math.inf, False),
+    ):
+        if name in options:
+            _check_number(name, options[name], low, high, low_open=low_open)
+    if options.get("target") is not None:
+        _check_number("target", options["target"], -math.inf, math.inf)
+    if isinstance(start, str):
+        k = start.split(":", 1)[1] if start.startswith("mode:") else ""
+        if start != "uniform" and not (k.isdigit() and int(k) >= 1):
+            raise ValueError(
+                f"design: start must be 'uniform', 'mode:K' with an integer K >= 1, or an "
+                f"array θ, got {start!r}"
+            )
+
+
+#: parameters of :func:`optimise` that :func:`design` passes itself
+_NOT_OPTIONS = ("objective", "base_model", "parametrisation", "start", "out_dir", "resume")
+
+
 def optimise(
     objective: Callable,
     base_model: Model,
@@ -272,6 +324,11 @@ def optimise(
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     if not (isinstance(checkpoint_every, int) and checkpoint_every >= 1):
         raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
+    _check_number("learning_rate", learning_rate, 0.0, 1e3, low_open=True)
+    _check_number("tol", tol, 0.0, math.inf)
+    _check_number("rounding", rounding, 0.0, math.inf)
+    if target is not None:
+        _check_number("target", target, -math.inf, math.inf)
     if resume and out_dir is None:
         raise ValueError("resume=True needs out_dir (where the checkpoint is)")
     theta = parametrisation.init(start)
@@ -452,6 +509,7 @@ def design(
         >>> r = design(Isolate(2, band=(0, 91), inviscid=True), base, SmoothChebyshev(9),
         ...            steps=150, progress=False, verify=False)  # doctest: +SKIP
     """
+    _check_design_call(objective, start, options)
     parametrisation = parametrisation or SmoothChebyshev(12)
     budget = options.get("budget", "fixed")
     if hasattr(objective, "check"):

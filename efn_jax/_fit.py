@@ -514,6 +514,20 @@ def fit(
     """
     if not isinstance(model, Model):
         raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    if not isinstance(data, TimeSeries | FrequencyData):
+        raise TypeError(
+            "fit: data must be a TimeSeries or FrequencyData (e.g. from efn_jax.read_data), got "
+            f"{type(data).__name__}"
+        )
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"fit: max_steps must be an integer >= 1, got {max_steps!r}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not (math.isfinite(value) and value > 0)
+        ):
+            raise ValueError(f"fit: {name} must be finite and > 0, got {value!r}")
     names = tuple(params)
     if not names:
         raise ValueError("params is empty: name at least one of " + str(tuple(PARAMETERS)))

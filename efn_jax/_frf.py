@@ -191,8 +191,11 @@ def modal_excitation(model, nu=0.0) -> jax.Array:
         >>> bool(abs(q[0, 0]) < 1e-8 * abs(q[0, 1]))
         True
     """
+    from ._budget import check_modal_excitation
+
     _check(model, "modal")
     nu = prepare_frequencies(nu)
+    check_modal_excitation(model, nu)
     if isinstance(model, PreparedModel):
         return _excitation_prepared(model, nu)
     return _modal_excitation(model, nu, model.needs_run_time_checks())

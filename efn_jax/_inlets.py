@@ -54,6 +54,28 @@ class Inlet(eqx.Module):
         """Steady inlet pressure held before ``T = 0`` (the state the actuator starts in)."""
         return 0.0
 
+    def checked(self) -> Inlet:
+        """This inlet with its traced positive parameters checked at run time.
+
+        ``__check_init__`` checks concrete values; under ``jit`` a width, rise time or
+        frequency is a tracer, so the solvers call this to attach :func:`equinox.error_if`
+        checks that name the parameter (a negative width would otherwise give garbage).
+        """
+        from ._solution import checked_range
+
+        fields = _TRACED_CHECKS.get(type(self).__name__, ())
+        values = [getattr(self, f) for f in fields]
+        if not fields or is_concrete(*values):
+            return self
+        name = type(self).__name__
+        new = [
+            checked_range(
+                f"{name}.{f}", v, 0.0, np.inf, closed_low=(f == "frequency"), closed_high=False
+            )
+            for f, v in zip(fields, values, strict=True)
+        ]
+        return eqx.tree_at(lambda i: tuple(getattr(i, f) for f in fields), self, tuple(new))
+
     @property
     def is_exponential(self) -> bool:
         """Whether :meth:`exponential_terms` is a finite sum (the inlet admits ``closed``).
@@ -294,3 +316,7 @@ class Samples(Inlet):
 
     def breakpoints(self):
         return np.asarray(self.times)
+
+
+#: positive parameters checked at run time when traced (:meth:`Inlet.checked`)
+_TRACED_CHECKS = {"Bump": ("width",), "SmoothedStep": ("delta",), "Sine": ("frequency",)}

@@ -155,7 +155,10 @@ def double_integral_weights(rule: PanelRule, X: jax.Array) -> jax.Array:
 
 
 def _float_array(value):
-    array = jnp.asarray(value)
+    try:
+        array = jnp.asarray(value)
+    except TypeError:
+        raise TypeError(f"layout values must be real numbers, got {value!r}") from None
     if not jnp.issubdtype(array.dtype, jnp.floating):
         array = array.astype(jnp.result_type(float))
     return array

@@ -326,6 +326,10 @@ class Model(eqx.Module):
             rule: the quadrature rule (default :meth:`rule`; pass it to share one between
                 :meth:`coupling` and :meth:`output_operators`).
         """
+        if rule is None and is_concrete(self.tau):  # a direct call: estimate it first
+            from ._budget import check_prepare
+
+            check_prepare(self, 0, 0, what="Model.coupling")
         return self._operators(None, rule or self.rule())[0]
 
     def output_operators(self, X, rule=None):

@@ -630,6 +630,21 @@ def plan(
         raise ValueError(
             f"beam must be one of {BEAM_CHOICES}, got {beam!r}{suggest(beam, BEAM_CHOICES)}"
         )
+    methods = ("closed", "lti", "ode", "pde", "fd")
+    if method is not None and method not in methods:
+        raise ValueError(
+            f"method must be one of {methods}, got {method!r}{suggest(method, methods)}"
+        )
+    for name, value, high in (
+        ("n_modes", n_modes, 5000),
+        ("n_pressure_modes", n_pressure_modes, 100_000),
+    ):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise TypeError(f"{name} must be an integer or None, got {value!r}")
+        if not 1 <= int(value) <= high:
+            raise ValueError(f"{name} must be in [1, {high}], got {int(value)}")
     groups = _beam_groups(model, rotary_inertia, shear_flexibility)
     if beam == "timoshenko" and groups is None:
         raise ValueError(

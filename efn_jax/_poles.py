@@ -184,7 +184,11 @@ def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
 
     if not isinstance(model, Model):
         raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
-    return _prepare(model, prepare_points(X), check_fields(fields), model.needs_run_time_checks())
+    from ._budget import check_prepare
+
+    X, fields = prepare_points(X), check_fields(fields)
+    check_prepare(model, int(X.shape[0]), len(fields))
+    return _prepare(model, X, fields, model.needs_run_time_checks())
 
 
 @eqx.filter_jit

@@ -117,6 +117,7 @@ def response(
         (5,)
     """
     _check_model_inlet(model, inlet)
+    inlet = inlet.checked()
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     X = _points_for(model, X)
@@ -297,6 +298,7 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
         (2, 1)
     """
     _check_model_inlet(model, inlet)
+    inlet = inlet.checked()
     if isinstance(model, PreparedModel):
         model = model.model
     X = prepare_points(X)
@@ -309,6 +311,9 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
         assert field is not None  # requested above
         return field
     T, _ = prepare_times(T)
+    from ._budget import check_pressure
+
+    check_pressure(int(T.shape[0]), int(X.shape[0]))
     return _exact_pressure(model, inlet, T, X)
 
 

@@ -75,6 +75,8 @@ def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
         ``fn`` vmapped over the batch: every leaf has leading size B, and (when B is a multiple
         of the device count, or after padding) is sharded over the mesh's first axis.
     """
+    if not callable(fn):
+        raise TypeError(f"sweep: fn must be callable (one batch element -> result), got {fn!r}")
     mesh = device_mesh() if mesh is None else mesh
     size = _batch_size(batch)
     n_dev = int(np.prod(list(mesh.shape.values())))

@@ -121,7 +121,9 @@ def check_time_grid(name: str, T) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must be finite; entry {int(np.argmin(np.isfinite(array)))}")
     if np.any(array < 0):
-        raise ValueError(f"{name} must be >= 0 (the inlet starts at T = 0), got {array.min()!r}")
+        raise ValueError(
+            f"{name} must be >= 0 (the inlet starts at T = 0), got {float(array.min())!r}"
+        )
     if np.any(np.diff(array) < 0):
         raise ValueError(f"{name} must be non-decreasing")
     return array

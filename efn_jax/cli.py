@@ -171,9 +171,22 @@ def _cmd_design(args) -> int:
     from ._app import run_design_scene
 
     out = _out_path(args, Path("design_out") / Path(args.scene).stem)
-    result = run_design_scene(
-        args.scene, out, resume=args.resume, overrides=args.set, force=args.force
-    )
+    from ._budget import ResourceError
+
+    try:
+        result = run_design_scene(
+            args.scene, out, resume=args.resume, overrides=args.set, force=args.force
+        )
+    except (ResourceError, ValueError) as err:
+        # A value the scene passed to the design library that it refuses (a range, a resource
+        # estimate): an input fault, one line. Scene, output and checkpoint errors are ValueErrors already one line.
+        from ._files import CheckpointError, OutputError
+        from ._scene import SceneError
+
+        if isinstance(err, SceneError | OutputError | CheckpointError):
+            raise
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise InputError(f"{args.scene}: [design]: {first}") from None
     print(f"efn-jax design: {args.scene} → {out}")
     from ._studies import headline
 

@@ -17,6 +17,7 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -1330,6 +1331,785 @@ def test_inlet_and_layout_are_abstract_and_their_subclasses_final():
 
         class _MyUniform(ej.Uniform):
             pass
+
+
+# -- the Python API: one table of bad arguments (issue 12) ------------------------------------
+# Each row: id, a function that makes the call, the exception type, and the text its first
+# line must hold (the parameter, the value and what is allowed). All fail before anything
+# heavy is compiled (the resource guards estimate from the static sizes); the traced checks
+# use a tiny jitted function (``Model.checked`` / ``Inlet.checked``, what the solvers call).
+
+
+def _api_model(**kw):
+    import efn_jax as ej
+
+    return ej.Model(tau=0.1, zeta=0.1, n_modes=4, n_pressure_modes=8, **kw)
+
+
+def _api_actuator(**kw):
+    import dataclasses
+
+    import efn_jax as ej
+
+    return dataclasses.replace(ej.Actuator.gamus2018(), **kw)
+
+
+def _api_series(D=None, n=9):
+    from efn_jax._data import TimeSeries
+
+    return TimeSeries(np.linspace(0.0, 2.0, n), np.zeros(n) if D is None else D)
+
+
+def _api_design(**kw):
+    import efn_jax as ej
+
+    objective = kw.pop("objective", lambda m: 0.0)
+    start = kw.pop("start", "uniform")
+    return ej.design(objective, _api_model(), start=start, verify=False, figures=False, **kw)
+
+
+def _jit(fn, value):
+    import jax
+
+    return jax.jit(fn)(value)
+
+
+class ResourceError(Exception):
+    """Placeholder replaced by :class:`efn_jax._budget.ResourceError` at test time."""
+
+
+BIG = {"tau": 0.1, "zeta": 0.1, "n_pressure_modes": 100_000}
+NAN, INF = float("nan"), float("inf")
+T5 = np.linspace(0.0, 2.0, 5)
+API_CASES = [
+    # ej.Model
+    (
+        "model-tau-string",
+        lambda ej: ej.Model(tau="abc", zeta=0.1),
+        TypeError,
+        "Model.tau must be a real number, got 'abc'",
+    ),
+    (
+        "model-tau-negative",
+        lambda ej: ej.Model(tau=-1.0, zeta=0.1),
+        ValueError,
+        "Model.tau must be finite and in (0.0, inf), got -1.0",
+    ),
+    (
+        "model-tau-nan",
+        lambda ej: ej.Model(tau=NAN, zeta=0.1),
+        ValueError,
+        "Model.tau must be finite and in (0.0, inf), got nan",
+    ),
+    (
+        "model-tau-inf",
+        lambda ej: ej.Model(tau=INF, zeta=0.1),
+        ValueError,
+        "Model.tau must be finite and in (0.0, inf), got inf",
+    ),
+    (
+        "model-tau-shape",
+        lambda ej: ej.Model(tau=np.ones(3), zeta=0.1),
+        ValueError,
+        "Model.tau must have shape (), got shape (3,)",
+    ),
+    (
+        "model-zeta-1.5",
+        lambda ej: ej.Model(tau=0.1, zeta=1.5),
+        ValueError,
+        "Model.zeta must be finite and in [0.0, 1.0), got 1.5",
+    ),
+    (
+        "model-zeta-negative",
+        lambda ej: ej.Model(tau=0.1, zeta=-0.1),
+        ValueError,
+        "Model.zeta must be finite and in [0.0, 1.0), got -0.1",
+    ),
+    (
+        "model-gain-nan",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, gain=NAN),
+        ValueError,
+        "Model.gain must be finite",
+    ),
+    (
+        "model-gain-string",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, gain="x"),
+        TypeError,
+        "Model.gain must be a real number, got 'x'",
+    ),
+    (
+        "model-n-modes-zero",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, n_modes=0),
+        ValueError,
+        "Model.n_modes must be in [1, 5000], got 0",
+    ),
+    (
+        "model-n-modes-float",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, n_modes=2.5),
+        TypeError,
+        "Model.n_modes must be an integer, got 2.5",
+    ),
+    (
+        "model-n-pressure-modes-negative",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, n_pressure_modes=-3),
+        ValueError,
+        "Model.n_pressure_modes must be in [1, 100000], got -3",
+    ),
+    (
+        "model-order-zero",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, order=0),
+        ValueError,
+        "Model.order must be in [1, 64], got 0",
+    ),
+    (
+        "model-n-panels-zero",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, n_panels=0),
+        ValueError,
+        "Model.n_panels must be in [1, 100000], got 0",
+    ),
+    (
+        "model-beam-typo",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, beam="timoshenk"),
+        ValueError,
+        "Model.beam must be one of ('euler-bernoulli', 'timoshenko'), got 'timoshenk'",
+    ),
+    (
+        "model-length-ratio-negative",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, length_ratio=-1.0),
+        ValueError,
+        "Model.length_ratio must be finite and in [0.0, inf), got -1.0",
+    ),
+    (
+        "model-layout-not-a-layout",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, layout=1.0),
+        TypeError,
+        "Model.layout must be an efn_jax Layout, got 1.0",
+    ),
+    (
+        "model-rotary-inertia-negative",
+        lambda ej: ej.Model(tau=0.1, zeta=0.1, rotary_inertia=-1.0),
+        ValueError,
+        "Model.rotary_inertia must be finite and in [0, 1], got -1.0",
+    ),
+    # ej.Actuator, ej.fluid
+    (
+        "actuator-E-negative",
+        lambda ej: _api_actuator(E=-1.0),
+        ValueError,
+        "Actuator.E must be a finite positive Young's modulus in Pa, got -1.0",
+    ),
+    (
+        "actuator-E-nan",
+        lambda ej: _api_actuator(E=NAN),
+        ValueError,
+        "Actuator.E must be a finite positive Young's modulus in Pa, got nan",
+    ),
+    (
+        "actuator-h-string",
+        lambda ej: _api_actuator(h="x"),
+        TypeError,
+        "Actuator.h must be a real number, got 'x'",
+    ),
+    (
+        "actuator-zeta-one",
+        lambda ej: _api_actuator(zeta=1.0),
+        ValueError,
+        "Actuator.zeta must be a finite damping ratio in [0, 1), got 1.0",
+    ),
+    (
+        "actuator-h_f-above-h",
+        lambda ej: _api_actuator(h_f=1.0),
+        ValueError,
+        "Actuator.h_f must be smaller than Actuator.h = 0.012 m",
+    ),
+    (
+        "actuator-l-below-L",
+        lambda ej: _api_actuator(l=0.01),
+        ValueError,
+        "Actuator.l must exceed Actuator.L = 0.2 m",
+    ),
+    (
+        "actuator-poisson-0.7",
+        lambda ej: _api_actuator(poisson_ratio=0.7),
+        ValueError,
+        "Actuator.poisson_ratio must be finite and in (-1, 0.5], got 0.7",
+    ),
+    (
+        "fluid-unknown",
+        lambda ej: ej.fluid("watr"),
+        ValueError,
+        "unknown fluid 'watr' (did you mean 'water'?)",
+    ),
+    (
+        "fluid-negative-viscosity",
+        lambda ej: ej.fluid(-1.0),
+        ValueError,
+        "Fluid.viscosity must be a finite positive viscosity in Pa·s, got -1.0",
+    ),
+    # every inlet
+    (
+        "step-string",
+        lambda ej: ej.Step("a"),
+        TypeError,
+        "Step.amplitude must be a real number, got 'a'",
+    ),
+    ("step-nan", lambda ej: ej.Step(NAN), ValueError, "Step.amplitude must be finite, got nan"),
+    (
+        "step-array",
+        lambda ej: ej.Step(np.ones(2)),
+        ValueError,
+        "Step.amplitude must have shape (), got shape (2,)",
+    ),
+    (
+        "smoothed-step-delta-zero",
+        lambda ej: ej.SmoothedStep(1.0, 0.0),
+        ValueError,
+        "SmoothedStep.delta must be a rise time in units of 1/Omega (finite, > 0), got 0.0",
+    ),
+    (
+        "smoothed-step-delta-negative",
+        lambda ej: ej.SmoothedStep(1.0, -1.0),
+        ValueError,
+        "SmoothedStep.delta must be a rise time in units of 1/Omega (finite, > 0), got -1.0",
+    ),
+    (
+        "release-inf",
+        lambda ej: ej.Release(INF),
+        ValueError,
+        "Release.amplitude must be finite, got inf",
+    ),
+    (
+        "sine-frequency-negative",
+        lambda ej: ej.Sine(1.0, -1.0),
+        ValueError,
+        "Sine.frequency must be a finite angular frequency >= 0, got -1.0",
+    ),
+    (
+        "sine-phase-nan",
+        lambda ej: ej.Sine(1.0, 1.0, NAN),
+        ValueError,
+        "Sine.phase must be finite, got nan",
+    ),
+    (
+        "bump-width-zero",
+        lambda ej: ej.Bump(1.0, 0.0),
+        ValueError,
+        "Bump.width must be a duration in units of 1/Omega (finite, > 0), got 0.0",
+    ),
+    (
+        "bump-width-none",
+        lambda ej: ej.Bump(1.0, None),
+        TypeError,
+        "Bump.width must be a real number, got None",
+    ),
+    (
+        "samples-decreasing",
+        lambda ej: ej.Samples([0.0, 2.0, 1.0], [0.0, 1.0, 1.0]),
+        ValueError,
+        "Samples.times must be strictly increasing; entry 2 (1.0) does not exceed entry 1 (2.0)",
+    ),
+    (
+        "samples-shape",
+        lambda ej: ej.Samples([0.0, 1.0, 2.0], [0.0, 1.0]),
+        ValueError,
+        "Samples.values must have the shape of Samples.times (3,), got (2,)",
+    ),
+    (
+        "samples-nan",
+        lambda ej: ej.Samples([0.0, 1.0], [0.0, NAN]),
+        ValueError,
+        "Samples: sample 1 is not finite (T = 1.0, value nan)",
+    ),
+    (
+        "samples-negative-start",
+        lambda ej: ej.Samples([-1.0, 1.0], [0.0, 1.0]),
+        ValueError,
+        "Samples.times must start at T >= 0, got -1.0",
+    ),
+    # every layout
+    (
+        "uniform-nan",
+        lambda ej: ej.Uniform(NAN),
+        ValueError,
+        "Uniform.value must be finite, got nan",
+    ),
+    (
+        "uniform-string",
+        lambda ej: ej.Uniform("x"),
+        TypeError,
+        "layout values must be real numbers, got 'x'",
+    ),
+    ("uniform-zero", lambda ej: ej.Uniform(0.0), ValueError, "Uniform.value must be non-zero"),
+    (
+        "segments-edges",
+        lambda ej: ej.Segments([1.0, 2.0], [0.0, 0.7, 0.5]),
+        ValueError,
+        "Segments.edges must increase strictly from 0 to 1, got [0.0, 0.7, 0.5]",
+    ),
+    (
+        "segments-edges-length",
+        lambda ej: ej.Segments([1.0, 2.0], [0.0, 1.0]),
+        ValueError,
+        "Segments.edges must have shape (3,), got (2,)",
+    ),
+    (
+        "segments-empty",
+        lambda ej: ej.Segments([]),
+        ValueError,
+        "Segments.values must be a non-empty 1-D array, got shape (0,)",
+    ),
+    (
+        "mode-isolating-zero",
+        lambda ej: ej.ModeIsolating(0),
+        ValueError,
+        "ModeIsolating.mode must be in [1, 2000], got 0",
+    ),
+    (
+        "mode-isolating-float",
+        lambda ej: ej.ModeIsolating(2.5),
+        TypeError,
+        "ModeIsolating.mode must be an integer, got 2.5",
+    ),
+    (
+        "chebyshev-empty",
+        lambda ej: ej.Chebyshev([]),
+        ValueError,
+        "Chebyshev.coefficients must be a non-empty 1-D array, got shape (0,)",
+    ),
+    (
+        "chebyshev-nan",
+        lambda ej: ej.Chebyshev([1.0, NAN]),
+        ValueError,
+        "Chebyshev.coefficients must be finite, got [1.0, nan]",
+    ),
+    (
+        "sampled-X-decreasing",
+        lambda ej: ej.Sampled([0.5, 0.2], [1.0, 2.0]),
+        ValueError,
+        "Sampled.X must be strictly increasing",
+    ),
+    (
+        "sampled-X-above-1",
+        lambda ej: ej.Sampled([0.0, 1.5], [1.0, 2.0]),
+        ValueError,
+        "Sampled.X must be finite and in [0.0, 1.0], got [0.0, 1.5]",
+    ),
+    (
+        "sampled-shape",
+        lambda ej: ej.Sampled([0.0, 0.5, 1.0], [1.0, 2.0]),
+        ValueError,
+        "Sampled.values must have shape (3,), got (2,)",
+    ),
+    # ej.response
+    (
+        "response-method-typo",
+        lambda ej: ej.response(_api_model(), ej.Step(), T5, method="closd"),
+        ValueError,
+        "method must be one of ('closed', 'lti', 'ode', 'pde', 'fd'), got 'closd'",
+    ),
+    (
+        "response-T-decreasing",
+        lambda ej: ej.response(_api_model(), ej.Step(), [0.0, 2.0, 1.0]),
+        ValueError,
+        "T must be non-decreasing",
+    ),
+    (
+        "response-T-nan",
+        lambda ej: ej.response(_api_model(), ej.Step(), [0.0, NAN]),
+        ValueError,
+        "T must be finite; entry 1",
+    ),
+    (
+        "response-T-negative",
+        lambda ej: ej.response(_api_model(), ej.Step(), [-1.0, 1.0]),
+        ValueError,
+        "T must be >= 0 (the inlet starts at T = 0), got -1.0",
+    ),
+    (
+        "response-X-above-1",
+        lambda ej: ej.response(_api_model(), ej.Step(), T5, X=2.0),
+        ValueError,
+        "X must be finite and in [0.0, 1.0], got [2.0]",
+    ),
+    (
+        "response-inlet-not-inlet",
+        lambda ej: ej.response(_api_model(), 1.0, T5),
+        TypeError,
+        "inlet must be an efn_jax inlet (Step, Sine, ...), got 1.0",
+    ),
+    (
+        "response-model-not-model",
+        lambda ej: ej.response("m", ej.Step(), T5),
+        TypeError,
+        "model must be an efn_jax.Model or PreparedModel, got str",
+    ),
+    (
+        "response-field-typo",
+        lambda ej: ej.response(_api_model(), ej.Step(), T5, fields=("deflecton",)),
+        ValueError,
+        "fields must be a non-empty subset of ('deflection', 'elastic', 'quasi_static', 'pressure'), got ('deflecton',)",
+    ),
+    (
+        "response-option-typo",
+        lambda ej: ej.response(_api_model(), ej.Step(), T5, method="lti", max_stp=0.1),
+        TypeError,
+        "method='lti' got unknown options ['max_stp']",
+    ),
+    (
+        "response-max-step-negative",
+        lambda ej: ej.response(_api_model(), ej.Step(), T5, method="lti", max_step=-1.0),
+        ValueError,
+        "max_step must be finite and in (0.0, inf), got -1.0",
+    ),
+    (
+        "response-closed-bump",
+        lambda ej: ej.response(_api_model(), ej.Bump(), T5, method="closed"),
+        ValueError,
+        "method='closed' needs an inlet that is a sum of exponentials",
+    ),
+    # ej.frf, ej.pressure, ej.modal_excitation, ej.leakage, ej.prepare, Model.coupling
+    (
+        "frf-nu-negative",
+        lambda ej: ej.frf(_api_model(), [-1.0, 1.0]),
+        ValueError,
+        "nu must be finite and in [0.0, inf), got [-1.0, 1.0]",
+    ),
+    (
+        "frf-nu-nan",
+        lambda ej: ej.frf(_api_model(), [NAN]),
+        ValueError,
+        "nu must be finite and in [0.0, inf), got [nan]",
+    ),
+    (
+        "frf-pressure-typo",
+        lambda ej: ej.frf(_api_model(), [1.0], pressure="exakt"),
+        ValueError,
+        "pressure must be one of ('modal', 'exact'), got 'exakt'",
+    ),
+    (
+        "frf-field-typo",
+        lambda ej: ej.frf(_api_model(), [1.0], fields=("modl",)),
+        ValueError,
+        "fields must be a non-empty subset of ('deflection', 'elastic', 'quasi_static', 'pressure', 'modal'), got ('modl',)",
+    ),
+    (
+        "frf-X-negative",
+        lambda ej: ej.frf(_api_model(), [1.0], X=-0.5),
+        ValueError,
+        "X must be finite and in [0.0, 1.0], got [-0.5]",
+    ),
+    (
+        "pressure-X-above-1",
+        lambda ej: ej.pressure(_api_model(), ej.Step(), T5, X=1.5),
+        ValueError,
+        "X must be finite and in [0.0, 1.0], got [1.5]",
+    ),
+    (
+        "pressure-T-nan",
+        lambda ej: ej.pressure(_api_model(), ej.Step(), [0.0, NAN]),
+        ValueError,
+        "T must be finite; entry 1",
+    ),
+    (
+        "pressure-inlet-string",
+        lambda ej: ej.pressure(_api_model(), "step", T5),
+        TypeError,
+        "inlet must be an efn_jax inlet (Step, Sine, ...), got 'step'",
+    ),
+    (
+        "modal-excitation-nu-negative",
+        lambda ej: ej.modal_excitation(_api_model(), -1.0),
+        ValueError,
+        "nu must be finite and in [0.0, inf), got [-1.0]",
+    ),
+    (
+        "modal-excitation-nu-nan",
+        lambda ej: ej.modal_excitation(_api_model(), NAN),
+        ValueError,
+        "nu must be finite and in [0.0, inf), got [nan]",
+    ),
+    (
+        "modal-excitation-model-string",
+        lambda ej: ej.modal_excitation("m", 1.0),
+        TypeError,
+        "model must be an efn_jax.Model or PreparedModel, got str",
+    ),
+    (
+        "leakage-mode-zero",
+        lambda ej: ej.leakage(_api_model(), 0),
+        ValueError,
+        "mode must be an integer >= 1, got 0",
+    ),
+    (
+        "leakage-band-reversed",
+        lambda ej: ej.leakage(_api_model(), 2, band=(50.0, 10.0)),
+        ValueError,
+        "band must be (lo, hi) with 0 <= lo < hi, got (50.0, 10.0)",
+    ),
+    (
+        "prepare-X-above-1",
+        lambda ej: ej.prepare(_api_model(), X=2.0),
+        ValueError,
+        "X must be finite and in [0.0, 1.0], got [2.0]",
+    ),
+    (
+        "prepare-field-typo",
+        lambda ej: ej.prepare(_api_model(), fields=("deflecton",)),
+        ValueError,
+        "got ('deflecton',)",
+    ),
+    # resource guards of the entry points that had none (efn_jax._budget)
+    (
+        "prepare-M-1e5",
+        lambda ej: ej.prepare(ej.Model(n_modes=20, **BIG), X=np.linspace(0, 1, 2000)),
+        ResourceError,
+        "prepare with N=20, M=100000 (628320 quadrature nodes) at 2000 points would need about",
+    ),
+    (
+        "coupling-M-1e5",
+        lambda ej: ej.Model(n_modes=2000, **BIG).coupling(),
+        ResourceError,
+        "Model.coupling with N=2000, M=100000 (628320 quadrature nodes) would need about",
+    ),
+    (
+        "pressure-1e6-times",
+        lambda ej: ej.pressure(
+            ej.Model(n_modes=20, **BIG),
+            ej.Step(),
+            np.linspace(0, 1, 10**6),
+            X=np.linspace(0, 1, 100),
+        ),
+        ResourceError,
+        "pressure at 1e+06 times and 100 points would need about",
+    ),
+    (
+        "modal-excitation-M-1e5",
+        lambda ej: ej.modal_excitation(ej.Model(n_modes=2000, **BIG), np.linspace(0, 10, 10**5)),
+        ResourceError,
+        "modal_excitation with N=2000, M=100000 at 1e+05 frequencies would need about",
+    ),
+    # ej.plan, ej.sweep
+    (
+        "plan-tolerance-negative",
+        lambda ej: ej.plan(_api_model(), ej.Step(), T5, tolerance=-1.0),
+        ValueError,
+        "tolerance must be finite and > 0, got -1.0",
+    ),
+    (
+        "plan-method-typo",
+        lambda ej: ej.plan(_api_model(), ej.Step(), T5, method="closd"),
+        ValueError,
+        "method must be one of ('closed', 'lti', 'ode', 'pde', 'fd'), got 'closd' (did you mean 'closed'?)",
+    ),
+    (
+        "plan-regime-typo",
+        lambda ej: ej.plan(_api_model(), ej.Step(), T5, regime="visc"),
+        ValueError,
+        "regime must be one of ('inviscid', 'coupled', 'quasi-static'), got 'visc'",
+    ),
+    (
+        "plan-n-modes-zero",
+        lambda ej: ej.plan(_api_model(), ej.Step(), T5, n_modes=0),
+        ValueError,
+        "n_modes must be in [1, 5000], got 0",
+    ),
+    (
+        "plan-n-pressure-modes-float",
+        lambda ej: ej.plan(_api_model(), ej.Step(), T5, n_pressure_modes=2.5),
+        TypeError,
+        "n_pressure_modes must be an integer or None, got 2.5",
+    ),
+    (
+        "sweep-fn-not-callable",
+        lambda ej: ej.sweep(1.0, np.ones(3)),
+        TypeError,
+        "sweep: fn must be callable (one batch element -> result), got 1.0",
+    ),
+    # ej.design
+    (
+        "design-learning-rate-negative",
+        lambda ej: _api_design(optimizer="adam", learning_rate=-1.0, steps=1),
+        ValueError,
+        "design: learning_rate must be finite and in (0, 1000], got -1.0",
+    ),
+    (
+        "design-learning-rate-nan",
+        lambda ej: _api_design(optimizer="adam", learning_rate=NAN, steps=1),
+        ValueError,
+        "design: learning_rate must be finite and in (0, 1000], got nan",
+    ),
+    (
+        "design-learning-rate-string",
+        lambda ej: _api_design(learning_rate="fast"),
+        TypeError,
+        "design: learning_rate must be a real number, got 'fast'",
+    ),
+    (
+        "design-tol-negative",
+        lambda ej: _api_design(tol=-1.0, steps=1),
+        ValueError,
+        "design: tol must be finite and in [0, inf], got -1.0",
+    ),
+    (
+        "design-rounding-inf",
+        lambda ej: _api_design(rounding=INF, steps=1),
+        ValueError,
+        "design: rounding must be finite and in [0, inf], got inf",
+    ),
+    (
+        "design-target-nan",
+        lambda ej: _api_design(target=NAN, steps=1),
+        ValueError,
+        "design: target must be finite",
+    ),
+    (
+        "design-steps-zero",
+        lambda ej: _api_design(steps=0),
+        ValueError,
+        "steps must be an integer >= 1, got 0",
+    ),
+    (
+        "design-optimizer-typo",
+        lambda ej: _api_design(optimizer="adma", steps=1),
+        ValueError,
+        "optimizer must be 'lbfgs' or 'adam', got 'adma'",
+    ),
+    (
+        "design-option-typo",
+        lambda ej: _api_design(stpes=1),
+        TypeError,
+        "design: unknown option 'stpes' (did you mean 'steps'?)",
+    ),
+    (
+        "design-start-typo",
+        lambda ej: _api_design(start="unifrom", steps=1),
+        ValueError,
+        "design: start must be 'uniform', 'mode:K' with an integer K >= 1, or an array θ, got 'unifrom'",
+    ),
+    (
+        "design-objective-not-callable",
+        lambda ej: _api_design(objective=1.0, steps=1),
+        TypeError,
+        "design: objective must be callable (model -> scalar), got 1.0",
+    ),
+    # ej.fit
+    (
+        "fit-data-tuple",
+        lambda ej: ej.fit((np.linspace(0, 1, 9), np.zeros(9)), _api_model(), ej.Step()),
+        TypeError,
+        "fit: data must be a TimeSeries or FrequencyData (e.g. from efn_jax.read_data), got tuple",
+    ),
+    (
+        "fit-params-typo",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), params=("gian",)),
+        ValueError,
+        "unknown fit parameter 'gian' (did you mean 'gain'?)",
+    ),
+    (
+        "fit-params-empty",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), params=()),
+        ValueError,
+        "params is empty",
+    ),
+    (
+        "fit-max-steps-zero",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), max_steps=0),
+        ValueError,
+        "fit: max_steps must be an integer >= 1, got 0",
+    ),
+    (
+        "fit-rtol-negative",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), rtol=-1.0),
+        ValueError,
+        "fit: rtol must be finite and > 0, got -1.0",
+    ),
+    (
+        "fit-atol-nan",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), atol=NAN),
+        ValueError,
+        "fit: atol must be finite and > 0, got nan",
+    ),
+    (
+        "fit-initial-not-fitted",
+        lambda ej: ej.fit(_api_series(), _api_model(), ej.Step(), initial={"zet": 0.1}),
+        ValueError,
+        "initial value for 'zet', which is not fitted",
+    ),
+    ("fit-series-nan", lambda ej: _api_series(D=np.full(9, NAN)), ValueError, "not finite"),
+    ("fit-series-shape", lambda ej: _api_series(D=np.zeros(5)), ValueError, "D"),
+    # traced invalid values under jax.jit (equinox.error_if, what the solvers attach)
+    (
+        "jit-tau-negative",
+        lambda ej: _jit(lambda t: ej.Model(tau=t, zeta=0.1).checked().tau, -1.0),
+        Exception,
+        "Model.tau must be finite and in (0.0, inf) (got a traced value outside)",
+    ),
+    (
+        "jit-zeta-1.5",
+        lambda ej: _jit(lambda z: ej.Model(tau=0.1, zeta=z).checked().zeta, 1.5),
+        Exception,
+        "Model.zeta must be finite and in [0.0, 1.0) (got a traced value outside)",
+    ),
+    (
+        "jit-gain-nan",
+        lambda ej: _jit(lambda g: ej.Model(tau=0.1, zeta=0.1, gain=g).checked().gain, NAN),
+        Exception,
+        "Model.gain must be finite",
+    ),
+    (
+        "jit-bump-width-negative",
+        lambda ej: _jit(lambda w: ej.Bump(1.0, w).checked().width, -1.0),
+        Exception,
+        "Bump.width must be finite and in (0.0, inf) (got a traced value outside)",
+    ),
+    (
+        "jit-smoothed-step-delta-zero",
+        lambda ej: _jit(lambda d: ej.SmoothedStep(1.0, d).checked().delta, 0.0),
+        Exception,
+        "SmoothedStep.delta must be finite and in (0.0, inf)",
+    ),
+    (
+        "jit-sine-frequency-negative",
+        lambda ej: _jit(lambda f: ej.Sine(1.0, f).checked().frequency, -1.0),
+        Exception,
+        "Sine.frequency must be finite and in [0.0, inf)",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("call", "kind", "expected"),
+    [pytest.param(c, k, e, id=i) for i, c, k, e in API_CASES],
+)
+def test_bad_api_argument_raises_naming_it(call, kind, expected):
+    """Every bad API argument raises the stated type; its first line names it and its range."""
+    import efn_jax as ej
+    from efn_jax._budget import ResourceError as Real
+
+    kind = Real if kind is ResourceError else kind
+    with pytest.raises(kind) as info:
+        call(ej)
+    first = str(info.value).strip().splitlines()
+    text = str(info.value) if kind is Exception else (first[0] if first else "")
+    assert expected in text, text[:500]
+    assert "np.float64" not in text
+
+
+@pytest.mark.slow
+def test_jit_response_with_a_negative_tau_fails_naming_it():
+    """Under ``jax.jit`` the whole response (not only ``Model.checked``) fails with the name."""
+    import jax
+
+    import efn_jax as ej
+
+    def tip(t):
+        model = ej.Model(tau=t, zeta=0.1, n_modes=4, n_pressure_modes=8)
+        return ej.response(model, ej.Bump(1.0, 0.5), T5, method="lti").tip
+
+    with pytest.raises(Exception, match=r"Model\.tau must be finite and in \(0\.0, inf\)"):
+        jax.jit(tip)(-1.0)
+    with pytest.raises(Exception, match=r"Bump\.width must be finite"):
+        jax.jit(lambda w: ej.response(_api_model(), ej.Bump(1.0, w), T5, method="lti").tip)(-1.0)
 
 
 if __name__ == "__main__":  # pragma: no cover - the table of tests/README.md
