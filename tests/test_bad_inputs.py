@@ -104,7 +104,7 @@ def _scene(folder, text, name="s.toml"):
 # -- scene files ---------------------------------------------------------------------------
 
 
-@case("scene-not-utf8", "not a UTF-8 text file")
+@case("scene-not-utf8", "s.toml: not a UTF-8 text file")
 def _(f):
     (f / "s.toml").write_bytes(b"[model]\ntau = 0.1 # \xff\xfe\n")
     return ["run", str(f / "s.toml")]
@@ -208,7 +208,7 @@ def _(f):
     return ["run", _scene(f, MODEL + "[inlet]\nkind='samples'\nfile='nope.csv'\n")]
 
 
-@case("samples-file-not-utf8", "not a UTF-8 text file")
+@case("samples-file-not-utf8", "in.csv: not a UTF-8 text file")
 def _(f):
     (f / "in.csv").write_bytes(b"T,P\n0,0\n1,\xff\n")
     return ["run", _scene(f, MODEL + "[inlet]\nkind='samples'\nfile='in.csv'\n"), *TINY]
@@ -1236,7 +1236,7 @@ def _(f):
     return ["fit", _scene(f, FIT), "--data", str(f / "nope.csv"), "--out", str(f / "o")]
 
 
-@case("fit-data-not-utf8", "not a UTF-8 text file")
+@case("fit-data-not-utf8", "d.csv: not a UTF-8 text file")
 def _(f):
     (f / "d.csv").write_bytes(b"# units: nondimensional\nT,D\n0,0\n1,\xff\n")
     return ["fit", _scene(f, FIT), "--data", str(f / "d.csv"), "--out", str(f / "o")]
@@ -1331,6 +1331,62 @@ def test_inlet_and_layout_are_abstract_and_their_subclasses_final():
 
         class _MyUniform(ej.Uniform):
             pass
+
+
+# -- paths are checked before the scene is built; design-path errors are one line -------------
+
+
+def _no_build(monkeypatch):
+    """Make building or running a scene fail loudly: a path check must come first."""
+    from efn_jax import _scene
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the scene was built before the paths were checked")
+
+    monkeypatch.setattr(_scene, "build", refuse)
+    monkeypatch.setattr(_scene, "execute", refuse, raising=False)
+
+
+def test_bad_out_is_refused_before_the_scene_is_built(tmp_path, monkeypatch):
+    """``run --out FILE/sub`` is exit 2 without building (it took 44–53 s before issue 12)."""
+    _no_build(monkeypatch)
+    (tmp_path / "README.md").write_text("x")
+    make = lambda f: ["run", _scene(f, MODEL), "--out", str(f / "README.md" / "sub")]
+    code, lines, _ = run_case(make, tmp_path)
+    assert code == 2 and len(lines) == 1 and "is a file, not a folder" in lines[0], lines
+
+
+def test_missing_fit_data_is_refused_before_the_scene_is_built(tmp_path, monkeypatch):
+    _no_build(monkeypatch)
+    make = lambda f: ["fit", _scene(f, FIT), "--data", str(f / "nope.csv"), "--out", str(f / "o")]
+    code, lines, _ = run_case(make, tmp_path)
+    assert code == 2 and len(lines) == 1 and "data file not found" in lines[0], lines
+
+
+@pytest.mark.parametrize(
+    "error",
+    [
+        "ValueError('design: learning_rate must be finite and in (0, 1000], got -1.0\\nmore')",
+        "ResourceError('the design with N=5, M=100000 would take about 3 h')",
+    ],
+    ids=["value-error", "resource-error"],
+)
+def test_design_path_value_and_resource_errors_are_exit_2_one_line(tmp_path, monkeypatch, error):
+    """A ValueError or ResourceError raised inside the design path: exit 2, its first line."""
+    from efn_jax import _studies
+    from efn_jax._budget import ResourceError as RE
+
+    exc = eval(error, {"ResourceError": RE, "ValueError": ValueError})
+
+    def fail(*args, **kwargs):
+        raise exc
+
+    monkeypatch.setattr(_studies, "run_study", fail)
+    make = lambda f: ["design", _scene(f, DESIGN), "--out", str(f / "o")]
+    code, lines, left = run_case(make, tmp_path)
+    assert code == 2, (code, lines)
+    assert len(lines) == 1 and lines[0].endswith(str(exc).splitlines()[0]), lines
+    assert "[design]: " in lines[0] and "s.toml" in lines[0]
 
 
 # -- the Python API: one table of bad arguments (issue 12) ------------------------------------
