@@ -134,9 +134,19 @@ def response(
     T_np = check_time_grid("T", T)
     T = jnp.asarray(T_np, dtype=jnp.result_type(float))
     module, name = solver
-    return getattr(importlib.import_module(module, __package__), name)(
-        model, inlet, T, X, **options
-    )
+    try:
+        return getattr(importlib.import_module(module, __package__), name)(
+            model, inlet, T, X, **options
+        )
+    except TypeError as err:
+        if "forward-mode autodiff" not in str(err):
+            raise
+        # diffrax's checkpointed adjoint is a custom_vjp: reverse mode only (README table).
+        raise TypeError(
+            f"method={method!r} supports reverse-mode derivatives only (jax.grad, jax.vjp), "
+            "not forward mode (jax.jvp, jax.jacfwd, jax.hessian): use jax.grad, or method="
+            "'closed' or 'lti', which support both"
+        ) from None
 
 
 def _solve_closed(model, inlet, T, X, fields, **options):

@@ -2168,6 +2168,21 @@ def test_jit_response_with_a_negative_tau_fails_naming_it():
         jax.jit(lambda w: ej.response(_api_model(), ej.Bump(1.0, w), T5, method="lti").tip)(-1.0)
 
 
+@pytest.mark.slow
+def test_ode_under_jvp_says_it_is_reverse_mode_only():
+    """``method='ode'`` (diffrax, checkpointed adjoint) has no forward mode: a clear error."""
+    import jax
+
+    import efn_jax as ej
+
+    def tip(tau):
+        model = ej.Model(tau=tau, zeta=0.2, n_modes=4, n_pressure_modes=8)
+        return ej.response(model, ej.SmoothedStep(1.0, 0.5), T5, method="ode").tip[-1]
+
+    with pytest.raises(TypeError, match=r"method='ode' supports reverse-mode derivatives only"):
+        jax.jvp(tip, (0.5,), (1.0,))
+
+
 if __name__ == "__main__":  # pragma: no cover - the table of tests/README.md
     import tempfile
 
