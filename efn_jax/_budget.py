@@ -54,8 +54,12 @@ import numpy as np
 
 __all__ = [
     "ResourceError",
+    "check_design",
     "check_frf",
     "check_memory",
+    "check_modal_excitation",
+    "check_prepare",
+    "check_pressure",
     "check_response",
     "check_work",
     "memory_budget",
@@ -240,7 +244,7 @@ def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
         N * M
         + 3.0 * P * M
         + 3.0 * Q * N
-        + P * Q
+        + 4.0 * P * Q  # the (P, Q) integration weights of I₂ and their blocked products
         + 4.0 * Q * root
         + 2.0 * min(2.0 * Q * root, _BLOCK)
     )
@@ -463,3 +467,106 @@ def _check_fd(model, end, n_T, options) -> None:
         "use a coarser n_grid, a shorter horizon or method='closed'/'lti'",
         steps,
     )
+
+
+#: reverse-mode cost of one objective value and its gradient, in objective evaluations
+GRADIENT_FACTOR = 4.0
+#: objective evaluations per optimiser step (the L-BFGS line search tries about two)
+EVALUATIONS_PER_STEP = 2.0
+
+
+def check_design(
+    model,
+    steps: int,
+    n_frequencies: int = 64,
+    runs: int = 1,
+    viscous: bool = False,
+    verify: bool = True,
+) -> None:
+    """Refuse a design whose estimated work or memory exceeds the budget, before it starts.
+
+    A viscous objective re-prepares the coupling (the layout Φ changes it, and its cost grows
+    with M) at every evaluation, and differentiates it; an inviscid one (``q_n = K g_n``) costs
+    O(N) per frequency, whatever M. ``verify`` adds one time response of the final model
+    (the coupling at M pressure modes, once).
+
+    Args:
+        model: the starting Model (its N, M and quadrature are read).
+        steps: the optimiser steps of one run; runs: how many runs (front floors × rounds,
+            networks).
+        n_frequencies: frequencies of the objective's grid.
+        viscous: the objective uses the model's τ (``[design] regime = 'viscous'``).
+        verify: the final layout is checked by a time response.
+
+    Raises:
+        ResourceError: with the estimate and the knob (lower M or N, fewer steps).
+    """
+    N, M, _ = _counts(model)
+    F = max(1, int(n_frequencies))
+    f_prep, m_prep = prepare_estimate(model, 1, 1)
+    total_steps = max(1, int(steps)) * max(1, int(runs))
+    if viscous:
+        f_eval, m_eval = _evaluation(F, N, M, 1, complex_out=True)
+        per, mem = f_prep + f_eval, GRADIENT_FACTOR * (m_prep + m_eval)
+    else:
+        per, mem = 2.0 * 256.0 * N * F, 8.0 * 256.0 * N
+    flops = total_steps * EVALUATIONS_PER_STEP * GRADIENT_FACTOR * per
+    if verify:
+        flops, mem = flops + runs * f_prep, max(mem, m_prep)
+    what = (
+        f"the design with N={N}, M={M} over {total_steps} optimiser steps"
+        + (" (viscous objective)" if viscous else "")
+        + (" and its verification" if verify else "")
+    )
+    knob = f"lower [solver] n_pressure_modes (M={M}) or n_modes (N={N}), or [design] steps"
+    if verify:
+        knob += ", or set [design] verify = false"
+    check_memory(what, mem, knob)
+    check_work(what, flops, knob)
+
+
+def check_prepare(model, P: int = 1, n_fields: int = 1, what: str = "prepare") -> None:
+    """Refuse preparing ``model`` (its coupling and output operators at P points) when the
+    estimate exceeds the budget: :func:`efn_jax.prepare`, :meth:`Model.coupling`.
+
+    Raises:
+        ResourceError: with the estimate and the knob.
+    """
+    N, M, Q = _counts(model)
+    flops, mem = prepare_estimate(model, P, n_fields)
+    label = f"{what} with N={N}, M={M} ({Q} quadrature nodes)" + (f" at {P} points" if P else "")
+    knob = (f"pass fewer points, or {_knob_modes(N, M)}") if P else _knob_modes(N, M)
+    check_memory(label, mem, knob)
+    check_work(label, flops, knob)
+
+
+def check_modal_excitation(model, nu) -> None:
+    """Refuse :func:`efn_jax.modal_excitation` (and the leakage built on it) over budget.
+
+    The coupling is prepared once; each frequency then needs the ``(F, M)`` pressure-mode
+    response and its product with the ``(M, N)`` coupling (complex).
+    """
+    base = _model_of(model)
+    N, M, _ = _counts(base)
+    F = max(1, int(np.size(nu)))
+    flops, mem = (0.0, 0.0) if base is not model else prepare_estimate(base, 1, 1)
+    flops += 8.0 * F * M * N + TRANSCENDENTAL * F * M
+    mem += 16.0 * (F * M + F * N)
+    what = f"modal_excitation with N={N}, M={M} at {F:.3g} frequencies"
+    knob = f"pass fewer frequencies, or {_knob_modes(N, M)}"
+    check_memory(what, mem, knob)
+    check_work(what, flops, knob)
+
+
+#: entries per (time, point) of the exact channel pressure (64 modal terms, 8 image terms,
+#: their intermediates; measured: 74.4 GB at 1e6 times × 100 points)
+PRESSURE_TERMS = 96.0
+
+
+def check_pressure(n_times: int, n_points: int) -> None:
+    """Refuse the exact channel pressure ``P(X, T)`` of :func:`efn_jax.pressure` over budget."""
+    entries = PRESSURE_TERMS * max(1, int(n_times)) * max(1, int(n_points))
+    what = f"pressure at {n_times:.3g} times and {n_points} points"
+    knob = "pass fewer times or points (or call it in chunks of T)"
+    check_memory(what, 8.0 * entries, knob)
+    check_work(what, TRANSCENDENTAL * entries, knob)

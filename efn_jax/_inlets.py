@@ -54,6 +54,28 @@ class Inlet(eqx.Module):
         """Steady inlet pressure held before ``T = 0`` (the state the actuator starts in)."""
         return 0.0
 
+    def checked(self) -> Inlet:
+        """This inlet with its traced positive parameters checked at run time.
+
+        ``__check_init__`` checks concrete values; under ``jit`` a width, rise time or
+        frequency is a tracer, so the solvers call this to attach :func:`equinox.error_if`
+        checks that name the parameter (a negative width would otherwise give garbage).
+        """
+        from ._solution import checked_range
+
+        fields = _TRACED_CHECKS.get(type(self).__name__, ())
+        values = [getattr(self, f) for f in fields]
+        if not fields or is_concrete(*values):
+            return self
+        name = type(self).__name__
+        new = [
+            checked_range(
+                f"{name}.{f}", v, 0.0, np.inf, closed_low=(f == "frequency"), closed_high=False
+            )
+            for f, v in zip(fields, values, strict=True)
+        ]
+        return eqx.tree_at(lambda i: tuple(getattr(i, f) for f in fields), self, tuple(new))
+
     @property
     def is_exponential(self) -> bool:
         """Whether :meth:`exponential_terms` is a finite sum (the inlet admits ``closed``).
@@ -274,14 +296,17 @@ class Samples(Inlet):
             )
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
             bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(v)))[0])
-            raise ValueError(f"Samples: non-finite sample at index {bad}")
+            raise ValueError(
+                f"Samples: sample {bad} is not finite (T = {float(t[bad])!r}, "
+                f"value {float(v[bad])!r}); every time and value must be a finite number"
+            )
         if t[0] < 0:
-            raise ValueError(f"Samples.times must start at T >= 0, got {t[0]!r}")
+            raise ValueError(f"Samples.times must start at T >= 0, got {float(t[0])!r}")
         if np.any(np.diff(t) <= 0):
             bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
             raise ValueError(
-                f"Samples.times must be strictly increasing; entry {bad} ({t[bad]!r}) "
-                f"does not exceed entry {bad - 1} ({t[bad - 1]!r})"
+                f"Samples.times must be strictly increasing; entry {bad} ({float(t[bad])!r}) "
+                f"does not exceed entry {bad - 1} ({float(t[bad - 1])!r})"
             )
 
     def __call__(self, T):
@@ -291,3 +316,7 @@ class Samples(Inlet):
 
     def breakpoints(self):
         return np.asarray(self.times)
+
+
+#: positive parameters checked at run time when traced (:meth:`Inlet.checked`)
+_TRACED_CHECKS = {"Bump": ("width",), "SmoothedStep": ("delta",), "Sine": ("frequency",)}

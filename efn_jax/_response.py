@@ -117,6 +117,7 @@ def response(
         (5,)
     """
     _check_model_inlet(model, inlet)
+    inlet = inlet.checked()
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     X = _points_for(model, X)
@@ -133,9 +134,19 @@ def response(
     T_np = check_time_grid("T", T)
     T = jnp.asarray(T_np, dtype=jnp.result_type(float))
     module, name = solver
-    return getattr(importlib.import_module(module, __package__), name)(
-        model, inlet, T, X, **options
-    )
+    try:
+        return getattr(importlib.import_module(module, __package__), name)(
+            model, inlet, T, X, **options
+        )
+    except TypeError as err:
+        if "forward-mode autodiff" not in str(err):
+            raise
+        # diffrax's checkpointed adjoint is a custom_vjp: reverse mode only (README table).
+        raise TypeError(
+            f"method={method!r} supports reverse-mode derivatives only (jax.grad, jax.vjp), "
+            "not forward mode (jax.jvp, jax.jacfwd, jax.hessian): use jax.grad, or method="
+            "'closed' or 'lti', which support both"
+        ) from None
 
 
 def _solve_closed(model, inlet, T, X, fields, **options):
@@ -297,6 +308,7 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
         (2, 1)
     """
     _check_model_inlet(model, inlet)
+    inlet = inlet.checked()
     if isinstance(model, PreparedModel):
         model = model.model
     X = prepare_points(X)
@@ -309,6 +321,9 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
         assert field is not None  # requested above
         return field
     T, _ = prepare_times(T)
+    from ._budget import check_pressure
+
+    check_pressure(int(T.shape[0]), int(X.shape[0]))
     return _exact_pressure(model, inlet, T, X)
 
 
