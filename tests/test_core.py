@@ -191,8 +191,10 @@ def test_frf_equals_paper_formula():
     )
     nu = jnp.concatenate([jnp.zeros(1), jnp.geomspace(1e-3, 1e4, 200)])
     H = ej.frf(model, nu, X)
-    system = DiagonalSystem.from_model(model)
-    psi, i2phi, d, sines = model.output_operators(X)
+    # The reference operators as two compiled functions: op by op they cost ~8 s more of
+    # dispatch and small compiles (the formulas below are unchanged).
+    system = eqx.filter_jit(DiagonalSystem.from_model)(model)
+    psi, i2phi, d, sines = eqx.filter_jit(lambda m: m.output_operators(X))(model)
     K = model.gain
     b = (system.lam * system.c)[None, :] / (system.lam[None, :] + 1j * nu[:, None])
     q = K * (system.h[None, :] + b @ system.j.T)
