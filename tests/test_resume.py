@@ -136,6 +136,9 @@ def test_sigint_stops_at_the_next_step_and_exits_130(tmp_path):
             [sys.executable, "-m", "efn_jax.cli", "design", str(scene), "--out", str(out)],
             stderr=subprocess.PIPE,
             text=True,
+            # A run that would not end by itself: the work guard (≈ 7 min estimated for the
+            # million steps) would refuse it under the default 5-minute budget.
+            env={**os.environ, "EFN_JAX_WORK_BUDGET": "1h"},
         )
         seen = ""
         while " 20/" not in seen:  # the progress line: the loop is running
