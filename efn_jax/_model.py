@@ -118,6 +118,11 @@ class Coupling(eqx.Module):
     h: jax.Array
 
 
+#: Largest beam-mode count N and pressure-mode count M a :class:`Model` accepts.
+MAX_MODES = 5000
+MAX_PRESSURE_MODES = 100_000
+
+
 class Model(eqx.Module):
     """A soft beam actuator with an embedded fluidic network, in nondimensional form.
 
@@ -177,8 +182,8 @@ class Model(eqx.Module):
         check_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
         check_range("Model.gain", self.gain)
         check_range("Model.length_ratio", self.length_ratio, 0.0, np.inf, closed_high=False)
-        _check_count("Model.n_modes", self.n_modes, maximum=5000)
-        _check_count("Model.n_pressure_modes", self.n_pressure_modes, maximum=100_000)
+        _check_count("Model.n_modes", self.n_modes, maximum=MAX_MODES)
+        _check_count("Model.n_pressure_modes", self.n_pressure_modes, maximum=MAX_PRESSURE_MODES)
         if self.n_panels is not None:
             _check_count("Model.n_panels", self.n_panels, maximum=100_000)
         _check_count("Model.order", self.order, maximum=64)

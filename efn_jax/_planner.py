@@ -55,9 +55,10 @@ import numpy as np
 
 from ._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedRelease, SmoothedStep, Step
 from ._layouts import DEFAULT_ORDER, Chebyshev, ModeIsolating, Sampled, Segments, Uniform
-from ._model import Model, default_panels
+from ._model import MAX_MODES, MAX_PRESSURE_MODES, Model, default_panels
 from ._modes import _eigenvalues_float64, _shape_from_alpha
 from ._quadrature import _antiderivative_basis, _gauss_legendre
+from ._response import METHODS
 from ._validate import suggest
 
 __all__ = ["Plan", "cost_model", "plan"]
@@ -630,14 +631,13 @@ def plan(
         raise ValueError(
             f"beam must be one of {BEAM_CHOICES}, got {beam!r}{suggest(beam, BEAM_CHOICES)}"
         )
-    methods = ("closed", "lti", "ode", "pde", "fd")
-    if method is not None and method not in methods:
+    if method is not None and method not in METHODS:
         raise ValueError(
-            f"method must be one of {methods}, got {method!r}{suggest(method, methods)}"
+            f"method must be one of {METHODS}, got {method!r}{suggest(method, METHODS)}"
         )
     for name, value, high in (
-        ("n_modes", n_modes, 5000),
-        ("n_pressure_modes", n_pressure_modes, 100_000),
+        ("n_modes", n_modes, MAX_MODES),
+        ("n_pressure_modes", n_pressure_modes, MAX_PRESSURE_MODES),
     ):
         if value is None:
             continue
