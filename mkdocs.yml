@@ -86,3 +86,5 @@ nav:
       - Modes and pressure: api/modes.md
       - Design: api/design.md
       - Calibration: api/fit.md
+      - Several networks: api/networks.md
+      - Scenes from Python: api/scenes.md

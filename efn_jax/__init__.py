@@ -73,6 +73,8 @@ from ._response import pressure as pressure
 from ._response import response as response
 from ._shaping import MatchMagnitude as MatchMagnitude
 from ._shaping import PeakAt as PeakAt
+from ._sharding import batch_sharding as batch_sharding
+from ._sharding import device_mesh as device_mesh
 from ._sharding import sweep as sweep
 from ._solution import FrequencyResponse as FrequencyResponse
 from ._solution import Response as Response
@@ -91,14 +93,20 @@ from ._validity import linearity_report as linearity_report
 from ._validity import static_linearity_report as static_linearity_report
 
 if TYPE_CHECKING:
+    from ._app import run_design_scene as run_design_scene
+    from ._app import run_fit_scene as run_fit_scene
+    from ._app import run_scene as run_scene
     from ._design import design as design
     from ._design import optimise as optimise
     from ._fit import FitResult as FitResult
     from ._fit import fit as fit
+    from ._scene import load_scene as load_scene
+    from ._schema import SceneError as SceneError
     from ._stroke import BoundedChebyshev as BoundedChebyshev
     from ._stroke import FrontPoint as FrontPoint
     from ._stroke import StrokeFloor as StrokeFloor
     from ._stroke import TanhChebyshev as TanhChebyshev
+    from ._stroke import front_figure as front_figure
     from ._stroke import mode_isolating_reference as mode_isolating_reference
     from ._stroke import stroke_fraction as stroke_fraction
     from ._stroke import trace_front as trace_front
@@ -107,9 +115,16 @@ if TYPE_CHECKING:
 __version__ = "0.1.0"
 
 
-# Design and stroke-aware fronts (optax) and calibration (optimistix) are imported on first use, so that ``import efn_jax`` does not
-# pay for optimisers it may never need.
+# Design and stroke-aware fronts (optax), calibration (optimistix) and the scene layer (TOML,
+# files, figures) are imported on first use, so that ``import efn_jax`` does not pay for what it
+# may never need.
 _LAZY = {
+    "load_scene": "._scene",
+    "run_design_scene": "._app",
+    "run_fit_scene": "._app",
+    "run_scene": "._app",
+    "SceneError": "._schema",
+    "front_figure": "._stroke",
     "design": "._design",
     "optimise": "._design",
     "FitResult": "._fit",

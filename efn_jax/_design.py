@@ -503,7 +503,7 @@ def design(
 
     Example:
         >>> import efn_jax
-        >>> from efn_jax._design import Isolate, SmoothChebyshev, design
+        >>> from efn_jax import Isolate, SmoothChebyshev, design
         >>> base = efn_jax.Model(tau=1e-6, zeta=0.11, n_modes=10, n_pressure_modes=20)
         >>> r = design(Isolate(2, band=(0, 91), inviscid=True), base, SmoothChebyshev(9),
         ...            steps=150, progress=False, verify=False)  # doctest: +SKIP

@@ -103,7 +103,10 @@ class Networks(eqx.Module):
         Args:
             base: supplies ζ, the mode counts and the defaults for τ, K, L/l.
             layouts: one :class:`~efn_jax.Layout` per network.
-            taus, gains, length_ratios: per-network values (default: the base model's).
+            taus: per-network τ (default: the base model's).
+            gains: per-network K (default: the base model's).
+            length_ratios: per-network channel-to-beam length ratios L/l (default: the base
+                model's).
         """
         layouts = list(layouts)
         n = len(layouts)
@@ -175,7 +178,10 @@ def network_response(networks: Networks, inlets, T, X=1.0, method: str = "closed
     Args:
         networks: the :class:`Networks`.
         inlets: one inlet per network (``Step``, ``Sine``, ``Bump``, ...).
-        T, X, method, **options: as for :func:`efn_jax.response`, used for every network.
+        T: output times, as for :func:`efn_jax.response`.
+        X: output points, as for :func:`efn_jax.response`.
+        method: the method, as for :func:`efn_jax.response`, used for every network.
+        **options: the method's options, as for :func:`efn_jax.response`.
 
     Returns:
         A :class:`NetworkResponse`.

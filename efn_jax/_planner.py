@@ -596,9 +596,12 @@ def plan(
             estimate meets ``MARGIN·tolerance``).
         outputs: requested outputs (``"deflection"``, ``"tip"``, ``"pressure"``): only the
             deflection is estimated; ``"pressure"`` only asks for at least the same M.
-        method, regime, n_modes, n_pressure_modes: overrides; the rest is chosen around them
-            (with ``n_modes`` and ``n_pressure_modes`` both given, the plan is the estimate of
-            that model).
+        method: override of the method (one of :data:`efn_jax.METHODS`); the rest is chosen
+            around the overrides.
+        regime: override of the regime (``"inviscid"``, ``"coupled"`` or ``"quasi-static"``).
+        n_modes: override of N.
+        n_pressure_modes: override of M (with ``n_modes`` also given, the plan is the
+            estimate of that model).
         beam: ``"auto"`` (default), ``"euler-bernoulli"`` or ``"timoshenko"``. ``"auto"``
             chooses Timoshenko when the estimated error of an Euler–Bernoulli model of the
             real beam (:func:`efn_jax.beam_theory_error_estimate` of the model with the
@@ -606,9 +609,11 @@ def plan(
             modes with ``ω_n ≤ ν_max``) exceeds ``tolerance``; otherwise Euler–Bernoulli, the
             cheaper basis. Without ``r²``, ``s²`` (below, or a Timoshenko ``model``) there is
             nothing to estimate and ``"auto"`` keeps Euler–Bernoulli.
-        rotary_inertia, shear_flexibility: ``r²``, ``s²`` of the real beam, in ``[0, 1]``
+        rotary_inertia: ``r²`` of the real beam, in ``[0, 1]``
             (:meth:`Actuator.beam_parameters`); default the model's own when it is a
             Timoshenko model.
+        shear_flexibility: ``s²`` of the real beam, in ``[0, 1]``; default as for
+            ``rotary_inertia``.
         verify: compare the chosen model with ``(2N, 2M)`` (compiles two models).
 
     Returns:

@@ -230,7 +230,7 @@ def step_pressure(X_f, T, tau):
         ValueError: if a concrete ``tau`` is not finite and positive.
 
     Example:
-        >>> import jax.numpy as jnp, efn_jax._pressure as p
+        >>> import jax.numpy as jnp, efn_jax as p
         >>> float(p.step_pressure(0.0, 1.0, 0.1))
         1.0
     """
@@ -259,7 +259,7 @@ def release_pressure(X_f, T, tau):
         ``P/P̄``, broadcast shape; 1 for ``T ≤ 0``.
 
     Example:
-        >>> import efn_jax._pressure as p
+        >>> import efn_jax as p
         >>> float(p.release_pressure(0.5, -1.0, 1.0))
         1.0
     """
@@ -379,7 +379,7 @@ def smoothed_step_pressure(X_f, T, tau, delta):
         ValueError: if a concrete ``tau`` or ``delta`` is not finite and positive.
 
     Example:
-        >>> import efn_jax._pressure as p
+        >>> import efn_jax as p
         >>> round(float(p.smoothed_step_pressure(0.0, 1.0, 1.0, 1.0)), 6)
         0.632121
     """
@@ -434,7 +434,7 @@ def harmonic_pressure(X_f, nu, tau):
         Complex array (complex128 for float64 inputs), broadcast shape.
 
     Example:
-        >>> import efn_jax._pressure as p
+        >>> import efn_jax as p
         >>> complex(p.harmonic_pressure(0.5, 0.0, 1.0))
         (1+0j)
     """
@@ -463,7 +463,7 @@ def harmonic_pressure_series(X_f, nu, tau, n_modes: int):
         Complex array, broadcast shape.
 
     Example:
-        >>> import efn_jax._pressure as p
+        >>> import efn_jax as p
         >>> abs(complex(p.harmonic_pressure_series(0.3, 1.0, 1.0, 2000)
         ...             - p.harmonic_pressure(0.3, 1.0, 1.0))) < 1e-3
         True
@@ -582,7 +582,7 @@ def sine_pressure(X_f, T, tau, nu):
         ValueError: if a concrete ``tau`` or ``nu`` is out of range.
 
     Example:
-        >>> import efn_jax._pressure as p
+        >>> import efn_jax as p
         >>> import math
         >>> abs(float(p.sine_pressure(0.0, 0.5, 1.0, 2.0)) - math.sin(1.0)) < 1e-14
         True

@@ -228,11 +228,15 @@ class FrontPoint:
     """One point of a leakage–stroke front.
 
     Attributes:
-        floor: the stroke floor asked for; stroke: the stroke fraction reached.
+        floor: the stroke floor asked for.
+        stroke: the stroke fraction reached.
         leakage: ``L_k`` of the design (the measure's frequency weight).
-        params: θ; layout: the design; steps: L-BFGS steps spent on this point;
-        multiplier: the final λ; dominated: an earlier point has at least this stroke and at
-        most this leakage (so this one is not on the Pareto front).
+        params: θ, the unconstrained parameters.
+        layout: the design.
+        steps: L-BFGS steps spent on this point.
+        multiplier: the final λ.
+        dominated: an earlier point has at least this stroke and at most this leakage (so this
+            one is not on the Pareto front).
     """
 
     floor: float
