@@ -8,16 +8,8 @@ is optax (Adam or L-BFGS) with one jitted step, a progress line, checkpoints, re
 tolerance and non-finite stops. Scene files and output folders are the application
 layer's (:func:`efn_jax._app.run_design_scene`).
 
-Channel budget (docs/physics.md), the ``budget=`` argument: ``"fixed"`` keeps the model's τ
-whatever the layout (the total channel length, which sets τ, is held — exact for
-``normalise="arc"``); ``"follow"`` lets τ follow the layout's channel length,
-``τ = τ_ref (S(1)/S_ref)²`` with ``S(1) = ∫|Φ| + L/l`` (τ ∝ l² since ``t_f* ∝ 1/ε² = l²/h_f²``)
-and ``S_ref = 1 + L/l``, the uniform layout Φ ≡ 1 that ``τ_ref`` (the model's τ) refers to.
-Note that leakage is invariant to the scale of Φ when τ is fixed (X_f is normalised), so the
-normalisation only matters for stroke and for ``budget="follow"``.
-
-Stroke: ``f = D_s(1)/D_s,ref(1)``, the static tip deflection ``−K I₂[Φ](1)`` over that of
-the uniform layout Φ ≡ 1 (same normalisation: both have ∫Φ² = 1 under ``"rms"``).
+The channel budget (``budget="fixed"`` or ``"follow"``: whether τ follows the layout's channel
+length) and the stroke fraction are defined in :mod:`efn_jax._objectives`.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ composite Gauss–Legendre panels graded geometrically around every resonance ``
 ``E_n = K² g_n² W_n`` with layout-independent weights ``W_n`` computed once. *Viscous* ones use
 the model's τ and its M pressure modes (consistent with ``frf``/``response``).
 
-Channel budget (DESIGN.md §2), the ``budget=`` argument: ``"fixed"`` keeps the model's τ
+Channel budget (docs/physics.md), the ``budget=`` argument: ``"fixed"`` keeps the model's τ
 whatever the layout (the total channel length, which sets τ, is held — exact for
 ``normalise="arc"``); ``"follow"`` lets τ follow the layout's channel length,
 ``τ = τ_ref (S(1)/S_ref)²`` with ``S(1) = ∫|Φ| + L/l`` (τ ∝ l² since ``t_f* ∝ 1/ε² = l²/h_f²``)

@@ -39,7 +39,7 @@ output times are estimated on a subset that keeps the earliest times (the initia
 an even spread of the rest.
 
 The cost model (:func:`cost_model`) counts the flops of building and evaluating a truncated
-model as the pole–residue core does (DESIGN.md §8): the layout integrals, the residues at the
+model as the pole–residue core does (:mod:`efn_jax._poles`): the layout integrals, the residues at the
 P outputs and ``n`` evaluations of ``M + 2N`` poles, transcendental calls weighted. It is
 deterministic, so plans are reproducible. With ``verify=True`` the plan is also checked a
 posteriori against ``(2N, 2M)`` (that one compiles two models).

@@ -23,7 +23,7 @@ last, one compiled L-BFGS step for the whole front; by default the stroke is hel
 floor, ``λc + ρc²/2``, which traces the front and cannot stall where the floor is slack;
 each point returns its best feasible iterate, its start and the start rescaled to the floor
 counted, so the leakage cannot rise as the floor falls) and :func:`mode_isolating_reference` gives
-``Ψ_k''`` at equal stroke. The channel budget is held (τ fixed, DESIGN.md §2), so ``Ψ_k''``'s
+``Ψ_k''`` at equal stroke. The channel budget is held (τ fixed; docs/physics.md), so ``Ψ_k''``'s
 leakage does not depend on its scale while its stroke does: under the bound it reaches at most
 ``f = |Ψ_k(1)| Φ_max / (max|Ψ_k''| Φ_ref/2)``.
 

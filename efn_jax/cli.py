@@ -38,20 +38,6 @@ def _out_path(args, default: Path) -> Path:
     return Path(args.out) if args.out else default
 
 
-def _require_finite(plan, results) -> None:
-    """Refuse to write a result that is not finite (an input beyond what the solvers handle)."""
-    import numpy as np
-
-    for key in ("response", "pressure", "frf", "snapshots"):
-        if key in results and not np.all(np.isfinite(results[key])):
-            bad = int(np.size(results[key]) - np.count_nonzero(np.isfinite(results[key])))
-            raise InputError(
-                f"{plan.source}: the {key} has {bad} non-finite values (NaN or inf): an input "
-                f"is outside the range the {plan.method} solver can represent (e.g. [model] "
-                f"gain = {float(plan.model.gain):.3g}, τ = {plan.tau:.3g}); nothing was written"
-            )
-
-
 def _cmd_run(args) -> int:
     from ._app import run_scene
 
