@@ -55,6 +55,19 @@ def _label(x: float) -> str:
     return f"{float(x):g}"
 
 
+def model_summary(plan) -> dict:
+    """What was chosen for a scene: method, N, M, beam theory and why (``summary.json``'s
+    ``model`` block and ``efn-jax info``'s)."""
+    return {
+        "method": plan.method,
+        "n_modes": plan.n_modes,
+        "n_pressure_modes": plan.n_pressure_modes,
+        "beam": plan.model.beam,
+        "beam_choice": plan.beam,
+        "choices": plan.choices,
+    }
+
+
 def _require_finite(plan, results) -> None:
     """Refuse to write a result that is not finite (an input beyond what the solvers handle)."""
     import numpy as np
@@ -118,14 +131,9 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
             "inputs": plan.tables,
             "derived": plan.derived(),
             "model": {
-                "method": plan.method,
-                "n_modes": plan.n_modes,
-                "n_pressure_modes": plan.n_pressure_modes,
-                "beam": plan.model.beam,
-                "beam_choice": plan.beam,
+                **model_summary(plan),
                 "frf_pressure": tables["solver"]["frf_pressure"],
                 "options": plan.options,
-                "choices": plan.choices,
             },
             "grids": {
                 "X": plan.X,

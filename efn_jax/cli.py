@@ -58,6 +58,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_info(args) -> int:
+    from ._app import model_summary
     from ._files import json_text
     from ._scene import load_scene
 
@@ -68,14 +69,9 @@ def _cmd_info(args) -> int:
         "source": plan.source,
         "derived": derived,
         "model": {
-            "method": plan.method,
-            "n_modes": plan.n_modes,
-            "n_pressure_modes": plan.n_pressure_modes,
-            "beam": plan.model.beam,
-            "beam_choice": plan.beam,
+            **model_summary(plan),
             "layout": type(plan.model.layout).__name__,
             "inlet": type(plan.inlet).__name__,
-            "choices": plan.choices,
         },
     }
     if args.json:
