@@ -175,13 +175,8 @@ def _linearity(plan, deflection=None):
 
     method = _scene.linearity_method(plan)
     if method is None:
-        if (
-            plan.T is not None
-            or plan.actuator is None
-            or plan.tables["output"].get("linearity", "warn") == "off"
-        ):
-            return None
-        # No time horizon (an FRF-only scene): the static shape at the inlet's peak pressure.
+        return None
+    if method == "static":
         report = static_linearity_report(plan.model, inlet_peak(plan.inlet), plan.actuator)
     else:
         report = linearity_report(

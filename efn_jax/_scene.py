@@ -688,15 +688,15 @@ def _truncation_estimate(plan, frequency: bool, computed) -> dict:
 
 
 def linearity_method(plan: Scene) -> str | None:
-    """The method the run's linearity report computes its response with, or ``None``.
-
-    ``None`` where no report is made: ``[output] linearity = "off"``, a nondimensional scene
-    (no actuator, so no ``h/L`` or ``A_P``) or no time horizon.
+    """How the run's linearity report is made: ``"closed"`` or ``"lti"`` (the method of its
+    response over the horizon), ``"static"`` (an FRF-only scene: the static numbers at the
+    inlet's peak pressure), or ``None`` (no report: ``[output] linearity = "off"``, or a
+    nondimensional scene, which has no ``h/L`` or ``A_P``).
     """
-    if plan.tables["output"].get("linearity", "warn") == "off":
+    if plan.tables["output"].get("linearity", "warn") == "off" or plan.actuator is None:
         return None
-    if plan.actuator is None or plan.T is None:
-        return None
+    if plan.T is None:
+        return "static"
     method = plan.method if plan.method in ("closed", "lti") else "lti"
     if method == "closed" and not plan.inlet.is_exponential:
         method = "lti"
