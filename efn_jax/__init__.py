@@ -79,6 +79,8 @@ from ._sharding import sweep as sweep
 from ._solution import FrequencyResponse as FrequencyResponse
 from ._solution import Response as Response
 from ._solution import TimeGrid as TimeGrid
+from ._state_space import StateSpace as StateSpace
+from ._state_space import state_space as state_space
 from ._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
