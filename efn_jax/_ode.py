@@ -244,8 +244,7 @@ def _ode(model, inlet, T, X, solver, rtol, atol, max_steps):
         b = jnp.where(slaved[None, :], c[None, :] * inlet_values(inlet, T)[:, None], b)
     else:
         # Eliminated beam (DiagonalSystem): r = a − V b, s = a' + V Λ b.
-        r_in = -(v @ (lam * c))
-        s_in = -omega2 * K * h + v @ (lam * lam * c)
+        r_in, s_in = system.r_in, system.s_in
 
         def beam_field(t, y, args):
             r, s = y[:N], y[N:]

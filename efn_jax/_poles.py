@@ -44,7 +44,7 @@ import jax
 import jax.numpy as jnp
 
 from ._solution import FrequencyResponse, Response, inlet_values
-from ._system import _factorial, _series, phi1, phi2
+from ._system import _denominator_forms, _factorial, _series, phi1, phi2
 
 __all__ = ["FIELDS", "FRF_FIELDS", "PreparedModel", "prepare"]
 
@@ -131,27 +131,6 @@ def check_fields(fields, allowed=FRF_FIELDS):
     if bad or not fields:
         raise ValueError(f"fields must be a non-empty subset of {allowed}, got {fields!r}")
     return tuple(f for f in allowed if f in fields)
-
-
-def _denominator_forms(lam, zeta, omega2):
-    """Functions of ``den = λ(λ − 2ζ) + ω²`` without overflow: ``1/den``, ``λ/den``, ``λ²/den``,
-    ``λ(λ − 2ζ)/den``.
-
-    For ``λ > 4`` they are written in ``1/λ`` so that ``λ²`` (``~1e35`` for τ = 1e-12) never
-    has to be formed in float32; elsewhere the direct forms are used (``den > 0`` always, since
-    ``ω > 1 > ζ``). Both branches are evaluated at safe arguments so that gradients stay finite.
-    """
-    large = lam > 4.0
-    big = jnp.where(large, lam, 4.0)
-    small = jnp.where(large, 1.0, lam)
-    u = 1.0 - 2.0 * zeta / big + omega2 / big**2  # den/λ², in (0.5, ∞)
-    den_small = small * (small - 2.0 * zeta) + omega2
-    inverse = jnp.where(large, 1.0 / (big * big * u), 1.0 / den_small)
-    rate = jnp.where(large, 1.0 / (big * u), small / den_small)
-    square = jnp.where(large, 1.0 / u, small * small / den_small)
-    # λ(λ − 2ζ)/den = 1 − ω²/den, written without that subtraction (it cancels for small λ).
-    ratio = jnp.where(large, (1.0 - 2.0 * zeta / big) / u, small * (small - 2.0 * zeta) / den_small)
-    return inverse, rate, square, ratio
 
 
 def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:

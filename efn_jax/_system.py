@@ -86,6 +86,30 @@ def exp_divided_difference(x, mu, T):
     return jnp.where(small, near, direct)
 
 
+def _denominator_forms(lam, zeta, omega2):
+    """Functions of ``den = λ(λ − 2ζ) + ω²`` without overflow: ``1/den``, ``λ/den``, ``λ²/den``,
+    ``λ(λ − 2ζ)/den``.
+
+    For ``λ > 4`` they are written in ``1/λ`` so that ``λ²`` (``~1e35`` for τ = 1e-12) never
+    has to be formed in float32; elsewhere the direct forms are used (``den > 0`` always, since
+    ``ω > 1 > ζ``). Both branches are evaluated at safe arguments so that gradients stay finite.
+    """
+    large = lam > 4.0
+    big = jnp.where(large, lam, 4.0)
+    small = jnp.where(large, 1.0, lam)
+    u = 1.0 - 2.0 * zeta / big + (omega2 / big) / big  # den/λ², in (0.5, ∞)
+    den_small = small * (small - 2.0 * zeta) + omega2
+    # 1/(λu)/λ, not 1/(λ²u): λ² overflows float32 beyond λ = 1.8e19 (M = 5000 at τ = 1e-12
+    # reaches 2.5e20), and the cotangent of u, λ²·0 = inf·0, was NaN for every parameter.
+    rate_large = 1.0 / (big * u)
+    inverse = jnp.where(large, rate_large / big, 1.0 / den_small)
+    rate = jnp.where(large, rate_large, small / den_small)
+    square = jnp.where(large, 1.0 / u, small * small / den_small)
+    # λ(λ − 2ζ)/den = 1 − ω²/den, written without that subtraction (it cancels for small λ).
+    ratio = jnp.where(large, (1.0 - 2.0 * zeta / big) / u, small * (small - 2.0 * zeta) / den_small)
+    return inverse, rate, square, ratio
+
+
 class DiagonalSystem(eqx.Module):
     """Eigen-decomposition of the modal system of a :class:`Model` (module docstring).
 
@@ -95,6 +119,7 @@ class DiagonalSystem(eqx.Module):
         pole: ``p⁺_n``, shape ``(N,)`` complex.
         lam, c, h, j: pressure rates ``(M,)``, ``c_m``, ``h_n``, ``j_nm`` (from :class:`Coupling`).
         v: ``v_nm``, shape ``(N, M)``.
+        r_in, s_in: inputs of the eliminated beam ``r = a − V b``, ``s = r'``, shape ``(N,)``.
         input_xi: input coefficient of ``ξ_n``, shape ``(N,)`` complex.
     """
 
@@ -108,6 +133,8 @@ class DiagonalSystem(eqx.Module):
     h: jax.Array
     j: jax.Array
     v: jax.Array
+    r_in: jax.Array
+    s_in: jax.Array
     input_xi: jax.Array
 
     @classmethod
@@ -116,15 +143,13 @@ class DiagonalSystem(eqx.Module):
         omega, lam, K, zeta = coupling.omega, coupling.lam, model.gain, model.zeta
         damped = jnp.sqrt(omega**2 - zeta**2)
         pole = -zeta + 1j * damped
-        # λ(λ − 2ζ) + ω² > 0 always (ζ < 1 < ω); written so that λ² never overflows float32.
-        v = (
-            -(omega**2)[:, None]
-            * K
-            * coupling.j
-            / ((lam * (lam - 2.0 * zeta))[None, :] + (omega**2)[:, None])
-        )
-        r_in = -v @ (lam * coupling.c)
-        s_in = -(omega**2) * K * coupling.h + v @ (lam * lam * coupling.c)
+        # v = −ω²K j/den, den = λ(λ − 2ζ) + ω² > 0 (ζ < 1 < ω), and the products v λ, v λ²
+        # the input needs, all without forming λ² (it overflows float32 beyond λ = 1.8e19).
+        inverse, rate, square, _ = _denominator_forms(lam[None, :], zeta, (omega**2)[:, None])
+        scale = -((omega**2)[:, None] * K) * coupling.j
+        v = scale * inverse
+        r_in = -(scale * rate) @ coupling.c
+        s_in = -(omega**2) * K * coupling.h + (scale * square) @ coupling.c
         input_xi = (s_in - jnp.conj(pole) * r_in) / (2j * damped)
         return cls(
             gain=K,
@@ -137,6 +162,8 @@ class DiagonalSystem(eqx.Module):
             h=coupling.h,
             j=coupling.j,
             v=v,
+            r_in=r_in,
+            s_in=s_in,
             input_xi=input_xi,
         )
 
