@@ -85,6 +85,7 @@ from ._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
 from ._timoshenko import timoshenko_frequencies as timoshenko_frequencies
+from ._validate import error_line as error_line
 from ._validity import LINEARITY_LIMITS as LINEARITY_LIMITS
 from ._validity import Elastica as Elastica
 from ._validity import LinearityReport as LinearityReport

@@ -621,6 +621,11 @@ def _fit_linearity(plan, result) -> dict | None:
 
 def _runtime_reason(error) -> str:
     """The message of an :func:`equinox.error_if` check, without the traceback banner."""
+    from ._validate import error_line
+
+    line = error_line(error)
+    if line is not None:
+        return line
     lines = [line.strip() for line in str(error).splitlines() if line.strip()]
     for line in lines:
         if " must be " in line:

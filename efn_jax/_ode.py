@@ -56,7 +56,7 @@ from ._inlets import Samples
 from ._layouts import double_integral_from_nodes
 from ._solution import Response, inlet_values
 from ._system import DiagonalSystem, assemble_outputs
-from ._validate import check_range
+from ._validate import check_range, runtime_message
 
 __all__ = ["ode_response", "pde_response"]
 
@@ -130,12 +130,16 @@ def _solve(field, solver, y0, T, rtol, atol, jumps, max_steps, implicit):
 
 def _raise_on(result, outputs, what, max_steps):
     outputs = eqx.error_if(
-        outputs, result == diffrax.RESULTS.max_steps_reached, _max_steps_message(what, max_steps)
+        outputs,
+        result == diffrax.RESULTS.max_steps_reached,
+        runtime_message(_max_steps_message(what, max_steps)),
     )
     return eqx.error_if(
         outputs,
         result != diffrax.RESULTS.successful,
-        f"method={what!r}: the diffrax solve failed (not max_steps); try other rtol/atol/solver",
+        runtime_message(
+            f"method={what!r}: the diffrax solve failed (not max_steps); try other rtol/atol/solver"
+        ),
     )
 
 

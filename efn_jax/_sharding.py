@@ -48,14 +48,53 @@ def batch_sharding(mesh: Mesh, axis: str | None = None) -> NamedSharding:
     return NamedSharding(mesh, PartitionSpec(axis))
 
 
+def _leaf_name(path) -> str:
+    return "batch" + jax.tree_util.keystr(path)
+
+
 def _batch_size(batch) -> int:
-    sizes = {int(jnp.shape(leaf)[0]) for leaf in jax.tree_util.tree_leaves(batch) if jnp.ndim(leaf)}
-    if len(sizes) != 1:
+    """The common leading size B of the batch's array leaves, or a ValueError that names them.
+
+    Refused: a batch with no array leaf (a list of numbers is a pytree of scalars), a 0-d
+    array leaf (it has no batch axis), leaves of different leading sizes, and B = 0.
+    """
+    leaves = [
+        (path, leaf)
+        for path, leaf in jax.tree_util.tree_flatten_with_path(batch)[0]
+        if eqx.is_array(leaf)
+    ]
+    if not leaves:
         raise ValueError(
-            f"sweep: every array leaf of the batch needs the same leading axis, got sizes "
-            f"{sorted(sizes)}"
+            f"sweep: the batch has no array leaves (got {type(batch).__name__} "
+            f"{_short(batch)}); give arrays with a leading batch axis, e.g. "
+            "{'tau': jnp.logspace(-3, 1, 8)} (a list of numbers is a pytree of scalars: "
+            "wrap it in jnp.asarray)"
         )
-    return sizes.pop()
+    scalars = [_leaf_name(path) for path, leaf in leaves if leaf.ndim == 0]
+    if scalars:
+        raise ValueError(
+            f"sweep: {', '.join(scalars)} is a 0-d array, without the leading batch axis every "
+            "array leaf needs; give it one (jnp.full(B, value)) or keep a value shared by the "
+            "whole batch in fn's closure"
+        )
+    sizes = {_leaf_name(path): int(leaf.shape[0]) for path, leaf in leaves}
+    if len(set(sizes.values())) != 1:
+        listed = ", ".join(f"{name} {size}" for name, size in sizes.items())
+        raise ValueError(
+            f"sweep: every array leaf of the batch needs the same leading size, got {listed}"
+        )
+    size = next(iter(sizes.values()))
+    if size == 0:
+        raise ValueError(
+            f"sweep: the batch is empty (leading size 0 in {', '.join(sizes)}); give at least "
+            "one element (an empty sweep would still trace and compile fn, for no result)"
+        )
+    return size
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
@@ -65,11 +104,19 @@ def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
         fn: function of one batch element (a pytree like ``batch`` without its leading axis),
             returning a pytree of arrays. It is traced once (``eqx.filter_vmap`` +
             ``eqx.filter_jit``): non-array leaves of its closure are static.
-        batch: pytree whose array leaves all have the same leading size B.
+        batch: pytree whose array leaves all have the same leading size B ≥ 1. Non-array
+            leaves (Python numbers, strings) are static and shared by every element. Refused
+            with a :class:`ValueError` that names the leaves: an empty batch (B = 0), leaves
+            of different leading sizes, a 0-d array leaf and a batch without array leaves.
         mesh: a :class:`jax.sharding.Mesh`; default :func:`device_mesh` over ``jax.devices()``.
             With one device this is an ordinary ``jit(vmap(fn))``.
         pad: when B is not a multiple of the number of devices, pad the batch by repeating its
             last element and drop the padding from the result (otherwise raise).
+
+    Raises:
+        TypeError: ``fn`` is not callable.
+        ValueError: the batch is empty or inconsistent (above), or B is not a multiple of
+            the device count with ``pad=False``.
 
     Returns:
         ``fn`` vmapped over the batch: every leaf has leading size B, and (when B is a multiple

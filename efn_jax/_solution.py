@@ -6,8 +6,10 @@ same code path serves concrete calls and calls under ``jax.jit``/``vmap``/``grad
 * shapes (and dtypes) are checked statically, always;
 * values are checked in Python with a clear :class:`ValueError` when they are concrete;
 * when they are traced, the same check becomes an :func:`equinox.error_if` on the array, so an
-  invalid value still fails at run time with the parameter's name and allowed range (a traced
-  value cannot be printed into the message; the message says it was traced).
+  invalid value still fails at run time with one line naming the parameter, what is wrong
+  with its value (below or above the range, inf or NaN: a traced value cannot be printed into
+  the message) and the allowed range. :func:`efn_jax.error_line` finds that line in the
+  ``JaxRuntimeError`` JAX raises under ``jax.jit``.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._validate import check_range, check_time_grid, is_concrete
+from ._validate import check_range, check_time_grid, is_concrete, runtime_message
 
 __all__ = [
     "FrequencyResponse",
@@ -106,12 +108,40 @@ def checked_range(name, array, low=-np.inf, high=np.inf, *, closed_low=True, clo
             name, array, low, high, closed_low=closed_low, closed_high=closed_high, shape=None
         )
         return array
-    ok = jnp.isfinite(array)
-    ok &= (array >= low) if closed_low else (array > low)
-    ok &= (array <= high) if closed_high else (array < high)
-    interval = f"{'[' if closed_low else '('}{low}, {high}{']' if closed_high else ')'}"
-    return eqx.error_if(
-        array, ~jnp.all(ok), f"{name} must be finite and in {interval} (got a traced value outside)"
+    below = (array < low) if closed_low else (array <= low)
+    above = (array > high) if closed_high else (array >= high)
+    nan, inf = jnp.isnan(array), jnp.isinf(array)
+    bad = nan | inf | below | above
+    # The worst kind of fault in the array: 3 NaN, 2 ±inf, 1 above, 0 below (or none). Under
+    # vmap equinox raises the largest index of the batch, which is again the worst.
+    kind = jnp.where(
+        jnp.any(nan), 3, jnp.where(jnp.any(inf), 2, jnp.where(jnp.any(above & ~inf), 1, 0))
+    )
+    return eqx.branched_error_if(
+        array, jnp.any(bad), kind, range_messages(name, low, high, closed_low, closed_high)
+    )
+
+
+def _number(x) -> str:
+    """A bound as the eager checks write it (``0.0``, ``1.0``, ``inf``)."""
+    return str(float(x))
+
+
+def range_messages(name, low, high, closed_low=True, closed_high=True) -> tuple[str, ...]:
+    """One-line messages of a traced value outside ``[low, high]``: below, above, inf, NaN.
+
+    Example:
+        >>> range_messages("Model.zeta", 0.0, 1.0, closed_high=False)[1]
+        'Model.zeta must be finite and in [0.0, 1.0), got a value >= 1.0 (traced)'
+    """
+    interval = (
+        f"{'[' if closed_low else '('}{_number(low)}, {_number(high)}{']' if closed_high else ')'}"
+    )
+    head = f"{name} must be finite and in {interval}, got"
+    below = f"a value {'<' if closed_low else '<='} {_number(low)}"
+    above = f"a value {'>' if closed_high else '>='} {_number(high)}"
+    return tuple(
+        runtime_message(f"{head} {what} (traced)") for what in (below, above, "inf", "NaN")
     )
 
 
@@ -219,7 +249,10 @@ class TimeGrid(eqx.Module):
             stop = eqx.error_if(
                 stop,
                 ~(jnp.isfinite(stop) & (stop >= start)),
-                "TimeGrid.stop must be finite and >= start (got a traced value outside)",
+                runtime_message(
+                    "TimeGrid.stop must be finite and >= TimeGrid.start, got a value outside "
+                    "(traced)"
+                ),
             )
         if self.num == 1:
             return start[None]
@@ -259,7 +292,11 @@ def prepare_times(T):
         return jnp.asarray(array, dtype=dtype), uniform
     T = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
     T = checked_range("T", T, 0.0, np.inf, closed_high=False)
-    T = eqx.error_if(T, jnp.any(T[1:] < T[:-1]), "T must be non-decreasing (traced value)")
+    T = eqx.error_if(
+        T,
+        jnp.any(T[1:] < T[:-1]),
+        runtime_message("T must be non-decreasing, got a decrease (traced)"),
+    )
     return T, False
 
 

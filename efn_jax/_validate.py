@@ -20,9 +20,11 @@ __all__ = [
     "check_real",
     "check_time_grid",
     "checked_inputs",
+    "error_line",
     "inputs_checked",
     "is_concrete",
     "real_array",
+    "runtime_message",
     "suggest",
 ]
 
@@ -58,6 +60,60 @@ def checked_inputs():
 def inputs_checked() -> bool:
     """Whether the caller is inside :func:`checked_inputs`."""
     return _INPUTS_CHECKED.get()
+
+
+# -- run-time checks (traced values) ----------------------------------------------------------
+#: Every message a run-time check (``equinox.error_if``) of efn_jax can raise, registered when
+#: the check is traced: :func:`error_line` finds exactly these lines in an error's text.
+_RUNTIME_MESSAGES: set[str] = set()
+
+
+def runtime_message(message: str) -> str:
+    """Register ``message`` (one line) as the message of a run-time check and return it."""
+    if "\n" in message:
+        raise AssertionError(f"a run-time check's message must be one line: {message!r}")
+    _RUNTIME_MESSAGES.add(message)
+    return message
+
+
+def error_line(error: BaseException) -> str | None:
+    """The one-line message of an efn_jax run-time check in ``error``, else ``None``.
+
+    Under ``jax.jit`` an invalid traced value (``Model(tau=tau)`` with τ = −1 inside the
+    user's own ``jit``) fails at run time in an :func:`equinox.error_if` host callback, and
+    JAX reports it as a ``jax.errors.JaxRuntimeError`` whose text jaxlib composes itself: it
+    begins ``INTERNAL: CpuCallback error calling callback: Traceback (most recent call
+    last):`` and buries the check's message among the frames; under ``equinox.filter_jit`` it
+    is an ``equinox.EquinoxRuntimeError`` that begins with a stack banner. Neither first line
+    can be set by the library, so this returns the line that matters: the parameter, what was
+    wrong with its value and the allowed range, e.g. ``Model.tau must be finite and in (0.0,
+    inf), got a value <= 0.0 (traced)``.
+
+    Args:
+        error: any exception (typically ``jax.errors.JaxRuntimeError`` or
+            ``equinox.EquinoxRuntimeError``).
+
+    Returns:
+        The check's message, or ``None`` when ``error`` comes from no efn_jax run-time check.
+
+    Example:
+        >>> import jax, efn_jax as ej
+        >>> def tip(tau):
+        ...     model = ej.Model(tau=tau, zeta=0.1, n_modes=4, n_pressure_modes=8)
+        ...     return ej.response(model, ej.Step(1.0), 1.0).tip
+        >>> try:
+        ...     jax.jit(tip)(-1.0)
+        ... except Exception as error:
+        ...     print(ej.error_line(error))
+        Model.tau must be finite and in (0.0, inf), got a value <= 0.0 (traced)
+    """
+    text = str(error)
+    found = [m for m in _RUNTIME_MESSAGES if m in text]
+    if not found:
+        return None
+    # The message that appears first (an error's own line precedes any banner); of messages
+    # that start at the same place, the longest (one may be a prefix of another).
+    return min(found, key=lambda m: (text.index(m), -len(m)))
 
 
 def _as_float_array(name: str, value) -> np.ndarray:

@@ -366,6 +366,9 @@ def main(argv=None) -> int:
     import logging
 
     logging.getLogger("jax._src.xla_bridge").setLevel(logging.ERROR)
+    # A run-time check that fires inside a host callback is logged with its traceback by JAX
+    # ("jax.pure_callback failed") before it is raised; main() reports it in one line.
+    logging.getLogger("jax._src.callback").setLevel(logging.CRITICAL)
     import jax
 
     jax.config.update("jax_enable_x64", True)
@@ -386,6 +389,17 @@ def main(argv=None) -> int:
         print("efn-jax: interrupted", file=sys.stderr)
         return 130
     except Exception as err:
+        from ._validate import error_line
+
+        # A run-time check of a traced value (equinox.error_if) that fired under jit: JAX wraps
+        # it in a JaxRuntimeError (or equinox in an EquinoxRuntimeError) whose text is a stack
+        # dump; the input is at fault, so exit 2 with the check's one line.
+        line = error_line(err) if isinstance(err, RuntimeError) else None
+        if line is not None:
+            if args.debug:
+                traceback.print_exc()
+            print(f"efn-jax: {line}", file=sys.stderr)
+            return 2
         if args.debug:
             traceback.print_exc()
         message = str(err).splitlines()[0] if str(err) else ""

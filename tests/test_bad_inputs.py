@@ -13,6 +13,7 @@ Cases that need a computation use tiny sizes (N ≤ 4, M ≤ 8, ≤ 41 time poin
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 from pathlib import Path
@@ -2134,37 +2135,37 @@ API_CASES = [
         "jit-tau-negative",
         lambda ej: _jit(lambda t: ej.Model(tau=t, zeta=0.1).checked().tau, -1.0),
         Exception,
-        "Model.tau must be finite and in (0.0, inf) (got a traced value outside)",
+        "Model.tau must be finite and in (0.0, inf), got a value <= 0.0 (traced)",
     ),
     (
         "jit-zeta-1.5",
         lambda ej: _jit(lambda z: ej.Model(tau=0.1, zeta=z).checked().zeta, 1.5),
         Exception,
-        "Model.zeta must be finite and in [0.0, 1.0) (got a traced value outside)",
+        "Model.zeta must be finite and in [0.0, 1.0), got a value >= 1.0 (traced)",
     ),
     (
         "jit-gain-nan",
         lambda ej: _jit(lambda g: ej.Model(tau=0.1, zeta=0.1, gain=g).checked().gain, NAN),
         Exception,
-        "Model.gain must be finite",
+        "Model.gain must be finite and in [-inf, inf], got NaN (traced)",
     ),
     (
         "jit-bump-width-negative",
         lambda ej: _jit(lambda w: ej.Bump(1.0, w).checked().width, -1.0),
         Exception,
-        "Bump.width must be finite and in (0.0, inf) (got a traced value outside)",
+        "Bump.width must be finite and in (0.0, inf), got a value <= 0.0 (traced)",
     ),
     (
         "jit-smoothed-step-delta-zero",
         lambda ej: _jit(lambda d: ej.SmoothedStep(1.0, d).checked().delta, 0.0),
         Exception,
-        "SmoothedStep.delta must be finite and in (0.0, inf)",
+        "SmoothedStep.delta must be finite and in (0.0, inf), got a value <= 0.0 (traced)",
     ),
     (
         "jit-sine-frequency-negative",
         lambda ej: _jit(lambda f: ej.Sine(1.0, f).checked().frequency, -1.0),
         Exception,
-        "Sine.frequency must be finite and in [0.0, inf)",
+        "Sine.frequency must be finite and in [0.0, inf), got a value < 0.0 (traced)",
     ),
 ]
 
@@ -2198,7 +2199,7 @@ def test_jit_response_with_a_negative_tau_fails_naming_it():
         model = ej.Model(tau=t, zeta=0.1, n_modes=4, n_pressure_modes=8)
         return ej.response(model, ej.Bump(1.0, 0.5), T5, method="lti").tip
 
-    with pytest.raises(Exception, match=r"Model\.tau must be finite and in \(0\.0, inf\)"):
+    with pytest.raises(Exception, match=r"Model\.tau must be finite and in \(0\.0, inf\), got"):
         jax.jit(tip)(-1.0)
     with pytest.raises(Exception, match=r"Bump\.width must be finite"):
         jax.jit(lambda w: ej.response(_api_model(), ej.Bump(1.0, w), T5, method="lti").tip)(-1.0)
@@ -2217,6 +2218,124 @@ def test_ode_under_jvp_says_it_is_reverse_mode_only():
 
     with pytest.raises(TypeError, match=r"method='ode' supports reverse-mode derivatives only"):
         jax.jvp(tip, (0.5,), (1.0,))
+
+
+# -- run-time checks under the user's own jax.jit: one line (issue 12, session 6) -------------
+def _response_tip(tau, zeta):
+    import efn_jax as ej
+
+    model = ej.Model(tau=tau, zeta=zeta, n_modes=4, n_pressure_modes=8)
+    return ej.response(model, ej.Step(1.0), T5).tip
+
+
+def _frf_tip(zeta):
+    import efn_jax as ej
+
+    model = ej.Model(tau=0.1, zeta=zeta, n_modes=4, n_pressure_modes=8)
+    return ej.frf(model, T5).tip
+
+
+@functools.cache
+def _wrapped(wrapper):
+    """One compiled function per wrapper, shared by the cases (a compilation with run-time
+    checks is never read from the persistent cache: ~6 s each on the 2-core CI machine)."""
+    import equinox as eqx
+    import jax
+
+    return {
+        "jit": jax.jit(_response_tip),
+        "jit-vmap": jax.jit(jax.vmap(_frf_tip)),
+        "filter_jit": eqx.filter_jit(_response_tip),
+    }[wrapper]
+
+
+def _run_time_error(wrapper, *values):
+    import jax
+    import jax.numpy as jnp
+
+    with pytest.raises(RuntimeError) as info:
+        jax.block_until_ready(_wrapped(wrapper)(*(jnp.asarray(v) for v in values)))
+    return info.value
+
+
+TAU_LINE = "Model.tau must be finite and in (0.0, inf), got a value <= 0.0 (traced)"
+JIT_LINES = [
+    # (id, wrapper, arguments, the one line); "jit" shares one compilation
+    ("response-tau-negative", "jit", (-1.0, 0.1), TAU_LINE),
+    ("response-zeta-1.5", "jit", (0.1, 1.5),
+     "Model.zeta must be finite and in [0.0, 1.0), got a value >= 1.0 (traced)"),
+    ("response-tau-nan", "jit", (NAN, 0.1),
+     "Model.tau must be finite and in (0.0, inf), got NaN (traced)"),
+    ("response-zeta-inf", "jit", (0.1, INF),
+     "Model.zeta must be finite and in [0.0, 1.0), got inf (traced)"),
+    pytest.param("frf-zeta-negative-vmap", "jit-vmap", ([0.1, -0.5],),
+     "Model.zeta must be finite and in [0.0, 1.0), got a value < 0.0 (traced)",
+     marks=pytest.mark.slow),
+    pytest.param("response-tau-negative-filter-jit", "filter_jit", (-1.0, 0.1), TAU_LINE,
+     marks=pytest.mark.slow),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("wrapper", "values", "line"),
+    [
+        pytest.param(*c.values[1:], id=c.values[0], marks=c.marks)
+        if hasattr(c, "marks")
+        else pytest.param(*c[1:], id=c[0])
+        for c in JIT_LINES
+    ],
+)
+def test_jit_error_is_one_line_naming_parameter_value_and_range(wrapper, values, line):
+    """An invalid traced value under the user's own ``jax.jit`` (or vmap, or
+    ``eqx.filter_jit``) fails at run time; :func:`efn_jax.error_line` returns exactly the
+    check's one line (parameter, what is wrong with the value, allowed range).
+
+    The error's own first line is jaxlib's (``INTERNAL: CpuCallback error calling callback:
+    Traceback …``) or equinox's (a stack banner); no library can set it, hence the helper and
+    the CLI's mapping (below)."""
+    import efn_jax as ej
+
+    error = _run_time_error(wrapper, *values)
+    assert line in str(error)
+    assert ej.error_line(error) == line
+    assert "\n" not in line and "np.float64" not in line
+
+
+def test_error_line_is_none_for_other_errors():
+    import efn_jax as ej
+
+    assert ej.error_line(RuntimeError("INTERNAL: something else")) is None
+    assert ej.error_line(ValueError("Model.tau must be finite")) is None  # not a traced check
+
+
+@pytest.mark.parametrize("command", ["run", "design"])
+def test_cli_maps_a_jit_check_to_exit_2_with_its_line(command, tmp_path, monkeypatch, capsys):
+    """A run-time check that fires in a command (here: the JaxRuntimeError of a real
+    ``jax.jit`` call with τ = −1, raised where the command would compute) is exit 2 and the
+    one line, not exit 1 "internal error" with jaxlib's traceback text."""
+    import efn_jax._app as app
+    from efn_jax import cli
+
+    error = _run_time_error("jit", -1.0, 0.1)
+
+    def fail(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(app, "run_scene" if command == "run" else "run_design_scene", fail)
+    scene = ROOT / "efn_jax" / "scenes" / "default.toml"
+    argv = [command, str(scene), "--out", str(tmp_path / "out")]
+    code = cli.main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert err == [f"efn-jax: {TAU_LINE}"]
+    # an unrelated runtime error stays an internal error (exit 1)
+    monkeypatch.setattr(
+        app,
+        "run_scene" if command == "run" else "run_design_scene",
+        lambda *a, **k: (_ for _ in ()).throw(RuntimeError("INTERNAL: boom")),
+    )
+    assert cli.main(argv) == 1
+    assert "internal error" in capsys.readouterr().err
 
 
 if __name__ == "__main__":  # pragma: no cover - the table of tests/README.md
