@@ -97,3 +97,77 @@ def test_sweep_single_device_matches_vmap():
     batch = {"tau": jnp.array([1e-3, 1.0, 10.0]), "zeta": jnp.array([0.05, 0.1, 0.2])}
     out = sweep(tip, batch, device_mesh(jax.devices()[:1]))
     np.testing.assert_allclose(np.asarray(out), np.asarray(jax.vmap(tip)(batch)), rtol=1e-13)
+
+
+# -- degenerate batches: refused with the leaves named (issue 12, session 6) -----------------
+def _degenerate_batches():
+    import jax.numpy as jnp
+    import numpy as np
+
+    return [
+        (
+            "empty",
+            {"tau": jnp.zeros(0)},
+            r"the batch is empty \(leading size 0 in batch\['tau'\]\)",
+        ),
+        (
+            "empty-2d",
+            {"tau": jnp.zeros((0, 3)), "zeta": jnp.zeros(0)},
+            r"leading size 0 in batch\['tau'\], batch\['zeta'\]",
+        ),
+        (
+            "mismatched",
+            {"tau": jnp.zeros(3), "zeta": jnp.zeros(2)},
+            r"same leading size, got batch\['tau'\] 3, batch\['zeta'\] 2",
+        ),
+        (
+            "scalar-leaf",
+            {"tau": jnp.zeros(3), "zeta": jnp.asarray(0.1)},
+            r"batch\['zeta'\] is a 0-d array, without the leading batch axis",
+        ),
+        ("scalar-batch", np.float64(1.0), r"batch is a 0-d array"),
+        ("python-numbers", {"tau": 1.0}, r"the batch has no array leaves \(got dict"),
+        ("list-of-numbers", {"tau": [1.0, 2.0]}, r"no array leaves .* wrap it in jnp.asarray"),
+        ("empty-dict", {}, r"the batch has no array leaves \(got dict \{\}\)"),
+    ]
+
+
+DEGENERATE = [
+    "empty",
+    "empty-2d",
+    "mismatched",
+    "scalar-leaf",
+    "scalar-batch",
+    "python-numbers",
+    "list-of-numbers",
+    "empty-dict",
+]
+
+
+@pytest.mark.parametrize("case", range(len(DEGENERATE)), ids=DEGENERATE)
+def test_sweep_refuses_degenerate_batches_naming_them(case):
+    """An empty batch (B = 0), leaves of different leading sizes, a 0-d array leaf and a batch
+    without array leaves raise a ValueError that names the leaf and its size (an empty batch
+    is refused, not answered with empty results: it is nearly always an upstream mistake, and
+    fn would still be traced and compiled). fn is never called."""
+    from efn_jax._sharding import sweep
+
+    name, batch, message = _degenerate_batches()[case]
+    calls = []
+    with pytest.raises(ValueError, match=message):
+        sweep(lambda p: calls.append(p), batch)
+    assert name == DEGENERATE[case] and not calls
+
+
+def test_sweep_accepts_static_leaves_and_numpy_arrays():
+    """The positive control of the refusals: numpy leaves are batched, Python numbers and
+    strings are static and shared; the result equals a plain loop."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    from efn_jax._sharding import sweep
+
+    batch = {"x": np.array([1.0, 2.0, 3.0]), "scale": 2.0, "label": "s"}
+    out = sweep(lambda p: p["x"] * p["scale"] + len(p["label"]), batch)
+    np.testing.assert_allclose(np.asarray(out), [3.0, 5.0, 7.0])
+    assert jnp.shape(out) == (3,)
