@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -187,7 +188,8 @@ def ode_response(
     """
     _check_options(solver, rtol, atol, max_steps)
     end = float(np.asarray(T)[-1])
-    omega_max = float(np.asarray(model.basis.eigenvalues(np.float64))[-1]) ** 2
+    with jax.ensure_compile_time_eval():  # concrete under the caller's jax.jit too
+        omega_max = float(np.asarray(model.basis.eigenvalues(np.float64))[-1]) ** 2
     if solver in _EXPLICIT:
         estimate = end * omega_max / _STABILITY
         if estimate > max_steps:

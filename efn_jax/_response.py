@@ -120,7 +120,8 @@ def response(
     inlet = inlet.checked()
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    X = _points_for(model, X)
+    with jax.ensure_compile_time_eval():  # concrete points stay concrete under jax.jit
+        X = _points_for(model, X)
     grid, T = (T, T.times()) if isinstance(T, TimeGrid) else (None, T)
     check_response(model, inlet, T, X, method, options, fields)  # memory and work (_budget)
     solver = _SOLVERS[method]
@@ -132,7 +133,10 @@ def response(
     if isinstance(model, PreparedModel):
         model = model.model
     T_np = check_time_grid("T", T)
-    T = jnp.asarray(T_np, dtype=jnp.result_type(float))
+    # fd, ode and pde build their step grids from concrete times (and read X): under the
+    # caller's jax.jit a jnp array made here would be a staged tracer, not a constant.
+    with jax.ensure_compile_time_eval():
+        T = jnp.asarray(T_np, dtype=jnp.result_type(float))
     module, name = solver
     try:
         return getattr(importlib.import_module(module, __package__), name)(
