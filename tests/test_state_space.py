@@ -110,6 +110,7 @@ def test_eigenvalues_are_the_model_poles(case):
     zeta = float(model.zeta)
     beam = -zeta + 1j * np.sqrt(omega**2 - zeta**2)
     pressure = -(np.asarray(model.pressure_wavenumbers()) ** 2) / float(model.tau)
+
     def ordered(z):  # by imaginary part, then real (the beam poles share Re = −ζ to rounding)
         return z[np.lexsort((z.real, z.imag))]
 
