@@ -5,11 +5,12 @@ asserted: the baselines' state-space model is the library's model (so the record
 compare like with like), and ``run.py --tiny`` produces the JSON, CSV and markdown it promises.
 """
 
+import importlib.util
 import json
-import subprocess
 import sys
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -60,31 +61,38 @@ def test_fit_exponent_and_format(common):
 
 
 @pytest.mark.slow
-def test_run_tiny_writes_well_formed_output(tmp_path):
+def test_run_tiny_writes_well_formed_output(tmp_path, capsys):
+    # In this process (run.main), not a subprocess: the same script, arguments and outputs,
+    # without a second interpreter importing jax and efn_jax, and with this process's compiled
+    # functions (and the persistent cache's) at hand. The subprocess ran with jax's default
+    # rank promotion, so the benchmarks run under the same setting here.
     results_md = tmp_path / "RESULTS.md"
     summary = tmp_path / "results.json"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            str(BENCH / "run.py"),
-            "--tiny",
-            "--only",
-            "accuracy",
-            "baselines",
-            "throughput",
-            "--out",
-            str(tmp_path / "out"),
-            "--results",
-            str(results_md),
-            "--json",
-            str(summary),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=900,
-        cwd=ROOT,
-    )
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    path = list(sys.path)
+    try:
+        spec = importlib.util.spec_from_file_location("_bench_run", BENCH / "run.py")
+        run = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(run)  # puts benchmarks/ on sys.path, as the script does
+        with jax.numpy_rank_promotion("allow"):
+            code = run.main(
+                [
+                    "--tiny",
+                    "--only",
+                    "accuracy",
+                    "baselines",
+                    "throughput",
+                    "--out",
+                    str(tmp_path / "out"),
+                    "--results",
+                    str(results_md),
+                    "--json",
+                    str(summary),
+                ]
+            )
+    finally:
+        sys.path[:] = path
+    assert code == 0, capsys.readouterr().out[-2000:]
+    assert jax.config.jax_enable_x64  # the float32 rows restored float64
     full = json.loads((tmp_path / "out" / "results.json").read_text())
     small = json.loads(summary.read_text())
     for data in (full, small):
