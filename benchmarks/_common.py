@@ -14,6 +14,7 @@ import os
 import platform
 import time
 
+import equinox as eqx
 import jax
 
 jax.config.update("jax_enable_x64", True)
@@ -148,6 +149,24 @@ def model(tau, n_modes, n_pressure_modes, layout=None, **config):
     )
 
 
+@eqx.filter_jit
+def _coupling_and_unit_outputs(m, X):
+    """The coupling, and the library's outputs at X of the unit states ``a_n``, ``b_m``, ``u``.
+
+    One compiled function rather than op by op: the same operations (the coupling,
+    :meth:`DiagonalSystem.from_model`, the output operators, ``assemble_outputs``), compiled
+    once instead of dispatching and compiling each of their few hundred primitives.
+    """
+    coupling = m.coupling()
+    system = DiagonalSystem.from_model(m)
+    N, M = coupling.j.shape
+    rows = N + M + 1
+    a = jnp.zeros((rows, N)).at[:N].set(jnp.eye(N))
+    b = jnp.zeros((rows, M)).at[N : N + M].set(jnp.eye(M))
+    u = jnp.zeros(rows).at[-1].set(1.0)
+    return coupling, assemble_outputs(system, m.output_operators(X), a, b, u)[0]
+
+
 def state_space(m, X=1.0):
     """The model as ``x' = A x + B u``, ``y = C x + D u`` (numpy), state ``(a, a', b)``.
 
@@ -155,7 +174,8 @@ def state_space(m, X=1.0):
     ``B = (0, −ω² K h, λ c)``; C and D are read off :func:`efn_jax._system.assemble_outputs`
     (linear in ``(a, b, u)``) applied to unit vectors, so the outputs are the library's.
     """
-    coupling = m.coupling()
+    X = jnp.atleast_1d(jnp.asarray(X, jnp.result_type(float)))
+    coupling, total = _coupling_and_unit_outputs(m, X)
     omega2 = np.asarray(coupling.omega, np.float64) ** 2
     lam = np.asarray(coupling.lam, np.float64)
     c = np.asarray(coupling.c, np.float64)
@@ -172,13 +192,7 @@ def state_space(m, X=1.0):
     A[N : 2 * N, 2 * N :] = -omega2[:, None] * K * j
     A[2 * N :, 2 * N :] = -np.diag(lam)
     B = np.concatenate([np.zeros(N), -omega2 * K * h, lam * c])
-    system = DiagonalSystem.from_model(m)
-    X = jnp.atleast_1d(jnp.asarray(X, jnp.result_type(float)))
-    rows = N + M + 1
-    a = jnp.zeros((rows, N)).at[:N].set(jnp.eye(N))
-    b = jnp.zeros((rows, M)).at[N : N + M].set(jnp.eye(M))
-    u = jnp.zeros(rows).at[-1].set(1.0)
-    total = np.asarray(assemble_outputs(system, m.output_operators(X), a, b, u)[0], np.float64)
+    total = np.asarray(total, np.float64)
     C = np.concatenate([total[:N].T, np.zeros((X.shape[0], N)), total[N : N + M].T], axis=1)
     D = total[-1][:, None]
     return A, B[:, None], C, D
