@@ -43,7 +43,9 @@ SIZES = {
         "peak_n": 1024,
     },
     "tiny": {
-        "step": {"taus": (100.0,), "n_T": 50, "T_end": 1.0, "N": 3, "M": 20},
+        # The step scene at bench_accuracy's tiny sizes (N = 3, M = 25, 21 times in [0, 1]):
+        # ej.response on it is then the function accuracy compiled (τ is not static).
+        "step": {"taus": (100.0,), "n_T": 21, "T_end": 1.0, "N": 3, "M": 25},
         "frf": {"F": 20, "N": 3, "M": 20},
         "repeats": 2,
         "scipy_repeats": 1,
