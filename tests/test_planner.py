@@ -128,6 +128,15 @@ def _frf_tip(cp, gain, zeta, ops, nmask, mmask, nu):
 _REFERENCE_OPERATORS: dict = {}
 
 
+@eqx.filter_jit
+def _coupling_and_tip_operators(model, X):
+    # The library's Model.coupling_and_outputs (coupling() and output_operators(X) from one
+    # pass over the pressure modes), compiled once per layout rather than run op by op: the
+    # eager path compiled each of its primitives afresh for every layout and size. The same
+    # operations, so the same values (checked at N = 40, M = 1024: equal to 4e-16 absolute).
+    return model.coupling_and_outputs(X)
+
+
 def _reference_operators(layout, tau):
     leaves = jax.tree_util.tree_leaves(layout)
     key = (type(layout).__name__, tuple(tuple(np.ravel(np.asarray(v)).tolist()) for v in leaves))
@@ -140,7 +149,7 @@ def _reference_operators(layout, tau):
             n_pressure_modes=M_REF,
             n_panels=panels_for(M_REF),
         )
-        _REFERENCE_OPERATORS[key] = (model.coupling(), model.output_operators(jnp.ones(1)))
+        _REFERENCE_OPERATORS[key] = _coupling_and_tip_operators(model, jnp.ones(1))
     cp, ops = _REFERENCE_OPERATORS[key]
     return eqx.tree_at(lambda c: c.lam, cp, cp.lam / tau), ops
 
@@ -314,8 +323,7 @@ def test_numpy_modal_data_matches_model(layout, length_ratio):
     )
     X = np.array([0.3, 0.55, 1.0])
     data = _modal_data(layout, length_ratio, X)
-    cp = model.coupling()
-    psi, i2phi, d, _ = model.output_operators(jnp.asarray(X))
+    cp, (psi, i2phi, d, _) = _coupling_and_tip_operators(model, jnp.asarray(X))
     scale = float(np.max(np.abs(np.asarray(cp.j))))
     # Both are 12-node Gauss rules converged to ~1e-13; 1e-10 leaves room for the different
     # panel splits (the planner also cuts at the output points).
