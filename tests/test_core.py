@@ -165,6 +165,19 @@ def test_undamped_resonance_grows_linearly():
     assert 3.0 < float(envelope) < 12.0  # linear growth: ≈ 200/40
 
 
+@eqx.filter_jit
+def _full_state_hold(model, samples, grid, kept, T):
+    # The full-state first-order hold on the grid, as one compiled function (op by op, its
+    # coupling, hold and projection compiled each of their primitives on their own).
+    system = DiagonalSystem.from_model(model)
+    left = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
+    u_grid = jnp.where(left, jnp.where(grid == 0, 0.0, 0.0), samples(grid))
+    a, b = system.hold(grid, u_grid)
+    return assemble_outputs(
+        system, model.output_operators(X), a[kept], b[kept], inlet_values(samples, T)
+    )
+
+
 @pytest.mark.slow
 def test_lti_equals_full_state_hold():
     model = ej.Model(tau=0.05, zeta=0.11, layout=LAYOUTS["segments"], n_modes=N, n_pressure_modes=M)
@@ -172,14 +185,7 @@ def test_lti_equals_full_state_hold():
     T = jnp.linspace(0.0, 6.0, 61)
     r = ej.response(model, samples, T, X, method="lti")
     grid, keep = _hold_grid(samples, np.asarray(T), None)
-    grid = jnp.asarray(grid)
-    system = DiagonalSystem.from_model(model)
-    left = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
-    u_grid = jnp.where(left, jnp.where(grid == 0, 0.0, 0.0), samples(grid))
-    a, b = system.hold(grid, u_grid)
-    ref = assemble_outputs(
-        system, model.output_operators(X), a[keep], b[keep], inlet_values(samples, T)
-    )
+    ref = _full_state_hold(model, samples, jnp.asarray(grid), jnp.asarray(keep), T)
     for f, value in zip(FIELDS, ref, strict=True):
         np.testing.assert_allclose(getattr(r, f), value, rtol=0, atol=1e-13)
 
