@@ -13,6 +13,7 @@ and float32. References are identities of the model, not other code paths:
 Model sizes are small (N = 6, M = 32) and shapes are fixed so each dtype compiles once.
 """
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -202,5 +203,7 @@ def test_large_pressure_mode_count_resolved_by_quadrature():
     # count now grows with M.
     coarse = ej.Model(tau=1.0, zeta=0.1, n_modes=2, n_pressure_modes=2000)
     fine = ej.Model(tau=1.0, zeta=0.1, n_modes=2, n_pressure_modes=2000, n_panels=512)
-    j_c, j_f = np.asarray(coarse.coupling().j), np.asarray(fine.coupling().j)
+    # The same Model.coupling, compiled (one program per rule) rather than op by op.
+    coupling_j = eqx.filter_jit(lambda model: model.coupling().j)
+    j_c, j_f = np.asarray(coupling_j(coarse)), np.asarray(coupling_j(fine))
     np.testing.assert_allclose(j_c[:, -1], j_f[:, -1], rtol=1e-6)
