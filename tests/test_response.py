@@ -8,6 +8,7 @@ steady state ``−K I₂[Φ]``.
 
 import logging
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 from scipy.integrate import quad
 
 import efn_jax as ej
+from efn_jax._system import DiagonalSystem, assemble_outputs
 
 TAUS = [1e-4, 1e-2, 1.0, 100.0]
 T_GRID = np.linspace(0.0, 20.0, 201)
@@ -148,9 +150,22 @@ def test_inviscid_limit_28_holds_with_plus_sign():
     assert err_printed > 1e-3
 
 
+@eqx.filter_jit
+def _coupling(model):
+    # Model.coupling compiled as one program (op by op, each primitive compiles on its own).
+    return model.coupling()
+
+
+@eqx.filter_jit
+def _deflection_of_states(model, a, b, u):
+    """The library's projection of modal states ``(a, b)`` and inlet ``u`` on ``D(1)``."""
+    system = DiagonalSystem.from_model(model)
+    return assemble_outputs(system, model.output_operators(jnp.array([1.0])), a, b, u)[0]
+
+
 def _numpy_system(model):
     """The (a, a', b) system ``x' = A x + B u`` assembled from the coupling in numpy."""
-    c = model.coupling()
+    c = _coupling(model)
     K, zeta = float(model.gain), float(model.zeta)
     om2 = np.asarray(c.omega) ** 2
     lam, cc, h, j = (np.asarray(v) for v in (c.lam, c.c, c.h, c.j))
@@ -202,12 +217,8 @@ def test_closed_against_scipy_expm_for_a_chebyshev_layout():
     model = ej.Model(tau=0.5, zeta=0.11, gain=1.3, layout=layout, n_modes=6, n_pressure_modes=30)
     T = np.linspace(0, 10, 41)
     a_ref, b_ref = _expm_reference(model, [(0.0, 10.0, 1.0, 0.0, 0.7)], T)
-    from efn_jax._system import DiagonalSystem, assemble_outputs
-
-    system = DiagonalSystem.from_model(model)
     u = jnp.asarray(np.where(T > 0, 1 - np.exp(-T / 0.7), 0.0))
-    ops = model.output_operators(jnp.array([1.0]))
-    D_ref = assemble_outputs(system, ops, jnp.asarray(a_ref), jnp.asarray(b_ref), u)[0]
+    D_ref = _deflection_of_states(model, jnp.asarray(a_ref), jnp.asarray(b_ref), u)
     ours = ej.response(model, ej.SmoothedStep(1.0, 0.7), T).deflection
     scale = abs(float(model.static_deflection(1.0)))
     err = float(jnp.max(jnp.abs(ours - D_ref))) / scale
@@ -226,13 +237,8 @@ def test_lti_is_exact_for_piecewise_linear_samples():
         for a, b, ua, ub in zip(times[:-1], times[1:], values[:-1], values[1:])
     ]
     a_ref, b_ref = _expm_reference(model, segments, T)
-    from efn_jax._system import DiagonalSystem, assemble_outputs
-
-    system = DiagonalSystem.from_model(model)
     u = jnp.asarray(np.interp(T, times, values))
-    D_ref = assemble_outputs(
-        system, model.output_operators(jnp.array([1.0])), jnp.asarray(a_ref), jnp.asarray(b_ref), u
-    )[0]
+    D_ref = _deflection_of_states(model, jnp.asarray(a_ref), jnp.asarray(b_ref), u)
     ours = ej.response(model, ej.Samples(times, values), T, method="lti")
     err = float(jnp.max(jnp.abs(ours.deflection - D_ref)))
     print(f"lti vs scipy expm for a sampled inlet: {err:.1e}")
