@@ -13,6 +13,8 @@ and float32. References are identities of the model, not other code paths:
 Model sizes are small (N = 6, M = 32) and shapes are fixed so each dtype compiles once.
 """
 
+import functools
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -72,13 +74,24 @@ def test_eigenvalues_finite_increasing_asymptotic(n):
     assert np.all(np.abs(alpha[k > 12] - ((2 * k - 1) * np.pi / 2)[k > 12]) < 1e-12 * alpha[k > 12])
 
 
+# ej.mode_shape compiled as one program per n: run eagerly, each of its primitives compiles on
+# its own for every new n that hypothesis draws. The same function and values.
+_mode_shapes = jax.jit(ej.mode_shape, static_argnums=(1, 2))
+
+
+@functools.partial(jax.jit, static_argnums=1)
+def _last_mode_derivatives(X, n):
+    """``Ψ_n^{(k)}(X)`` of the last mode, k = 0 … 3, shape ``(4,) + X.shape``."""
+    return jnp.stack([ej.mode_shape(X, n, derivative=k)[:, -1] for k in range(4)])
+
+
 @pytest.mark.slow
 @SETTINGS
 @given(n=st.integers(1, 2000))
 def test_mode_shape_boundary_conditions(n):
     alpha = float(ej.cantilever_eigenvalues(n)[-1])
     ends = jnp.array([0.0, 1.0])
-    shapes = [np.asarray(ej.mode_shape(ends, n, derivative=k))[:, -1] for k in range(4)]
+    shapes = list(np.asarray(_last_mode_derivatives(ends, n)))
     assert all(np.all(np.isfinite(s)) for s in shapes)
     # value scale α^k; float64 rounding of αX costs ~αε relative
     tol = 1e-12 * alpha
@@ -93,7 +106,7 @@ def test_mode_shape_boundary_conditions(n):
 @pytest.mark.slow
 @given(n=st.integers(1, 2000), x=st.floats(0.0, 1.0))
 def test_mode_shape_float32_finite_bounded(float32, n, x):
-    values = np.asarray(ej.mode_shape(jnp.asarray([x], jnp.float32), n))
+    values = np.asarray(_mode_shapes(jnp.asarray([x], jnp.float32), n))
     assert values.dtype == np.float32
     assert np.all(np.isfinite(values)) and np.all(np.abs(values) < 2.5)
 
