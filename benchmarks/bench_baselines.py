@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -194,7 +195,10 @@ def frf_kernel(lam, c, h, j, omega2, zeta, K, psi, i2phi, d, nu):
     return (q * resonance) @ psi.T + quasi_static
 
 
-def _kernel_args(m, nu, X):
+@eqx.filter_jit
+def _kernel_operators(m, X):
+    # One compiled function (op by op, each primitive compiled on its own, per size and dtype);
+    # the kernel's arguments only, not part of what is timed.
     system = DiagonalSystem.from_model(m)
     psi, i2phi, d, _ = m.output_operators(X)
     return (
@@ -208,8 +212,11 @@ def _kernel_args(m, nu, X):
         psi,
         i2phi,
         d,
-        nu,
     )
+
+
+def _kernel_args(m, nu, X):
+    return (*_kernel_operators(m, X), nu)
 
 
 def _solve_frf(A, B, C, D, nu):
