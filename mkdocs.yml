@@ -88,3 +88,4 @@ nav:
       - Calibration: api/fit.md
       - Several networks: api/networks.md
       - Scenes from Python: api/scenes.md
+      - Figures: api/plots.md

@@ -23,7 +23,6 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import efn_jax as ej  # noqa: E402
-from efn_jax._system import DiagonalSystem, assemble_outputs  # noqa: E402
 
 # Sizes of each mode: "full" (the recorded run), "quick" (validation), "tiny" (the smoke test).
 MODES = ("full", "quick", "tiny")
@@ -150,52 +149,27 @@ def model(tau, n_modes, n_pressure_modes, layout=None, **config):
 
 
 @eqx.filter_jit
-def _coupling_and_unit_outputs(m, X):
-    """The coupling, and the library's outputs at X of the unit states ``a_n``, ``b_m``, ``u``.
+def closed_all_fields(m, inlet, T, X):
+    """``ej.response(m, inlet, T, X, method="closed")``, every field, as one compiled function.
 
-    One compiled function rather than op by op: the same operations (the coupling,
-    :meth:`DiagonalSystem.from_model`, the output operators, ``assemble_outputs``), compiled
-    once instead of dispatching and compiling each of their few hundred primitives.
+    What the benchmarks time as "closed (jit)": the coupling, the residues and the evaluation,
+    with the model, the times and the points traced (so the program carries the model's
+    run-time value checks, a host callback per call).
     """
-    coupling = m.coupling()
-    system = DiagonalSystem.from_model(m)
-    N, M = coupling.j.shape
-    rows = N + M + 1
-    a = jnp.zeros((rows, N)).at[:N].set(jnp.eye(N))
-    b = jnp.zeros((rows, M)).at[N : N + M].set(jnp.eye(M))
-    u = jnp.zeros(rows).at[-1].set(1.0)
-    return coupling, assemble_outputs(system, m.output_operators(X), a, b, u)[0]
+    return ej.response(m, inlet, T, X, method="closed")
+
+
+@eqx.filter_jit
+def frf_all_fields(m, nu, X):
+    """``ej.frf(m, nu, X)``, every field, as one compiled function (see :func:`closed_all_fields`)."""
+    return ej.frf(m, nu, X)
 
 
 def state_space(m, X=1.0):
-    """The model as ``x' = A x + B u``, ``y = C x + D u`` (numpy), state ``(a, a', b)``.
-
-    ``A = [[0, I, 0], [−diag(ω²), −2ζI, −diag(ω²) K j], [0, 0, −diag(λ)]]``,
-    ``B = (0, −ω² K h, λ c)``; C and D are read off :func:`efn_jax._system.assemble_outputs`
-    (linear in ``(a, b, u)``) applied to unit vectors, so the outputs are the library's.
-    """
-    X = jnp.atleast_1d(jnp.asarray(X, jnp.result_type(float)))
-    coupling, total = _coupling_and_unit_outputs(m, X)
-    omega2 = np.asarray(coupling.omega, np.float64) ** 2
-    lam = np.asarray(coupling.lam, np.float64)
-    c = np.asarray(coupling.c, np.float64)
-    h = np.asarray(coupling.h, np.float64)
-    j = np.asarray(coupling.j, np.float64)
-    K = float(m.gain)
-    zeta = float(m.zeta)
-    N, M = j.shape
-    n = 2 * N + M
-    A = np.zeros((n, n))
-    A[:N, N : 2 * N] = np.eye(N)
-    A[N : 2 * N, :N] = -np.diag(omega2)
-    A[N : 2 * N, N : 2 * N] = -2.0 * zeta * np.eye(N)
-    A[N : 2 * N, 2 * N :] = -omega2[:, None] * K * j
-    A[2 * N :, 2 * N :] = -np.diag(lam)
-    B = np.concatenate([np.zeros(N), -omega2 * K * h, lam * c])
-    total = np.asarray(total, np.float64)
-    C = np.concatenate([total[:N].T, np.zeros((X.shape[0], N)), total[N : N + M].T], axis=1)
-    D = total[-1][:, None]
-    return A, B[:, None], C, D
+    """The model as ``x' = A x + B u``, ``y = C x + D u`` in numpy float64: the deflection at
+    X of :func:`efn_jax.state_space` (state ``(a, a', b)``)."""
+    ss = ej.state_space(m, X)
+    return tuple(np.asarray(matrix, np.float64) for matrix in (ss.A, ss.B, ss.C, ss.D))
 
 
 def fmt(x, digits=3):

@@ -21,12 +21,18 @@ import scipy.integrate
 import scipy.linalg
 import scipy.signal
 import scipy.sparse
-from _common import bench, float32, max_error, model, peak_flops, state_space
+from _common import (
+    bench,
+    closed_all_fields,
+    float32,
+    frf_all_fields,
+    max_error,
+    model,
+    peak_flops,
+    state_space,
+)
 
 import efn_jax as ej
-from efn_jax._frf import _frf
-from efn_jax._response import _closed
-from efn_jax._system import DiagonalSystem
 
 SIZES = {
     "full": {
@@ -98,7 +104,9 @@ def step_target(size, log):
     out = []
     for tau in cfg["taus"]:
         m = model(tau, cfg["N"], cfg["M"])
-        closed, tip = bench(lambda m=m: _closed(m, inlet, T, X).tip, repeats=size["repeats"])
+        closed, tip = bench(
+            lambda m=m: closed_all_fields(m, inlet, T, X).tip, repeats=size["repeats"]
+        )
         public, _ = bench(lambda m=m: ej.response(m, inlet, T).tip, repeats=size["repeats"])
         tip = np.asarray(tip)
         A, B, C, D = state_space(m)
@@ -142,7 +150,7 @@ def step_target(size, log):
             T32 = jnp.asarray(T_np, jnp.float32)
             X32 = jnp.ones(1, jnp.float32)
             s32, tip32 = bench(
-                lambda m32=m32: _closed(m32, inlet, T32, X32).tip, repeats=size["repeats"]
+                lambda m32=m32: closed_all_fields(m32, inlet, T32, X32).tip, repeats=size["repeats"]
             )
         rows["closed float32 (jit)"] = {**s32, "error": max_error(tip32, tip)}
         for row in rows.values():
@@ -184,7 +192,7 @@ def frf_flops(F, N, M, P=1):
 
 @jax.jit
 def frf_kernel(lam, c, h, j, omega2, zeta, K, psi, i2phi, d, nu):
-    """The frequency-dependent part of ``efn_jax._frf._frf`` (modal pressure), tip outputs."""
+    """The frequency-dependent part of ``ej.frf`` (modal pressure, eqs. (30)–(31)), tip outputs."""
     iv = 1j * nu[:, None]
     b = (lam * c)[None, :] / (lam[None, :] + iv)
     q = K * (h[None, :] + b @ j.T)
@@ -199,14 +207,14 @@ def frf_kernel(lam, c, h, j, omega2, zeta, K, psi, i2phi, d, nu):
 def _kernel_operators(m, X):
     # One compiled function (op by op, each primitive compiled on its own, per size and dtype);
     # the kernel's arguments only, not part of what is timed.
-    system = DiagonalSystem.from_model(m)
+    coupling = m.coupling()
     psi, i2phi, d, _ = m.output_operators(X)
     return (
-        system.lam,
-        system.c,
-        system.h,
-        system.j,
-        system.omega**2,
+        coupling.lam,
+        coupling.c,
+        coupling.h,
+        coupling.j,
+        coupling.omega**2,
         m.zeta,
         m.gain,
         psi,
@@ -239,7 +247,7 @@ def frf_target(size, log):
     nu = jnp.asarray(nu_np)
     X = jnp.ones(1)
     m = model(tau, N, M, layout=ej.Chebyshev(jnp.asarray(LAYOUT)))
-    full, tip = bench(lambda: _frf(m, nu, X, "modal").tip, repeats=size["repeats"])
+    full, tip = bench(lambda: frf_all_fields(m, nu, X).tip, repeats=size["repeats"])
     tip = np.asarray(tip)
     args = _kernel_args(m, nu, X)
     kernel, ktip = bench(lambda: frf_kernel(*args)[:, -1], repeats=size["repeats"])
@@ -296,7 +304,7 @@ def frf_target(size, log):
         m32 = model(np.float32(tau), N, M, layout=ej.Chebyshev(jnp.asarray(LAYOUT, jnp.float32)))
         nu32 = jnp.asarray(nu_np, jnp.float32)
         X32 = jnp.ones(1, jnp.float32)
-        s32, tip32 = bench(lambda: _frf(m32, nu32, X32, "modal").tip, repeats=size["repeats"])
+        s32, tip32 = bench(lambda: frf_all_fields(m32, nu32, X32).tip, repeats=size["repeats"])
         args32 = _kernel_args(m32, nu32, X32)
         k32, _ = bench(lambda: frf_kernel(*args32)[:, -1], repeats=size["repeats"])
         peak32, _ = peak_flops(size["peak_n"], jnp.float32)

@@ -15,7 +15,6 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import efn_jax as ej  # noqa: E402
-from efn_jax import _design as d  # noqa: E402
 
 BAND = (0.0, 91.0)
 
@@ -24,7 +23,7 @@ def case(name, objective, base, parametrisation, theta, budget="fixed", weight=0
     objective.check(base)
 
     def f(t):
-        model = d._model_for(base, parametrisation, budget, t)
+        model = ej.constrained_model(base, parametrisation, t, budget)
         return objective(model) + parametrisation.penalty(t, weight)
 
     value = jax.jit(f)
@@ -54,27 +53,29 @@ def case(name, objective, base, parametrisation, theta, budget="fixed", weight=0
 
 def main():
     print(f"jax {jax.__version__}, device {jax.devices()[0]}, dtype {jnp.result_type(float)}")
-    cheb = d.SmoothChebyshev(11)
+    cheb = ej.SmoothChebyshev(11)
     theta = cheb.init("mode:2") + 0.01
     inviscid = ej.Model(tau=1e-6, zeta=0.11, n_modes=10, n_pressure_modes=20)
     viscous = ej.Model(tau=0.1, zeta=0.11, n_modes=10, n_pressure_modes=40)
     water = ej.Model(tau=1e-2, zeta=0.11, n_modes=10, n_pressure_modes=40)
-    counts = d.ChannelCounts(25, 3)
+    counts = ej.ChannelCounts(25, 3)
     ratios = [
         case(
             "isolate inviscid (chebyshev 11)",
-            d.Isolate(2, band=BAND, inviscid=True),
+            ej.Isolate(2, band=BAND, inviscid=True),
             inviscid,
             cheb,
             theta,
         ),
-        case("eliminate inviscid (chebyshev 11)", d.Eliminate(1, band=BAND), inviscid, cheb, theta),
         case(
-            "isolate viscous tau=0.1 (chebyshev 11)", d.Isolate(2, band=BAND), viscous, cheb, theta
+            "eliminate inviscid (chebyshev 11)", ej.Eliminate(1, band=BAND), inviscid, cheb, theta
+        ),
+        case(
+            "isolate viscous tau=0.1 (chebyshev 11)", ej.Isolate(2, band=BAND), viscous, cheb, theta
         ),
         case(
             "isolate water segments 25x3 + rounding",
-            d.Isolate(2, band=BAND),
+            ej.Isolate(2, band=BAND),
             water,
             counts,
             counts.init("mode:2"),

@@ -17,11 +17,9 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from _common import bench, fit_exponent, model
+from _common import bench, closed_all_fields, fit_exponent, frf_all_fields, model
 
 import efn_jax as ej
-from efn_jax._frf import _frf
-from efn_jax._response import _closed
 
 SIZES = {
     "full": {
@@ -79,7 +77,7 @@ def batched(size, log):
     X = jnp.ones(1)
 
     def tip(coefficients):
-        return _frf(_with(base, coefficients), nu, X, "modal").tip
+        return ej.frf(_with(base, coefficients), nu, X).tip
 
     batched_tip = eqx.filter_jit(eqx.filter_vmap(tip))
     single_tip = eqx.filter_jit(tip)
@@ -171,7 +169,7 @@ def scaling(size, log):
 
     def closed_fn(N, M, T):
         mdl = model(TAU, N, M)
-        return lambda: _closed(mdl, inlet, T, X).tip
+        return lambda: closed_all_fields(mdl, inlet, T, X).tip
 
     sweep("closed: N (M=200, 2000 times)", size["scale_N"], lambda n: closed_fn(n, 200, T2000))
     sweep("closed: M (N=10, 2000 times)", size["scale_M"], lambda m: closed_fn(10, m, T2000))
@@ -184,7 +182,7 @@ def scaling(size, log):
     def frf_fn(N, M, F):
         mdl = _base(N, M)
         nu = jnp.linspace(0.0, 1000.0, F)
-        return lambda: _frf(mdl, nu, X, "modal").tip
+        return lambda: frf_all_fields(mdl, nu, X).tip
 
     sweep("frf: frequencies (N=20, M=200)", size["scale_F"], lambda f: frf_fn(20, 200, f))
     sweep("frf: N (M=200, 1000 freq.)", size["scale_N"], lambda n: frf_fn(n, 200, 1000))

@@ -270,7 +270,7 @@ def markdown(results):
             f"Total {frf['flops_total'] / 1e6:.3g} Mflop; measured {frf['peak_matmul_n']}² matmul peak "
             f"{frf['peak_flops_f64'] / 1e9:.3g} GF/s (float64), {frf['peak_flops_f32'] / 1e9:.3g} GF/s "
             f"(float32); bound {frf['bound_s_f64'] * 1e3:.3g} ms. Kernel / bound: ×{frf['kernel_over_bound']:.3g} "
-            f"(float32 ×{frf['kernel_over_bound_f32']:.3g}); whole `_frf` incl. the model's coupling "
+            f"(float32 ×{frf['kernel_over_bound_f32']:.3g}); whole `ej.frf` incl. the model's coupling "
             f"quadrature / bound: ×{frf['full_over_bound']:.3g}. Throughput {frf['throughput_freq_modes_per_s']:.3g} "
             f"frequency·modes/s (kernel {frf['throughput_kernel_freq_modes_per_s']:.3g}).",
             "",

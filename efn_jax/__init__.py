@@ -99,10 +99,24 @@ if TYPE_CHECKING:
     from ._app import run_design_scene as run_design_scene
     from ._app import run_fit_scene as run_fit_scene
     from ._app import run_scene as run_scene
+    from ._design import constrained_model as constrained_model
     from ._design import design as design
     from ._design import optimise as optimise
     from ._fit import FitResult as FitResult
     from ._fit import fit as fit
+    from ._paper_figures import paper_figure_2 as paper_figure_2
+    from ._paper_figures import paper_figure_3 as paper_figure_3
+    from ._paper_figures import paper_figure_4_layout as paper_figure_4_layout
+    from ._paper_figures import paper_figure_4a as paper_figure_4a
+    from ._paper_figures import paper_figure_4b as paper_figure_4b
+    from ._paper_figures import paper_figure_6 as paper_figure_6
+    from ._plot import plot_frf as plot_frf
+    from ._plot import plot_layout as plot_layout
+    from ._plot import plot_pressure as plot_pressure
+    from ._plot import plot_snapshots as plot_snapshots
+    from ._plot import plot_step_responses as plot_step_responses
+    from ._plot import plot_stepped_sine as plot_stepped_sine
+    from ._plot import plot_time_response as plot_time_response
     from ._scene import load_scene as load_scene
     from ._schema import SceneError as SceneError
     from ._stroke import BoundedChebyshev as BoundedChebyshev
@@ -118,8 +132,8 @@ if TYPE_CHECKING:
 __version__ = "0.1.0"
 
 
-# Design and stroke-aware fronts (optax), calibration (optimistix) and the scene layer (TOML,
-# files, figures) are imported on first use, so that ``import efn_jax`` does not pay for what it
+# Design and stroke-aware fronts (optax), calibration (optimistix), the scene layer (TOML,
+# files) and the figures (matplotlib) are imported on first use, so that ``import efn_jax`` does not pay for what it
 # may never need.
 _LAZY = {
     "load_scene": "._scene",
@@ -128,6 +142,20 @@ _LAZY = {
     "run_scene": "._app",
     "SceneError": "._schema",
     "front_figure": "._stroke",
+    "paper_figure_2": "._paper_figures",
+    "paper_figure_3": "._paper_figures",
+    "paper_figure_4_layout": "._paper_figures",
+    "paper_figure_4a": "._paper_figures",
+    "paper_figure_4b": "._paper_figures",
+    "paper_figure_6": "._paper_figures",
+    "plot_frf": "._plot",
+    "plot_layout": "._plot",
+    "plot_pressure": "._plot",
+    "plot_snapshots": "._plot",
+    "plot_step_responses": "._plot",
+    "plot_stepped_sine": "._plot",
+    "plot_time_response": "._plot",
+    "constrained_model": "._design",
     "design": "._design",
     "optimise": "._design",
     "FitResult": "._fit",

@@ -47,6 +47,7 @@ __all__ = [
     "Eliminate",
     "Isolate",
     "SmoothChebyshev",
+    "constrained_model",
     "design",
     "design_files",
     "frequency_rule",
@@ -96,6 +97,38 @@ def _model_for(base, parametrisation, budget, theta, layout=None):
         S = rule.integrate(jnp.abs(layout(rule.nodes))) + base.length_ratio
         tau = base.tau * (S / (1.0 + base.length_ratio)) ** 2
     return eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, tau))
+
+
+def constrained_model(base, parametrisation, theta, budget: str = "fixed"):
+    """The model a design evaluates at the unconstrained parameters θ (the one ``constrain``
+    step between what is optimised and the model).
+
+    ``layout = parametrisation.constrain(θ)``; the base model's τ is kept (``budget="fixed"``)
+    or follows the layout's channel length, ``τ = τ_ref (S(1)/S_ref)²`` (``"follow"``; module
+    docstring of :mod:`efn_jax._objectives`). Differentiable in θ, so
+    ``jax.grad(lambda θ: objective(constrained_model(base, p, θ)))`` is what :func:`optimise`
+    descends.
+
+    Args:
+        base: the :class:`~efn_jax.Model` supplying τ, ζ, K and the mode counts.
+        parametrisation: e.g. :class:`SmoothChebyshev` or :class:`ChannelCounts`.
+        theta: unconstrained parameters, the parametrisation's shape.
+        budget: ``"fixed"`` or ``"follow"``.
+
+    Returns:
+        A :class:`~efn_jax.Model` with the constrained layout.
+
+    Example:
+        >>> import jax.numpy as jnp, efn_jax as ej
+        >>> base = ej.Model(tau=1e-2, zeta=0.11, n_modes=4, n_pressure_modes=8)
+        >>> p = ej.SmoothChebyshev(3)
+        >>> model = ej.constrained_model(base, p, p.init("uniform"))
+        >>> type(model.layout).__name__, float(model.tau)
+        ('Chebyshev', 0.01)
+    """
+    if budget not in ("fixed", "follow"):
+        raise ValueError(f"budget must be 'fixed' or 'follow', got {budget!r}")
+    return _model_for(base, parametrisation, budget, theta)
 
 
 def _save_checkpoint(out_dir, theta, state, step, history, status, fingerprint=None, prefix=""):
