@@ -26,6 +26,20 @@ jumps by one chamber's length across each footprint and grows as ``(L/l) X`` bet
 like the real channel. The CSV table stores every number with 17 significant digits, so
 reading it back rebuilds the identical layout (and the identical leakage and stroke).
 
+**Several networks** (:func:`joint_chamber_pattern`) share one beam: their chambers obey the
+one pitch between *any* two chambers, so the joint density ``Σ_i|Φ_i| ≤ Φ_max`` bounds them
+together (:func:`joint_budget` scales all budgets by one factor to meet it). Each network's
+chambers are put at its own quantiles, then all are projected together onto the walls' set and
+keep their network label; each network's buildable layout is its own chambers only
+(:meth:`ChamberPattern.layout` with ``network=i``), with its own channel coordinate.
+
+**Refinement** (:func:`refine_pattern`): the placement ignores the objective, and quantising
+a layout into chambers can cost more than a design can afford (study 8a: a resonance bound).
+:class:`ChamberLayout` is the pattern's buildable layout with the centres as an array, whose
+quadrature panels end at the chamber edges, so the model's integrals are exact and
+differentiable functions of the centres; projected gradient descent on them (sides and count
+kept, the walls' projection after each step) then re-optimises the built design itself.
+
 Example:
     >>> import efn_jax
     >>> act = efn_jax.Actuator.gamus2018()
@@ -41,22 +55,41 @@ import dataclasses
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Any
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._files import write_atomic
 from ._layouts import Layout, Segments
+from ._quadrature import PanelRule, _gauss_legendre
 
 __all__ = [
     "ChamberGeometry",
     "ChamberPattern",
     "chamber_pattern",
     "fabrication_loss",
+    "joint_budget",
+    "joint_chamber_pattern",
     "read_chamber_table",
+    "refine_pattern",
 ]
 
 TABLE_VERSION = "efn_jax chamber table v1"
+
+#: The table's column header (one network) and with several networks (a ``network`` column).
+HEADER = "index,x_mm,x_start_mm,x_end_mm,side"
+HEADER_NETWORKS = HEADER + ",network"
+
+#: Drawing colours of networks 1, 2, … (stroke, fill of the near side).
+_NETWORK_COLOURS = (
+    ("#1f4e9e", "#9ec3ff"),
+    ("#b8860b", "#ffe08a"),
+    ("#2e7d32", "#a5d6a7"),
+    ("#6a1b9a", "#ce93d8"),
+)
 
 
 def _positive(name, value):
@@ -176,12 +209,15 @@ class ChamberPattern:
         side: ``+1`` (the side of Φ > 0) or ``−1`` (the far side), shape ``(n,)``.
         displacement_mm: how far the wall projection moved each chamber from its quantile
             position (0 for a pattern read from a table).
+        network: which channel network each chamber belongs to, ``1 … I`` (default all 1);
+            every network from 1 to the largest label must own at least one chamber.
     """
 
     geometry: ChamberGeometry
     x_mm: np.ndarray
     side: np.ndarray
     displacement_mm: np.ndarray | None = None
+    network: np.ndarray | None = None
 
     def __post_init__(self):
         x = np.asarray(self.x_mm, dtype=np.float64).reshape(-1)
@@ -211,13 +247,77 @@ class ChamberPattern:
         object.__setattr__(self, "side", side.astype(int))
         if self.displacement_mm is None:
             object.__setattr__(self, "displacement_mm", np.zeros_like(x))
+        if self.network is None:
+            net = np.ones(x.shape, dtype=int)
+        else:
+            net = np.asarray(self.network).reshape(-1)
+            if net.shape != x.shape:
+                raise ValueError(
+                    f"ChamberPattern.network has shape {net.shape}, x_mm has {x.shape}"
+                )
+            if not (np.all(np.isfinite(net)) and np.all(net == np.round(net)) and net.min() >= 1):
+                raise ValueError(
+                    "ChamberPattern.network must be integers >= 1 (the network of each chamber), "
+                    f"got {sorted(set(net.tolist()))}"
+                )
+            net = net.astype(int)
+            empty = sorted(set(range(1, int(net.max()) + 1)) - set(net.tolist()))
+            if empty:
+                raise ValueError(
+                    f"ChamberPattern.network: networks {empty} own no chamber (networks are "
+                    f"numbered 1 … {int(net.max())})"
+                )
+        object.__setattr__(self, "network", net)
 
     @property
     def n_chambers(self) -> int:
         return int(self.x_mm.size)
 
-    def layout(self) -> Segments:
-        """The buildable layout: ``s_i/(φ* b)`` on each footprint, zero between (docstring)."""
+    @property
+    def n_networks(self) -> int:
+        """How many channel networks share the beam (the largest ``network`` label)."""
+        assert self.network is not None  # filled in by __post_init__
+        return int(self.network.max())
+
+    def of_network(self, network: int) -> ChamberPattern:
+        """The chambers of one network (1-based) as a one-network pattern.
+
+        Raises:
+            ValueError: ``network`` not in ``1 … n_networks``.
+        """
+        if isinstance(network, bool) or not isinstance(network, int | np.integer):
+            raise ValueError(
+                f"network must be an integer in [1, {self.n_networks}], got {network!r}"
+            )
+        if not 1 <= int(network) <= self.n_networks:
+            raise ValueError(f"network must be in [1, {self.n_networks}], got {network}")
+        keep = self.network == int(network)
+        assert self.displacement_mm is not None
+        return ChamberPattern(
+            self.geometry, self.x_mm[keep], self.side[keep], self.displacement_mm[keep]
+        )
+
+    def layouts(self) -> list[Segments]:
+        """One buildable layout per network (:meth:`layout` of each :meth:`of_network`)."""
+        return [self.of_network(i).layout() for i in range(1, self.n_networks + 1)]
+
+    def layout(self, network: int | None = None) -> Segments:
+        """The buildable layout: ``s_i/(φ* b)`` on each footprint, zero between (docstring).
+
+        Args:
+            network: with several networks, whose chambers (1-based; required then: each
+                network is its own channel, with its own pressure and channel coordinate).
+
+        Raises:
+            ValueError: several networks and no ``network`` given.
+        """
+        if network is not None:
+            return self.of_network(network).layout()
+        if self.n_networks > 1:
+            raise ValueError(
+                f"this pattern holds {self.n_networks} networks: give layout(network=i) "
+                f"with i in [1, {self.n_networks}] (or use layouts())"
+            )
         g = self.geometry
         half = 0.5 * g.chamber_width_mm
         starts = (self.x_mm - half) / g.L_mm
@@ -231,8 +331,8 @@ class ChamberPattern:
     def summary(self) -> dict:
         g = self.geometry
         gaps = np.diff(self.x_mm) - g.chamber_width_mm
-        assert self.displacement_mm is not None  # filled in by __post_init__
-        return {
+        assert self.displacement_mm is not None and self.network is not None  # __post_init__
+        out: dict[str, Any] = {
             "n_chambers": self.n_chambers,
             "near_side": int(np.sum(self.side > 0)),
             "far_side": int(np.sum(self.side < 0)),
@@ -242,6 +342,18 @@ class ChamberPattern:
             "phi_max": g.phi_max,
             "geometry": g.as_dict(),
         }
+        if self.n_networks > 1:
+            out["n_networks"] = self.n_networks
+            out["per_network"] = [
+                {
+                    "network": i,
+                    "n_chambers": int(np.sum(self.network == i)),
+                    "near_side": int(np.sum((self.network == i) & (self.side > 0))),
+                    "far_side": int(np.sum((self.network == i) & (self.side < 0))),
+                }
+                for i in range(1, self.n_networks + 1)
+            ]
+        return out
 
     # -- table ------------------------------------------------------------------------------
     def table(self) -> str:
@@ -251,15 +363,21 @@ class ChamberPattern:
         lines = [f"# {TABLE_VERSION}"]
         lines += [f"# {k}={float(v)!r}" for k, v in g.as_dict().items()]
         lines.append("# side: +1 = near side of the neutral plane (Φ > 0), -1 = far side")
-        lines.append("index,x_mm,x_start_mm,x_end_mm,side")
-        for i, (x, s) in enumerate(zip(self.x_mm, self.side), start=1):
-            lines.append(f"{i},{float(x)!r},{float(x - half)!r},{float(x + half)!r},{int(s)}")
+        several = self.n_networks > 1
+        if several:
+            lines.append(
+                f"# network: the channel network (own inlet) of the chamber, 1 … {self.n_networks}"
+            )
+        lines.append(HEADER_NETWORKS if several else HEADER)
+        assert self.network is not None
+        for i, (x, s, k) in enumerate(zip(self.x_mm, self.side, self.network), start=1):
+            row = f"{i},{float(x)!r},{float(x - half)!r},{float(x + half)!r},{int(s)}"
+            lines.append(row + (f",{int(k)}" if several else ""))
         return "\n".join(lines) + "\n"
 
     def to_csv(self, path) -> Path:
-        path = Path(path)
-        path.write_text(self.table(), encoding="utf-8")
-        return path
+        """Write :meth:`table` to ``path`` (atomically)."""
+        return write_atomic(Path(path), self.table())
 
     # -- drawings ---------------------------------------------------------------------------
     def _drawn_length(self) -> float:
@@ -301,7 +419,12 @@ class ChamberPattern:
         y0 = oy + 0.5 * (g.w_mm - a)
         half = 0.5 * g.chamber_width_mm
         chambers = ET.SubElement(svg, "g", id="chambers")
-        for i, (x, s) in enumerate(zip(self.x_mm, self.side), start=1):
+        several = self.n_networks > 1
+        assert self.network is not None
+        for i, (x, s, k) in enumerate(zip(self.x_mm, self.side, self.network), start=1):
+            stroke, fill = _NETWORK_COLOURS[(k - 1) % len(_NETWORK_COLOURS)]
+            if not several:
+                stroke = "#1f4e9e" if s > 0 else "#b22222"
             attrs = {
                 "x": f"{ox + x - half:.6f}",
                 "y": f"{y0:.6f}",
@@ -309,23 +432,30 @@ class ChamberPattern:
                 "height": f"{a:.6f}",
                 "id": f"chamber-{i}",
                 "class": "near" if s > 0 else "far",
-                "stroke": "#1f4e9e" if s > 0 else "#b22222",
+                "stroke": stroke,
                 "stroke-width": "0.3",
-                "fill": "#9ec3ff" if s > 0 else "none",
+                "fill": fill if s > 0 else "none",
             }
+            if several:
+                attrs["data-network"] = str(int(k))
             if s < 0:
                 attrs["stroke-dasharray"] = "1.5,1"
             ET.SubElement(chambers, "rect", attrs)
-        # The serpentine: inlet along the lower edge to chamber 1, then alternate ends.
-        path = [f"M {ox - 8:.3f} {y0 + a:.3f}", f"L {ox + self.x_mm[0]:.3f} {y0 + a:.3f}"]
-        end_y = y0 + a
-        for x0, x1 in zip(self.x_mm[:-1], self.x_mm[1:]):
-            end_y = y0 if end_y == y0 + a else y0 + a
-            path.append(f"L {ox + x0:.3f} {end_y:.3f} L {ox + x1:.3f} {end_y:.3f}")
-        path.append(f"L {ox + self.x_mm[-1]:.3f} {y0 if end_y == y0 + a else y0 + a:.3f}")
-        channel = ET.SubElement(svg, "path", id="channel", d=" ".join(path), fill="none")
-        channel.set("stroke", "#555555")
-        channel.set("stroke-width", "0.25")
+        # The serpentine of each network: inlet along the lower edge to its first chamber, then
+        # alternate ends (several networks: each its own path, drawn schematically).
+        for k in range(1, self.n_networks + 1):
+            xs = self.x_mm[self.network == k]
+            path = [f"M {ox - 8:.3f} {y0 + a:.3f}", f"L {ox + xs[0]:.3f} {y0 + a:.3f}"]
+            end_y = y0 + a
+            for x0, x1 in zip(xs[:-1], xs[1:]):
+                end_y = y0 if end_y == y0 + a else y0 + a
+                path.append(f"L {ox + x0:.3f} {end_y:.3f} L {ox + x1:.3f} {end_y:.3f}")
+            path.append(f"L {ox + xs[-1]:.3f} {y0 if end_y == y0 + a else y0 + a:.3f}")
+            name = "channel" if not several else f"channel-{k}"
+            channel = ET.SubElement(svg, "path", id=name, d=" ".join(path), fill="none")
+            colour = _NETWORK_COLOURS[(k - 1) % len(_NETWORK_COLOURS)][0]
+            channel.set("stroke", "#555555" if not several else colour)
+            channel.set("stroke-width", "0.25")
         text = ET.SubElement(svg, "text", x=f"{ox - 8}", y=f"{y0 + a + 4}")
         text.set("font-size", "3")
         text.text = "inlet"
@@ -373,6 +503,14 @@ class ChamberPattern:
         notes = [
             f"{self.n_chambers} chambers ({s['near_side']} near side, filled; "
             f"{s['far_side']} far side, dashed); x = chamber centre from the clamp, mm",
+        ]
+        for row in s.get("per_network", []):
+            colour = ("blue", "amber", "green", "purple")[(row["network"] - 1) % 4]
+            notes.append(
+                f"network {row['network']} ({colour}, own inlet): {row['n_chambers']} chambers "
+                f"({row['near_side']} near, {row['far_side']} far)"
+            )
+        notes += [
             f"chamber width b = {g.chamber_width_mm:.3g} mm, segment length l_f = "
             f"{g.segment_length_mm:.4g} mm (drawn {a:.4g} mm), min wall {g.min_wall_mm:.3g} mm, "
             f"pitch >= {g.pitch_mm:.3g} mm (Phi_max = {g.phi_max:.4g})",
@@ -393,36 +531,46 @@ class ChamberPattern:
         return ET.tostring(svg, encoding="unicode", xml_declaration=False)
 
     def to_svg(self, path) -> Path:
-        path = Path(path)
-        path.write_text('<?xml version="1.0" encoding="UTF-8"?>\n' + self.svg(), encoding="utf-8")
-        return path
+        """Write :meth:`svg` (with its XML declaration) to ``path`` (atomically)."""
+        return write_atomic(Path(path), '<?xml version="1.0" encoding="UTF-8"?>\n' + self.svg())
 
     def to_dxf(self, path) -> Path:
-        """Write :meth:`dxf` to ``path``."""
-        path = Path(path)
-        path.write_text(self.dxf(), encoding="utf-8")
-        return path
+        """Write :meth:`dxf` to ``path`` (atomically)."""
+        return write_atomic(Path(path), self.dxf())
 
     def dxf(self) -> str:
         """The top view as DXF R2010 text in millimetres (needs ``ezdxf``: extra ``cad``).
 
         Layers: ``OUTLINE`` (beam), ``CHAMBERS_NEAR``, ``CHAMBERS_FAR`` (dashed), ``CHANNEL``
         (the serpentine's centre line), ``DIMENSIONS`` (L, w and a chain of chamber pitches).
+        With several networks the chamber and channel layers are per network:
+        ``NETWORK<i>_NEAR``, ``NETWORK<i>_FAR`` (dashed) and ``NETWORK<i>_CHANNEL``.
         """
         require_ezdxf()
         import ezdxf
         from ezdxf import units
 
         g = self.geometry
+        several = self.n_networks > 1
+        assert self.network is not None
+
+        def layer(k: int, what: str) -> str:
+            if several:
+                return f"NETWORK{k}_{what}"
+            return "CHANNEL" if what == "CHANNEL" else f"CHAMBERS_{what}"
+
         doc = ezdxf.new("R2010", setup=True)
         doc.units = units.MM
-        for name, color, linetype in (
-            ("OUTLINE", 7, "CONTINUOUS"),
-            ("CHAMBERS_NEAR", 5, "CONTINUOUS"),
-            ("CHAMBERS_FAR", 1, "DASHED"),
-            ("CHANNEL", 8, "CONTINUOUS"),
-            ("DIMENSIONS", 3, "CONTINUOUS"),
-        ):
+        layers = [("OUTLINE", 7, "CONTINUOUS")]
+        for k in range(1, self.n_networks + 1):
+            near, far = (5, 1) if not several else (1 + (k - 1) % 6, 1 + (k - 1) % 6)
+            layers += [
+                (layer(k, "NEAR"), near, "CONTINUOUS"),
+                (layer(k, "FAR"), far, "DASHED"),
+                (layer(k, "CHANNEL"), 8, "CONTINUOUS"),
+            ]
+        layers.append(("DIMENSIONS", 3, "CONTINUOUS"))
+        for name, color, linetype in layers:
             doc.layers.add(name, color=color, linetype=linetype)
         msp = doc.modelspace()
         # y up in CAD: the beam spans y in [0, w]
@@ -434,20 +582,21 @@ class ChamberPattern:
         a = self._drawn_length()
         y0 = 0.5 * (g.w_mm - a)
         half = 0.5 * g.chamber_width_mm
-        for x, s in zip(self.x_mm, self.side):
-            layer = "CHAMBERS_NEAR" if s > 0 else "CHAMBERS_FAR"
+        for x, s, k in zip(self.x_mm, self.side, self.network):
             msp.add_lwpolyline(
                 [(x - half, y0), (x + half, y0), (x + half, y0 + a), (x - half, y0 + a)],
                 close=True,
-                dxfattribs={"layer": layer},
+                dxfattribs={"layer": layer(int(k), "NEAR" if s > 0 else "FAR")},
             )
-        points = [(-8.0, y0), (self.x_mm[0], y0)]
-        end_y = y0
-        for x0, x1 in zip(self.x_mm[:-1], self.x_mm[1:]):
-            end_y = y0 + a if end_y == y0 else y0
-            points += [(x0, end_y), (x1, end_y)]
-        points.append((self.x_mm[-1], y0 + a if end_y == y0 else y0))
-        msp.add_lwpolyline(points, dxfattribs={"layer": "CHANNEL"})
+        for k in range(1, self.n_networks + 1):
+            xs = self.x_mm[self.network == k]
+            points = [(-8.0, y0), (xs[0], y0)]
+            end_y = y0
+            for x0, x1 in zip(xs[:-1], xs[1:]):
+                end_y = y0 + a if end_y == y0 else y0
+                points += [(x0, end_y), (x1, end_y)]
+            points.append((xs[-1], y0 + a if end_y == y0 else y0))
+            msp.add_lwpolyline(points, dxfattribs={"layer": layer(k, "CHANNEL")})
         dim = {"layer": "DIMENSIONS"}
         msp.add_linear_dim(
             base=(0, g.w_mm + 12), p1=(0, g.w_mm), p2=(g.L_mm, g.w_mm), dxfattribs=dim
@@ -517,7 +666,7 @@ def _parse_table(text: str, source: str) -> ChamberPattern:
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     if not lines or lines[0] != f"# {TABLE_VERSION}":
         raise ValueError(f"{source}: not a chamber table (first line must be '# {TABLE_VERSION}')")
-    header_seen = False
+    header_seen, width = False, 5
     for number, line in enumerate(lines[1:], start=2):
         if line.startswith("#"):
             key, sep, value = line[1:].strip().partition("=")
@@ -525,15 +674,19 @@ def _parse_table(text: str, source: str) -> ChamberPattern:
                 meta[key.strip()] = value.strip()
             continue
         if not header_seen:
-            if line != "index,x_mm,x_start_mm,x_end_mm,side":
-                raise ValueError(f"{source}: line {number}: unexpected header {line!r}")
+            if line not in (HEADER, HEADER_NETWORKS):
+                raise ValueError(
+                    f"{source}: line {number}: unexpected header {line!r} (expected {HEADER!r} "
+                    f"or {HEADER_NETWORKS!r})"
+                )
+            width = line.count(",") + 1
             header_seen = True
             continue
         fields = line.split(",")
-        if len(fields) != 5:
-            raise ValueError(f"{source}: line {number}: expected 5 fields, got {len(fields)}")
+        if len(fields) != width:
+            raise ValueError(f"{source}: line {number}: expected {width} fields, got {len(fields)}")
         try:
-            rows.append((float(fields[1]), int(fields[4])))
+            rows.append((float(fields[1]), int(fields[4]), int(fields[5]) if width == 6 else 1))
         except ValueError:
             raise ValueError(f"{source}: line {number}: cannot read {line!r}") from None
     names = [f.name for f in dataclasses.fields(ChamberGeometry)]
@@ -543,8 +696,8 @@ def _parse_table(text: str, source: str) -> ChamberPattern:
     geometry = ChamberGeometry(**{n: float(meta[n]) for n in names})
     if not rows:
         raise ValueError(f"{source}: the table lists no chamber")
-    x, side = (np.asarray(v) for v in zip(*rows))
-    return ChamberPattern(geometry, x, side)
+    x, side, network = (np.asarray(v) for v in zip(*rows))
+    return ChamberPattern(geometry, x, side, network=network)
 
 
 def read_chamber_table(path_or_text) -> ChamberPattern:
@@ -622,10 +775,21 @@ def chamber_pattern(layout: Layout, geometry: ChamberGeometry, n_chambers=None) 
             f"{geometry.chamber_width_mm:.3g} mm with {geometry.min_wall_mm:.3g} mm walls fit in "
             f"L = {geometry.L_mm:.4g} mm"
         )
+    target, side = _quantiles(layout, geometry, n)
+    x = _project(target, geometry)
+    return ChamberPattern(geometry, x, side, displacement_mm=x - target)
+
+
+def _quantiles(layout: Layout, geometry: ChamberGeometry, n: int):
+    """Chamber i's quantile position ``X_i L`` (mm) and the sign of Φ there (docstring)."""
     X = _invert_arc(layout, (np.arange(n) + 0.5) / n)
     phi = np.asarray(layout(jnp.asarray(X)))
-    side = np.where(phi < 0, -1, 1)
-    target = X * geometry.L_mm
+    return X * geometry.L_mm, np.where(phi < 0, -1, 1)
+
+
+def _project(target: np.ndarray, geometry: ChamberGeometry) -> np.ndarray:
+    """The L2-nearest centres to ``target`` (sorted, mm) with pitch and end walls (docstring)."""
+    n = target.size
     p = geometry.pitch_mm
     lo, hi = geometry.bounds_mm
     shift = np.arange(n) * p
@@ -634,7 +798,120 @@ def chamber_pattern(layout: Layout, geometry: ChamberGeometry, n_chambers=None) 
     # Rounding in y + shift can leave a gap a few ulp short of the pitch: nudge forwards.
     for i in range(1, n):
         x[i] = max(x[i], x[i - 1] + p)
-    return ChamberPattern(geometry, x, side, displacement_mm=x - target)
+    return x
+
+
+def _grid_with_breaks(layouts) -> np.ndarray:
+    X = np.linspace(0.0, 1.0, 4001)
+    breaks = [np.asarray(lay.breakpoints(), float).reshape(-1) for lay in layouts]
+    extra = np.concatenate([np.concatenate([b - 1e-12, b + 1e-12]) for b in breaks] + [X[:0]])
+    return np.unique(np.clip(np.concatenate([X, extra]), 0.0, 1.0))
+
+
+def joint_budget(layouts, geometry: ChamberGeometry) -> dict:
+    """How many chambers each of several networks gets when they share one beam.
+
+    Each network's own budget is ``φ* L ∫|Φ_i| dX``; sharing the beam, their chambers together
+    obey the one pitch ``p``, so the **joint density** ``Σ_i |Φ_i(X)|`` must stay below
+    ``Φ_max`` and the total below ``max_chambers``. All budgets are scaled by the one factor
+    ``s = min(1, Φ_max / max_X Σ_i|Φ_i|, max_chambers / Σ_i n_i)`` (the networks keep their
+    proportions; a pure rescaling leaves each network's τ-fixed leakage unchanged), then
+    rounded (at least one chamber each; the largest trimmed until the total fits).
+
+    Args:
+        layouts: one :class:`~efn_jax.Layout` per network (signed: Φ < 0 on the far side).
+        geometry: the shared :class:`ChamberGeometry`.
+
+    Returns:
+        ``{"own": [φ* L ∫|Φ_i|], "joint_peak_density": max Σ|Φ_i| (sampled on 4001 points and
+        the breakpoints), "phi_max", "scale": s, "n_chambers": [n_i]}``.
+
+    Raises:
+        ValueError: a layout without channel, or more networks than chambers fit.
+    """
+    layouts = list(layouts)
+    if not layouts:
+        raise ValueError("layouts must give one layout per network, got none")
+    own = []
+    for i, lay in enumerate(layouts, start=1):
+        if not isinstance(lay, Layout):
+            raise TypeError(f"layouts[{i - 1}] must be an efn_jax Layout, got {type(lay).__name__}")
+        arc = float(lay.arc_length(1.0))
+        if not (math.isfinite(arc) and arc > 0):
+            raise ValueError(f"network {i}'s layout has no channel: ∫|Φ| dX = {arc!r}")
+        own.append(geometry.chambers_per_unit_phi * arc)
+    if len(layouts) > geometry.max_chambers:
+        raise ValueError(
+            f"{len(layouts)} networks need one chamber each, but only {geometry.max_chambers} fit"
+        )
+    X = jnp.asarray(_grid_with_breaks(layouts))
+    peak = float(np.max(sum(np.abs(np.asarray(lay(X))) for lay in layouts)))
+    scale = min(1.0, geometry.phi_max / peak, geometry.max_chambers / sum(own))
+    n = [max(1, round(scale * o)) for o in own]
+    while sum(n) > geometry.max_chambers:
+        n[int(np.argmax(n))] -= 1
+    return {
+        "own": own,
+        "joint_peak_density": peak,
+        "phi_max": geometry.phi_max,
+        "scale": scale,
+        "n_chambers": n,
+    }
+
+
+def joint_chamber_pattern(layouts, geometry: ChamberGeometry, n_chambers=None) -> ChamberPattern:
+    """The chambers of several networks placed together on one beam, each labelled.
+
+    Each network's chambers are first put at its own quantiles (as :func:`chamber_pattern`);
+    then all of them, sorted along the beam, are projected together onto the walls' set (the
+    pitch ``p = b + w_min`` between **any** two chambers, whatever their networks, and the end
+    walls), so the networks' chambers interleave where both have channel. Chamber i keeps its
+    network label and its side (the sign of its own Φ at its quantile).
+
+    Args:
+        layouts: one :class:`~efn_jax.Layout` per network (signed: Φ < 0 on the far side).
+        geometry: the shared :class:`ChamberGeometry`.
+        n_chambers: chambers per network (a sequence of integers ≥ 1); default
+            :func:`joint_budget`'s.
+
+    Returns:
+        A :class:`ChamberPattern` with ``network`` labels ``1 … len(layouts)``.
+
+    Raises:
+        ValueError: a count that is not an integer ≥ 1, or a total that does not fit.
+    """
+    layouts = list(layouts)
+    if n_chambers is None:
+        counts = joint_budget(layouts, geometry)["n_chambers"]
+    else:
+        counts = list(n_chambers)
+        if len(counts) != len(layouts):
+            raise ValueError(
+                f"n_chambers must give one count per network ({len(layouts)}), got {len(counts)}"
+            )
+        for i, c in enumerate(counts):
+            if isinstance(c, bool) or not isinstance(c, int | np.integer) or c < 1:
+                raise ValueError(f"n_chambers[{i}] must be an integer >= 1, got {c!r}")
+    total = int(sum(counts))
+    if total > geometry.max_chambers:
+        raise ValueError(
+            f"n_chambers = {list(counts)} (total {total}) does not fit: at most "
+            f"{geometry.max_chambers} chambers of {geometry.chamber_width_mm:.3g} mm with "
+            f"{geometry.min_wall_mm:.3g} mm walls fit in L = {geometry.L_mm:.4g} mm"
+        )
+    targets, sides, labels = [], [], []
+    for k, (lay, n) in enumerate(zip(layouts, counts), start=1):
+        if not isinstance(lay, Layout):
+            raise TypeError(f"layouts[{k - 1}] must be an efn_jax Layout, got {type(lay).__name__}")
+        t, s = _quantiles(lay, geometry, int(n))
+        targets.append(t)
+        sides.append(s)
+        labels.append(np.full(int(n), k))
+    target, side, network = (np.concatenate(v) for v in (targets, sides, labels))
+    order = np.lexsort((network, target))  # along the beam; ties by network
+    target, side, network = target[order], side[order], network[order]
+    x = _project(target, geometry)
+    return ChamberPattern(geometry, x, side, displacement_mm=x - target, network=network)
 
 
 class ScaledLayout(Layout):
@@ -696,7 +973,6 @@ def fabrication_loss(objective, model, continuous: Layout, pattern: ChamberPatte
         each report carries ``static_tip`` (``D(1)`` under a unit static pressure) and
         ``stroke_vs_uniform`` (over the actuator's uniform ``−K Φ̄/2``).
     """
-    import equinox as eqx
 
     scaled, factor = scaled_to_pattern(continuous, pattern)
     cont = _evaluate(objective, eqx.tree_at(lambda m: m.layout, model, scaled), pattern.geometry)
@@ -712,3 +988,182 @@ def fabrication_loss(objective, model, continuous: Layout, pattern: ChamberPatte
     out["stroke_ratio"] = built["static_tip"] / cont["static_tip"]
     out["pattern"] = pattern.summary()
     return out
+
+
+class ChamberLayout(Layout):
+    """A chamber pattern's buildable layout, differentiable in the chamber centres.
+
+    ``Φ = s_i ρ`` on ``[c_i − h, c_i + h]`` and zero elsewhere, with ``ρ = 1/(φ* b)`` (per
+    metre → dimensionless: ``1e3/(φ* b_mm)``), ``h = b/(2L)``: the same function as
+    :meth:`ChamberPattern.layout`, but the centres are an array (traced), not static edges. Its
+    :meth:`rule` puts panel edges at the chamber edges as traced values (the uniform grid and
+    the chamber edges sorted together, each panel halved: Φ is constant on a panel), so every
+    integral of the model is an exact function of the centres, and its derivative is carried by
+    the panels' widths and nodes. Centres must keep their order and not overlap (the walls).
+
+    Attributes:
+        centres: ``c_i = x_i/L``, shape ``(n,)``, increasing.
+        sides: ``s_i = ±1`` (float), shape ``(n,)``.
+        half: ``h = b/(2L)`` (static); density: ``ρ`` (static).
+    """
+
+    centres: jax.Array
+    sides: jax.Array
+    half: float = eqx.field(static=True)
+    density: float = eqx.field(static=True)
+
+    @classmethod
+    def of(cls, pattern: ChamberPattern) -> ChamberLayout:
+        """The layout of a one-network :class:`ChamberPattern` (or ``of_network(i)``'s)."""
+        if pattern.n_networks != 1:
+            raise ValueError(
+                f"ChamberLayout.of needs one network, got {pattern.n_networks}: "
+                "use pattern.of_network(i)"
+            )
+        g = pattern.geometry
+        return cls(
+            jnp.asarray(pattern.x_mm / g.L_mm),
+            jnp.asarray(pattern.side, dtype=float),
+            0.5 * g.chamber_width_mm / g.L_mm,
+            1e3 / (g.phi_star * g.chamber_width_mm),
+        )
+
+    def _edges(self):
+        return jnp.stack([self.centres - self.half, self.centres + self.half], 1).reshape(-1)
+
+    def breakpoints(self) -> np.ndarray:
+        """The chamber edges, when the centres are concrete.
+
+        Raises:
+            ValueError: under a trace: a computation that needs static breakpoints (e.g. the
+                inviscid objectives' fixed rule) cannot follow moving chambers; use
+                :meth:`ChamberPattern.layout` there, or a viscous/FRF objective.
+        """
+        try:
+            return np.asarray(self._edges(), dtype=np.float64)
+        except jax.errors.TracerArrayConversionError:
+            raise ValueError(
+                "ChamberLayout.breakpoints: the chamber centres are traced, and this "
+                "computation needs static breakpoints (the inviscid objectives' fixed rule); "
+                "refine with an objective that integrates on the model's rule (viscous "
+                "Isolate, PeakAt, MatchMagnitude)"
+            ) from None
+
+    def __call__(self, X):
+        X = jnp.asarray(X)
+        index = jnp.searchsorted(self._edges(), X, side="right")
+        chamber = jnp.clip((index - 1) // 2, 0, self.centres.shape[0] - 1)
+        return jnp.where(index % 2 == 1, self.sides[chamber] * self.density, 0.0)
+
+    def rule(self, n_panels: int = 64, order: int = 12) -> PanelRule:
+        """Panels at the (traced) chamber edges and a uniform grid, each halved (docstring)."""
+        t, w, _ = _gauss_legendre(order)
+        dtype = self.centres.dtype
+        t, w = jnp.asarray(t, dtype), jnp.asarray(w, dtype)
+        grid = jnp.linspace(0.0, 1.0, n_panels + 1, dtype=dtype)
+        edges = jnp.sort(jnp.concatenate([grid, jnp.clip(self._edges(), 0.0, 1.0)]))
+        a, b = edges[:-1], edges[1:]
+        mid = 0.5 * (a + b)
+        sub_a = jnp.stack([a, mid], 1).reshape(-1)
+        sub_b = jnp.stack([mid, b], 1).reshape(-1)
+        width = sub_b - sub_a
+        nodes = sub_a[:, None] + width[:, None] * (t[None, :] + 1.0) / 2.0
+        weights = 0.5 * width[:, None] * w[None, :]
+        return PanelRule(
+            edges=jnp.concatenate([sub_a, sub_b[-1:]]), nodes=nodes, weights=weights, order=order
+        )
+
+
+def refine_pattern(
+    objective, model, pattern: ChamberPattern, steps: int = 60, step_mm: float = 0.5
+) -> tuple[ChamberPattern, dict]:
+    """Re-optimise a pattern's chamber positions for ``objective`` (sides and count kept).
+
+    Projected gradient descent with backtracking on the centres in mm: the gradient of
+    ``objective(model with ChamberLayout(x))`` (exact, :class:`ChamberLayout`), a step along
+    its direction, then the least-squares projection onto the walls (the placement's own
+    projection: pitch ``b + w_min`` between neighbours, whatever their networks, and the end
+    walls), accepted only if the objective falls (else the step is halved; the step grows ×1.5
+    after a success). It stops after ``steps`` accepted steps, or when no step ≥ 1e-4 mm
+    decreases the objective. With several networks the objective is the sum of one objective
+    per network, each on its own model with its own chambers (e.g. ``Σ_i log10 L_i``).
+
+    Args:
+        objective: ``model -> scalar``, traceable (e.g. :class:`efn_jax.PeakAt`, checked); with
+            several networks a sequence, one per network.
+        model: the base :class:`~efn_jax.Model` (its layout is replaced); with several
+            networks a sequence, one per network.
+        pattern: a :class:`ChamberPattern` (its chambers' order along the beam is kept).
+        steps: the most accepted steps (≥ 0; 0 returns the pattern unchanged).
+        step_mm: the first step's length in mm (> 0).
+
+    Returns:
+        ``(refined pattern, {"objective_initial", "objective_final", "steps",
+        "max_move_mm"})``; the refined pattern's ``displacement_mm`` is measured from the
+        quantile positions of ``pattern`` (the moves add up).
+
+    Raises:
+        ValueError: a bad ``steps``/``step_mm``, or not one objective and model per network.
+    """
+    if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
+        raise ValueError(f"steps must be an integer >= 0, got {steps!r}")
+    step_mm = float(step_mm)
+    if not (math.isfinite(step_mm) and step_mm > 0):
+        raise ValueError(f"step_mm must be a finite length > 0 (mm), got {step_mm!r}")
+    g = pattern.geometry
+    k = pattern.n_networks
+    objectives = list(objective) if k > 1 else [objective]
+    models = list(model) if k > 1 else [model]
+    if len(objectives) != k or len(models) != k:
+        raise ValueError(
+            f"the pattern holds {k} networks: give one objective and one model per network, "
+            f"got {len(objectives)} and {len(models)}"
+        )
+    assert pattern.network is not None
+    index = [np.flatnonzero(pattern.network == i) for i in range(1, k + 1)]
+    bases = [
+        eqx.tree_at(lambda m: m.layout, m, ChamberLayout.of(pattern.of_network(i)))
+        for i, m in enumerate(models, start=1)
+    ]
+
+    @jax.jit
+    def value_and_grad(x_mm):
+        def f(x):
+            total = 0.0
+            for q, base, rows in zip(objectives, bases, index):
+                centres = x[rows] / g.L_mm
+                total = total + q(eqx.tree_at(lambda m: m.layout.centres, base, centres))
+            return total
+
+        return jax.value_and_grad(f)(x_mm)
+
+    x = np.asarray(pattern.x_mm, dtype=np.float64)
+    value, grad = value_and_grad(jnp.asarray(x))
+    value, grad = float(value), np.asarray(grad)
+    first, taken, step = value, 0, step_mm
+    while taken < steps:
+        norm = float(np.linalg.norm(grad))
+        if not (math.isfinite(norm) and norm > 0):
+            break
+        while True:
+            trial = _project(x - step * grad / norm, g)
+            v, gt = value_and_grad(jnp.asarray(trial))
+            if float(v) < value or step < 1e-4:
+                break
+            step *= 0.5
+        if not float(v) < value:
+            break
+        x, value, grad = trial, float(v), np.asarray(gt)
+        taken += 1
+        step *= 1.5
+    assert pattern.displacement_mm is not None
+    quantile = pattern.x_mm - pattern.displacement_mm
+    refined = ChamberPattern(
+        g, x, pattern.side, displacement_mm=x - quantile, network=pattern.network
+    )
+    return refined, {
+        "objective_initial": first,
+        "objective_final": value,
+        "steps": taken,
+        "max_move_mm": float(np.max(np.abs(x - pattern.x_mm))),
+    }

@@ -562,6 +562,22 @@ SCHEMA: dict[str, dict[str, Key]] = {
             low=0.0,
             low_open=True,
         ),
+        "refine_steps": Key(
+            "integer",
+            "a design scene: re-optimise the chamber positions for the objective (projected "
+            "gradient steps, sides kept; 0: place only)",
+            0,
+            low=0,
+            high=100_000,
+        ),
+        "refine_margin": Key(
+            "number",
+            "peak_at refinement: aim at resonance_bound · (1 − refine_margin), so the built "
+            "design keeps the bound",
+            0.02,
+            low=0.0,
+            high=0.5,
+        ),
     },
     "network": {
         "mode": Key("integer", "the mode this network's inlet drives", low=1, high=2000),

@@ -145,8 +145,19 @@ def check_study(tables: dict, spec: dict, source: str) -> None:
     if nets is not None:
         if front is not None:
             err("[[network]]", "a scene traces a front or designs networks, not both")
-        if fab is not None:
-            err("[[network]]", "[fabrication] of several networks is not supported")
+        if fab is not None and fab.get("refine_steps", 0):
+            err(
+                "[fabrication] refine_steps",
+                f"{fab['refine_steps']!r}: not with [[network]] (the networks' inviscid "
+                "objectives integrate on a static rule that cannot follow moving chambers; "
+                "give 0)",
+            )
+        if fab is not None and fab.get("n_chambers", "auto") != "auto":
+            err(
+                "[fabrication] n_chambers",
+                f"{fab['n_chambers']!r}: with [[network]] only 'auto' (each network's own budget, "
+                "scaled jointly to the shared density bound Φ_max and the chambers that fit)",
+            )
         if objective != "isolate":
             err(
                 "[[network]]",
@@ -451,6 +462,37 @@ def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
         raise _files.OutputError(
             f"{study.source}: [fabrication] n_chambers: {str(err).splitlines()[0]}"
         ) from None
+    refinement = None
+    if fab.get("refine_steps", 0) > 0:
+        # Fabrication-aware refinement: the chamber positions re-optimised for the design's
+        # own objective (a peak_at bound tightened by refine_margin, so that the built design
+        # keeps it), from the quantile placement; the built layout is what is reported.
+        from ._fabrication import refine_pattern
+        from ._shaping import PeakAt
+
+        aim = study.measure
+        if isinstance(aim, PeakAt):
+            aim = PeakAt(
+                aim.nu_star,
+                bound=aim.bound * (1.0 - fab["refine_margin"]),
+                others=aim.others,
+                X=aim.X,
+                penalty=aim.penalty,
+            ).check(model)
+        placed = pattern
+        pattern, refinement = refine_pattern(aim, model, placed, steps=fab["refine_steps"])
+        placed_model = eqx.tree_at(lambda m: m.layout, model, placed.layout())
+        refinement["placed"] = (
+            study.measure.report(placed_model) if hasattr(study.measure, "report") else {}
+        )
+        refinement["placed"]["objective"] = float(study.measure(placed_model))
+        refinement["placed"]["stroke_vs_uniform"] = _stroke(placed_model, study.reference)
+        refinement["aim"] = aim.describe() if hasattr(aim, "describe") else None
+        _say(
+            f"  refined the chamber positions: objective {refinement['objective_initial']:.4g} → "
+            f"{refinement['objective_final']:.4g} in {refinement['steps']} steps "
+            f"(moves ≤ {refinement['max_move_mm']:.3g} mm)"
+        )
     stem = f"chambers{suffix}"
     names = []
     text = pattern.table()
@@ -475,6 +517,9 @@ def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
     }
     if "leakage" in report:
         trip["leakage_difference"] = abs(report["leakage"] - loss["buildable"]["leakage"])
+    for name in ("amplitude_at_target", "worst_ratio", "rms_error_db"):
+        if name in report:
+            trip[f"{name}_difference"] = abs(report[name] - loss["buildable"][name])
     out: dict[str, Any] = {
         "label": label,
         "files": names,
@@ -484,9 +529,138 @@ def fabricate(run, study, layout, model, label: str, suffix: str) -> dict:
         "loss": loss,
         "round_trip": trip,
     }
+    if refinement is not None:
+        out["refinement"] = refinement
+    built = loss["buildable"]
+    if built.get("bound_met") is False:
+        out["warning"] = (
+            f"the built design {label} violates the resonance bound: worst other resonance "
+            f"{built['worst_ratio']:.4g} of |H(ν*)| > {study.measure.bound:g}"
+        )
+        _say("  WARNING: " + out["warning"])
     if study.spec["verify"]:
         out["time_domain"] = check_in_time(rebuilt, study.measure, study.reference)
+        from ._shaping import PeakAt
+
+        if isinstance(study.measure, PeakAt):
+            # |H| of the built design from lti sine responses at ν* and at its worst resonance
+            ratios = np.asarray(built["resonance_amplitudes"]) / built["amplitude_at_target"]
+            worst = study.measure._nu[1 + int(np.argmax(ratios))]
+            points = []
+            for nu in (study.measure.nu_star, float(worst)):
+                closed = abs(complex(np.asarray(frf_tip(rebuilt, nu, study.measure.X))))
+                timed = sine_amplitude(rebuilt, nu, study.measure.X)
+                points.append(
+                    {
+                        "nu": nu,
+                        "frf": closed,
+                        "time": timed,
+                        "relative_difference": abs(timed - closed) / closed,
+                    }
+                )
+            out["time_domain"]["sine"] = points
+            out["time_domain"]["worst_ratio_time"] = points[1]["time"] / points[0]["time"]
     return out
+
+
+def frf_tip(model, nu: float, X: float = 1.0):
+    """``H(X, ν)`` (complex) of a one-network model from :func:`efn_jax.frf`."""
+    from ._frf import frf
+
+    return np.asarray(frf(model, nu, X).deflection)[0, 0]
+
+
+def fabricate_networks(run, study, models, measures) -> dict:
+    """Build several networks' layouts as one interleaved chamber pattern (one beam).
+
+    The chambers are placed jointly (:func:`efn_jax.joint_chamber_pattern`, budgets from
+    :func:`efn_jax.joint_budget`: the shared density bound Φ_max), written as one table with a
+    ``network`` column (``chambers.csv``), an SVG and a DXF with layers per network; each
+    network's continuous layout (scaled to its chamber budget) and its buildable layout are
+    evaluated by its own measure (cross-leakage: the leakage of its inlet into the other
+    modes), the table is read back, and the built networks are re-simulated in time.
+
+    Args:
+        run: the :class:`efn_jax._files.RunFolder`.
+        study: the :class:`Study`; models, measures: one per network (layouts as designed, with
+            the sign of their side).
+
+    Returns:
+        The report (``budget``, ``pattern``, ``per_network`` losses, ``round_trip``,
+        ``time_domain``), as in ``summary.json``'s ``fabrication``.
+    """
+    from ._fabrication import (
+        fabrication_loss,
+        joint_budget,
+        joint_chamber_pattern,
+        read_chamber_table,
+    )
+
+    fab, geometry = study.fabrication, study.geometry
+    assert fab is not None and geometry is not None
+    check_dxf(fab, study.source)
+    layouts = [m.layout for m in models]
+    try:
+        budget = joint_budget(layouts, geometry)
+        pattern = joint_chamber_pattern(layouts, geometry, budget["n_chambers"])
+    except ValueError as err:
+        raise _files.OutputError(
+            f"{study.source}: [fabrication]: {str(err).splitlines()[0]}"
+        ) from None
+    text = pattern.table()
+    names = []
+    for kind in fab["write"]:
+        if kind == "csv":
+            data = text
+        elif kind == "svg":
+            data = '<?xml version="1.0" encoding="UTF-8"?>\n' + pattern.svg()
+        else:
+            data = pattern.dxf()
+        run.write(f"chambers.{kind}", data)
+        names.append(f"chambers.{kind}")
+    back = read_chamber_table(text)
+    rows, trip, timed = [], [], []
+    for i, (model, measure) in enumerate(zip(models, measures), start=1):
+        mine = pattern.of_network(i)
+        loss = fabrication_loss(measure, model, model.layout, mine)
+        rebuilt = eqx.tree_at(lambda m: m.layout, model, back.layout(network=i))
+        report = measure.report(rebuilt)
+        trip.append(
+            {
+                "network": i,
+                "leakage_difference": abs(report["leakage"] - loss["buildable"]["leakage"]),
+                "static_tip_difference": abs(
+                    float(rebuilt.static_deflection(1.0)) - loss["buildable"]["static_tip"]
+                ),
+            }
+        )
+        rows.append({"network": i, "mode": measure.mode, "n_chambers": mine.n_chambers, **loss})
+        if study.spec["verify"]:
+            timed.append(check_in_time(rebuilt, measure, study.reference))
+    out: dict[str, Any] = {
+        "label": "networks",
+        "files": names,
+        "budget": budget,
+        "pattern": pattern.summary(),
+        "per_network": rows,
+        "round_trip": trip,
+    }
+    if timed:
+        out["time_domain"] = timed
+    return out
+
+
+def _network_fabrication_numbers(built: dict) -> dict:
+    return {
+        "n_chambers": [r["n_chambers"] for r in built["per_network"]],
+        "cross_leakage_continuous": [r["continuous"]["leakage"] for r in built["per_network"]],
+        "cross_leakage_buildable": [r["buildable"]["leakage"] for r in built["per_network"]],
+        "stroke_continuous": [r["continuous"]["stroke_vs_uniform"] for r in built["per_network"]],
+        "stroke_buildable": [r["buildable"]["stroke_vs_uniform"] for r in built["per_network"]],
+        "round_trip_max_difference": max(
+            max(t["leakage_difference"], t["static_tip_difference"]) for t in built["round_trip"]
+        ),
+    }
 
 
 def _fabrication_numbers(reports: list) -> dict:
@@ -505,6 +679,18 @@ def _fabrication_numbers(reports: list) -> dict:
         else:
             row["objective_continuous"] = loss["continuous"]["objective"]
             row["objective_buildable"] = loss["buildable"]["objective"]
+        if "worst_ratio" in loss["buildable"]:
+            for name in ("amplitude_at_target", "worst_ratio", "bound_met"):
+                row[f"{name}_continuous"] = loss["continuous"][name]
+                row[f"{name}_buildable"] = loss["buildable"][name]
+        if "refinement" in r:
+            placed = r["refinement"]["placed"]
+            row["refined"] = True
+            for name in ("objective", "worst_ratio", "amplitude_at_target", "leakage"):
+                if name in placed:
+                    row[f"{name}_placed"] = placed[name]
+        if "warning" in r:
+            row["warning"] = r["warning"]
         keys[r["label"]] = row
     return keys
 
@@ -1010,6 +1196,10 @@ def run_networks(run, study: Study, resume: bool) -> dict:
         "network_layouts.csv",
         _layout_table({f"Phi{i}": m.layout for i, m in enumerate(models, start=1)}),
     )
+    if study.fabrication is not None:
+        built = fabricate_networks(run, study, models, measures)
+        summary["fabrication"] = [built]
+        summary["key_numbers"]["fabrication"] = _network_fabrication_numbers(built)
     if spec["figures"]:
         resonances = np.asarray(study.model.basis.frequencies(), float)  # the model's own ω_n
         top = float(resonances[-1])
@@ -1066,7 +1256,24 @@ def headline(summary: dict) -> list[str]:
             f"  |H(ν = {point['nu']:.4g})| from an lti sine response: {point['time']:.6g} "
             f"(FRF {point['frf']:.6g}, relative difference {point['relative_difference']:.1e})"
         )
-    for label, row in summary.get("key_numbers", {}).get("fabrication", {}).items():
+    fab_rows = summary.get("key_numbers", {}).get("fabrication", {})
+    if kind == "networks" and fab_rows:
+        lines.append(
+            f"  built networks: {fab_rows['n_chambers']} chambers, cross-leakage "
+            + ", ".join(
+                f"{_g(a)} → {_g(b)}"
+                for a, b in zip(
+                    fab_rows["cross_leakage_continuous"], fab_rows["cross_leakage_buildable"]
+                )
+            )
+            + ", stroke "
+            + ", ".join(
+                f"{_g(a)} → {_g(b)}"
+                for a, b in zip(fab_rows["stroke_continuous"], fab_rows["stroke_buildable"])
+            )
+        )
+        fab_rows = {}
+    for label, row in fab_rows.items():
         if "leakage_buildable" in row:
             lines.append(
                 f"  built {label}: {row['n_chambers']} chambers, leakage "
@@ -1074,8 +1281,16 @@ def headline(summary: dict) -> list[str]:
                 f"{_g(row['stroke_continuous'])} → {_g(row['stroke_buildable'])}"
             )
         else:
-            lines.append(
+            text = (
                 f"  built {label}: {row['n_chambers']} chambers, objective "
                 f"{_g(row['objective_continuous'])} → {_g(row['objective_buildable'])}"
             )
+            if "worst_ratio_buildable" in row:
+                text += (
+                    f", worst other resonance {_g(row['worst_ratio_continuous'])} → "
+                    f"{_g(row['worst_ratio_buildable'])} of |H(ν*)|"
+                )
+            lines.append(text)
+        if "warning" in row:
+            lines.append(f"  WARNING: {row['warning']}")
     return lines

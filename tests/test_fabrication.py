@@ -237,3 +237,185 @@ def test_scene_writing_dxf_without_ezdxf_is_a_scene_error(tmp_path, monkeypatch)
     assert "[fabrication] write: 'dxf' needs the 'ezdxf' package" in lines[0]
     assert "write = ['csv', 'svg']" in lines[0]
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+# -- several networks on one beam -----------------------------------------------------------
+# Ψ₁'' and Ψ₂'' (their own scale: max|Φ| = 2), both at the clamp's end: their joint density
+# Σ|Φ_i| = 4 exceeds Φ_max = 1/(p φ*) = 1.667 there, so joint_budget scales both down.
+NET_LAYOUTS = (ej.ModeIsolating(1), ej.ModeIsolating(2))
+
+
+@pytest.mark.slow
+def test_joint_budget_scales_to_the_shared_density_bound():
+    budget = ej.joint_budget(NET_LAYOUTS, GEOM)
+    # Independent: ∫|Φ_i| and max Σ|Φ_i| from Ψ_n'' on a 200001-point grid (trapezoid; the
+    # peak is at the clamp, Ψ_n''(0) = 2 (normalised), grid error ≤ 1e-8 relative).
+    X = np.linspace(0.0, 1.0, 200001)
+    phis = [np.asarray(lay(jnp.asarray(X))) for lay in NET_LAYOUTS]
+    own = [GEOM.phi_star * GEOM.L_mm * 1e-3 * np.trapezoid(np.abs(p), X) for p in phis]
+    np.testing.assert_allclose(budget["own"], own, rtol=1e-6)
+    peak = np.max(np.abs(phis[0]) + np.abs(phis[1]))
+    assert budget["joint_peak_density"] == pytest.approx(peak, rel=1e-8)
+    scale = min(1.0, GEOM.phi_max / peak, GEOM.max_chambers / sum(own))
+    assert budget["scale"] == pytest.approx(scale, rel=1e-6) and scale < 1
+    assert budget["n_chambers"] == [round(scale * o) for o in own]
+    assert sum(budget["n_chambers"]) <= GEOM.max_chambers
+
+
+def _joint():
+    return ej.joint_chamber_pattern(NET_LAYOUTS, GEOM, [5, 6])
+
+
+# A hand-made two-network pattern (no layout to place: quick), 4 mm pitch, interleaved.
+HAND = ej.ChamberPattern(
+    GEOM,
+    np.array([4.0, 8.0, 12.0, 17.0, 25.0, 31.0, 40.0, 52.0]),
+    np.array([1, 1, -1, 1, -1, 1, 1, -1]),
+    network=np.array([1, 2, 1, 2, 2, 1, 2, 1]),
+)
+
+
+@pytest.mark.slow
+def test_joint_pattern_interleaves_with_walls_between_any_two_chambers():
+    pattern = _joint()
+    assert pattern.n_networks == 2 and pattern.n_chambers == 11
+    assert [int(np.sum(pattern.network == k)) for k in (1, 2)] == [5, 6]
+    # the walls hold between every pair of neighbours, whatever their networks
+    assert np.min(np.diff(pattern.x_mm)) >= GEOM.pitch_mm - 1e-9
+    lo, hi = GEOM.bounds_mm
+    assert lo - 1e-9 <= pattern.x_mm.min() and pattern.x_mm.max() <= hi + 1e-9
+    # the networks really interleave (labels change along the beam more than once)
+    assert np.sum(np.diff(pattern.network) != 0) >= 2
+    # before the walls: each network's chambers at its own quantiles, with its own sides
+    # (the one-network placement of chamber_pattern is that network's targets)
+    target = pattern.x_mm - pattern.displacement_mm
+    for k, (lay, n) in enumerate(zip(NET_LAYOUTS, (5, 6)), start=1):
+        alone = ej.chamber_pattern(lay, dataclasses_replace_wall(GEOM), n_chambers=n)
+        np.testing.assert_allclose(target[pattern.network == k], alone.x_mm, atol=1e-9)
+        np.testing.assert_array_equal(pattern.side[pattern.network == k], alone.side)
+    # the wall projection is the least-squares one over all chambers together: no worse than
+    # SLSQP on the same targets (independent solver)
+    from scipy.optimize import minimize
+
+    p, n = GEOM.pitch_mm, pattern.n_chambers
+    cons = [{"type": "ineq", "fun": lambda x, i=i: x[i + 1] - x[i] - p} for i in range(n - 1)]
+    ref = minimize(
+        lambda x: np.sum((x - target) ** 2),
+        np.linspace(lo, hi, n),
+        jac=lambda x: 2 * (x - target),
+        bounds=[(lo, hi)] * n,
+        constraints=cons,
+        method="SLSQP",
+        options={"ftol": 1e-12, "maxiter": 500},
+    )
+    assert np.sum((pattern.x_mm - target) ** 2) <= ref.fun * (1 + 1e-9) + 1e-12
+
+
+def dataclasses_replace_wall(geometry):
+    # A wall so thin that no chamber moves: the one-network quantile positions themselves.
+    import dataclasses
+
+    return dataclasses.replace(geometry, min_wall_mm=1e-6, chamber_width_mm=1e-6)
+
+
+def test_joint_table_has_a_network_column_and_reads_back(tmp_path):
+    pattern = HAND
+    path = pattern.to_csv(tmp_path / "chambers.csv")
+    text = path.read_text()
+    assert "index,x_mm,x_start_mm,x_end_mm,side,network" in text
+    back = ej.read_chamber_table(path)
+    np.testing.assert_array_equal(back.x_mm, pattern.x_mm)
+    np.testing.assert_array_equal(back.network, pattern.network)
+    np.testing.assert_array_equal(back.side, pattern.side)
+    # per network, the identical buildable layout (values and edges bit for bit)
+    for k in (1, 2):
+        a, b = back.layout(network=k), pattern.layout(network=k)
+        assert a.edges == b.edges and np.array_equal(np.asarray(a.values), np.asarray(b.values))
+    with pytest.raises(ValueError, match="holds 2 networks: give layout"):
+        pattern.layout()
+    with pytest.raises(ValueError, match="network must be in"):
+        pattern.of_network(3)
+    with pytest.raises(ValueError, match=r"networks \[2\] own no chamber"):
+        ej.ChamberPattern(GEOM, [5.0, 9.0], [1, 1], network=[1, 3])
+    with pytest.raises(ValueError, match=r"n_chambers = \[8, 7\] \(total 15\) does not fit"):
+        ej.joint_chamber_pattern(NET_LAYOUTS, GEOM, [8, 7])
+    with pytest.raises(ValueError, match=r"n_chambers\[1\] must be an integer >= 1"):
+        ej.joint_chamber_pattern(NET_LAYOUTS, GEOM, [5, 0])
+
+
+def test_joint_drawings_label_every_network(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
+    pattern = HAND
+    root = ET.parse(pattern.to_svg(tmp_path / "c.svg")).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    rects = root.findall(".//s:g[@id='chambers']/s:rect", ns)
+    assert [int(r.get("data-network")) for r in rects] == pattern.network.tolist()
+    assert root.find(".//s:path[@id='channel-2']", ns) is not None
+    msp = ezdxf.readfile(pattern.to_dxf(tmp_path / "c.dxf")).modelspace()
+    for k in (1, 2):
+        rows = [
+            e
+            for side in ("NEAR", "FAR")
+            for e in msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_{side}']")
+        ]
+        centres = sorted(np.mean([p[0] for p in e.get_points()]) for e in rows)
+        np.testing.assert_allclose(centres, pattern.x_mm[pattern.network == k], atol=1e-9)
+        assert len(msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_CHANNEL']")) == 1
+
+
+@pytest.mark.slow
+def test_joint_built_network_static_tip_closed_form_and_in_time():
+    # Each network's built layout is its own chambers only: its static tip is the box-chamber
+    # closed form Σ s_i (1 − X_i)/(φ* L) over its chambers, and an lti step response of that
+    # network settles there (ζ = 0.3, T = 150: e^{−45}).
+    pattern = _joint()
+    k = 2
+    mine = pattern.network == k
+    model = eqx.tree_at(lambda m: m.layout, BASE, pattern.layout(network=k))
+    X = pattern.x_mm[mine] / GEOM.L_mm
+    expected = -np.sum(pattern.side[mine] * (1.0 - X)) / (GEOM.phi_star * GEOM.L_mm * 1e-3)
+    assert float(model.static_deflection(1.0)) == pytest.approx(expected, rel=1e-12)
+    r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 75.0, 150.0]), method="lti")
+    assert float(r.tip[-1]) == pytest.approx(expected, rel=1e-9)
+
+
+# -- fabrication-aware refinement of the chamber positions ----------------------------------
+VISCOUS = ej.Model(tau=1e-2, zeta=0.11, gain=1.0, length_ratio=0.05, n_modes=4, n_pressure_modes=8)
+
+
+@pytest.mark.slow
+def test_refined_chambers_keep_a_peak_bound_by_exact_gradients():
+    from efn_jax._fabrication import ChamberLayout
+
+    # 12 chambers of a smooth two-signed layout on the small beam, the FRF objective of study
+    # 8a (|H(ω₂)| up, the other resonances below 0.3 of it) on a τ = 1e-2 model.
+    layout = ej.Chebyshev([0.4, 0.9, -0.5])
+    pattern = ej.chamber_pattern(layout, GEOM, n_chambers=12)
+    peak = ej.PeakAt(float(ej.cantilever_eigenvalues(2)[1]) ** 2, bound=0.3).check(VISCOUS)
+    # 1) the differentiable chamber layout is the pattern's own Segments layout: the same
+    #    |H| at ν* and the resonances (two quadratures: traced chamber panels vs static edges)
+    seg = eqx.tree_at(lambda m: m.layout, VISCOUS, pattern.layout())
+    cham = eqx.tree_at(lambda m: m.layout, VISCOUS, ChamberLayout.of(pattern))
+    np.testing.assert_allclose(
+        np.asarray(peak.amplitudes(cham)), np.asarray(peak.amplitudes(seg)), rtol=1e-11
+    )
+    # 2) its gradient in a chamber centre against a central difference (h = 1e-5 mm: the
+    #    objective is smooth in the centres while no edge crosses another; error O(h²))
+    import jax
+
+    def f(x_mm):
+        return peak(eqx.tree_at(lambda m: m.layout.centres, cham, x_mm / GEOM.L_mm))
+
+    x = jnp.asarray(pattern.x_mm)
+    g = jax.grad(f)(x)
+    e = jnp.zeros_like(x).at[5].set(1e-5)
+    assert float(g[5]) == pytest.approx(float((f(x + e) - f(x - e)) / 2e-5), rel=1e-5)
+    # 3) refinement: the objective falls, the walls hold, sides and count are kept
+    refined, info = ej.refine_pattern(peak, VISCOUS, pattern, steps=8)
+    assert info["objective_final"] < info["objective_initial"] == pytest.approx(float(f(x)))
+    assert np.min(np.diff(refined.x_mm)) >= GEOM.pitch_mm - 1e-9
+    np.testing.assert_array_equal(refined.side, pattern.side)
+    built = eqx.tree_at(lambda m: m.layout, VISCOUS, refined.layout())
+    assert float(peak(built)) == pytest.approx(info["objective_final"], rel=1e-10)
+    with pytest.raises(ValueError, match="steps must be an integer >= 0"):
+        ej.refine_pattern(peak, VISCOUS, pattern, steps=-1)

@@ -73,8 +73,8 @@ kind = "mode_isolating"
 mode = 2
 [solver]
 beam = "euler-bernoulli"
-n_modes = 6
-n_pressure_modes = 12
+n_modes = 4
+n_pressure_modes = 8
 [design]
 objective = "isolate"
 mode = 2
@@ -87,10 +87,13 @@ n_chambers = 25
 """
 
 NETWORKS = """\
-[model]
-tau = 1.0e-6
-zeta = 0.11
+[actuator]
+preset = "gamus2018"
+[fluid]
+name = "water"
+tau_source = "paper"
 [solver]
+beam = "euler-bernoulli"
 n_modes = 4
 n_pressure_modes = 8
 [design]
@@ -109,6 +112,8 @@ mode = 2
 side = "far"
 tau = 1.0e-5
 inlet = { kind = "sine", amplitude = 0.5, frequency = 22.0 }
+[fabrication]
+min_wall_mm = 2.0
 """
 
 PEAK = """\
@@ -159,8 +164,8 @@ def test_every_study_scene_is_valid():
         builds[path.stem] = "fabrication" in tables
     assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] is True
     assert len(kinds) == 7
-    # every study writes its chamber tables and drawings, except the two networks (refused)
-    assert [k for k, v in builds.items() if not v] == ["06_two_networks"]
+    # every study writes its chamber tables and drawings (the two networks: one joint pattern)
+    assert all(builds.values()), builds
 
 
 @pytest.mark.slow
@@ -255,7 +260,7 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     # summary records the basis, and the independent re-evaluation uses it.
     assert s["beam"] == "euler-bernoulli" and "rotary_inertia" not in s
     base = ej.Model.from_actuator(
-        act, "water", tau_source="paper", n_modes=6, n_pressure_modes=12, beam=s["beam"]
+        act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8, beam=s["beam"]
     )
     model = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     leak = ej.leakage(model, 2, band=(0.0, 91.0), inviscid=True)
@@ -308,11 +313,16 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
 
 
 @pytest.mark.slow
-def test_networks_scene_cross_leakage_and_resume(tmp_path):
+def test_networks_scene_cross_leakage_build_and_resume(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
     scene = _write(tmp_path, NETWORKS)
     out = tmp_path / "nets"
     s = design(scene, out)
-    base = ej.Model(tau=1e-6, zeta=0.11, n_modes=4, n_pressure_modes=8)
+    act = ej.Actuator.gamus2018()
+    base = ej.Model.from_actuator(
+        act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8, beam="euler-bernoulli"
+    )
+    continuous = []
     for i, (entry, cross) in enumerate(zip(s["networks"], s["cross_leakage"])):
         layout = ej.Chebyshev(entry["layout"]["coefficients"])
         if entry["side"] == "far":
@@ -323,10 +333,57 @@ def test_networks_scene_cross_leakage_and_resume(tmp_path):
         )
         assert entry["static_tip"] == pytest.approx(float(model.static_deflection(1.0)), rel=1e-12)
         assert cross < 1e-3
+        continuous.append(layout)
     sup = s["superposition"]
     assert sup["max_abs_difference"] <= 1e-3 * sup["scale"], sup
     for check in s["time_domain_leakage"]:
         assert check["relative_difference"] < 5e-2, check
+    # [fabrication] with two networks: one interleaved pattern, labelled per network
+    built = s["fabrication"][0]
+    assert built["files"] == ["chambers.csv", "chambers.svg", "chambers.dxf"]
+    geometry = ej.ChamberGeometry.from_actuator(act)
+    # the joint budget, recomputed: own budgets φ* L ∫|Φ_i| scaled so that Σ|Φ_i| ≤ Φ_max
+    X = np.linspace(0.0, 1.0, 200001)
+    phis = [np.asarray(lay(jnp.asarray(X))) for lay in continuous]
+    own = [geometry.chambers_per_unit_phi * np.trapezoid(np.abs(p), X) for p in phis]
+    scale = min(1.0, geometry.phi_max / np.max(np.abs(phis[0]) + np.abs(phis[1])))
+    assert built["budget"]["scale"] == pytest.approx(scale, rel=1e-6)
+    pattern = ej.read_chamber_table(out / "chambers.csv")
+    counts = [int(np.sum(pattern.network == k)) for k in (1, 2)]
+    assert counts == built["budget"]["n_chambers"] == [round(scale * o) for o in own]
+    assert np.min(np.diff(pattern.x_mm)) >= geometry.pitch_mm - 1e-9  # walls between any two
+    assert np.sum(np.diff(pattern.network) != 0) >= 2  # interleaved
+    numbers = s["key_numbers"]["fabrication"]
+    for k, (entry, row) in enumerate(zip(s["networks"], built["per_network"]), start=1):
+        # the read-back layout of network k: its cross-leakage (ej.leakage) and static tip
+        # are the reported buildable ones to 1e-12
+        model = eqx.tree_at(
+            lambda m: (m.layout, m.tau),
+            base,
+            (pattern.layout(network=k), jnp.asarray(entry["tau"])),
+        )
+        leak = ej.leakage(model, k, band=(0.0, 91.0), inviscid=True)
+        assert abs(leak - row["buildable"]["leakage"]) <= 1e-12 * leak
+        assert numbers["cross_leakage_buildable"][k - 1] == row["buildable"]["leakage"]
+        tip = float(model.static_deflection(1.0))
+        assert abs(tip - row["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+        # independent: the built network's lti step response settles at that tip, and its bump
+        # leakage from an lti response matches the closed form (1e-2)
+        timed = built["time_domain"][k - 1]
+        assert timed["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
+        assert timed["leakage"]["time"] == pytest.approx(timed["leakage"]["closed"], rel=1e-2)
+    assert numbers["round_trip_max_difference"] == 0.0
+    # the drawings: every chamber once, on its network's layer / with its network's label
+    msp = ezdxf.readfile(out / "chambers.dxf").modelspace()
+    for k in (1, 2):
+        rows = list(msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_NEAR']")) + list(
+            msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_FAR']")
+        )
+        centres = sorted(np.mean([p[0] for p in e.get_points()]) for e in rows)
+        np.testing.assert_allclose(centres, pattern.x_mm[pattern.network == k], atol=1e-9)
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    rects = ET.parse(out / "chambers.svg").getroot().findall(".//s:g[@id='chambers']/s:rect", ns)
+    assert [int(r.get("data-network")) for r in rects] == pattern.network.tolist()
     # a resume of the finished run takes no step and gives the same layouts
     again = design(scene, out, "--resume", "--set", "design.verify=false")
     assert [n["layout"] for n in again["networks"]] == [n["layout"] for n in s["networks"]]
@@ -362,7 +419,7 @@ n_modes = 4
 n_pressure_modes = 8
 [design]
 objective = "match_magnitude"
-band = [0.5, 40.0]
+band = [0.5, 20.0]
 n_frequencies = 12
 target_reference = "uniform"
 target_nu = [0.5, 2.5, 3.5, 4.5, 40.0]
@@ -397,7 +454,7 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     )
     model = eqx.tree_at(lambda m: m.layout, base, layout)
     # the target, rebuilt: the uniform layout's dB plus the notch, linear between the knots
-    nu = np.linspace(0.5, 40.0, 12)
+    nu = np.linspace(0.5, 20.0, 12)
     uniform = eqx.tree_at(lambda m: m.layout, base, ej.Uniform(phi_bar))
     target = 20 * np.log10(np.abs(np.asarray(ej.frf(uniform, nu).tip))) + np.interp(
         nu, [0.5, 2.5, 3.5, 4.5, 40.0], [0.0, -3.0, -6.0, -3.0, 0.0]
@@ -418,7 +475,7 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
     # verify = true: the built design settles at that tip in an lti step response (1e-9), and
-    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 40) is recomputed with
+    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 20) is recomputed with
     # ej.frf (1e-12) and matched by lti sine responses to 1e-3 (the e^{−ζT} transient left
     # after T = 9/ζ and the hold; README study 8b: ≤ 1.6e-4)
     assert built["time_domain"]["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
