@@ -549,3 +549,177 @@ def test_network_length_ratio_is_its_own_channel_coordinate(tmp_path):
     )
     other = float(ej.Isolate(2).check(shared).leakage(shared))
     assert abs(other - s["networks"][1]["report"]["leakage"]) > 1e-3 * other
+
+
+# -- pinned numbers of the studies' final designs ---------------------------------------------
+# design/results/<stem>.json holds each study's final design as its full run wrote it
+# (design/collect_results.py: the layout, a front's reported designs, each network's layout,
+# the chamber tables). The test re-evaluates each design from scratch on the scene's model and
+# compares with the number the README row prints. Tolerance: half a unit in the last printed
+# digit (3 significant digits: rel 5e-3; 4 digits: 5e-4); the re-evaluation of a stored design
+# is deterministic to ~1e-12, so a failure means the design or the library's numbers changed.
+# Paths: leakages by efn_jax.leakage (band) or the Isolate measure (bump), strokes from the
+# settled tip of an lti step response (a time-domain re-simulation), |H| by efn_jax.frf at
+# α_n² (and |H(ν*)| of study 8a's build from an lti sine response), rms dB errors from frf
+# against the target rebuilt from the scene's knots; built designs from the chamber tables.
+RESULTS = ROOT / "design" / "results"
+
+#: stem: {number: (value printed in design/README.md, relative tolerance)}
+PINS = {
+    "01_isolate_mode2_inviscid": {"leakage": (9.25e-9, 5e-3)},
+    "02_eliminate_mode1": {
+        "participation_mode": (3.08e-9, 5e-3),
+        "stroke_fraction": (0.1978, 5e-4),
+    },
+    "03_isolate_mode2_tau0p1": {"leakage": (9.64e-4, 5e-3), "stroke_fraction": (-0.0556, 5e-3)},
+    "03_isolate_mode2_tau1": {"leakage": (1.24e-3, 5e-3), "stroke_fraction": (-0.00580, 5e-3)},
+    "04_segments_mode2_inviscid": {"leakage": (2.14e-3, 5e-3), "stroke_fraction": (0.269, 5e-3)},
+    "04_segments_mode2_water": {"leakage": (1.89e-3, 5e-3), "stroke_fraction": (0.280, 5e-3)},
+    "06_two_networks": {
+        "cross_leakage_1": (8.74e-10, 5e-3),
+        "cross_leakage_2": (5.76e-10, 5e-3),
+        "built_cross_leakage_1": (1.02e-3, 5e-3),
+        "built_cross_leakage_2": (5.44e-3, 5e-3),
+        "built_stroke_1": (0.567, 5e-3),
+        "built_stroke_2": (0.0580, 5e-3),
+    },
+    "07_fabricate_psi2": {"built_leakage": (3.66e-4, 5e-3), "built_stroke": (-0.236, 5e-3)},
+    "06_front_mode1": {
+        "leakage_1": (4.16e-4, 5e-3),
+        "leakage_1.3": (4.98e-4, 5e-3),
+        "leakage_1.6": (1.74e-2, 5e-3),
+        "stroke_1.6": (1.59, 5e-3),
+        "built_leakage_1": (1.56e-3, 5e-3),
+        "built_leakage_1.3": (7.51e-3, 5e-3),
+        "built_leakage_1.6": (2.01e-2, 5e-3),
+        "built_stroke_1": (0.970, 5e-3),
+        "built_stroke_1.3": (1.37, 5e-3),
+        "built_stroke_1.6": (1.56, 5e-3),
+    },
+    "07_fabricate_stroke30": {
+        "leakage_0.3": (8.09e-4, 5e-3),
+        "stroke_0.3": (0.300, 5e-3),
+        "built_leakage_0.3": (1.51e-3, 5e-3),
+        "built_stroke_0.3": (0.346, 5e-3),
+    },
+    "08_peak_at_omega2": {
+        "amplitude": (915.0, 5e-3),
+        "worst_ratio": (0.0998, 5e-3),
+        "built_amplitude": (892.0, 5e-3),
+        "built_worst_ratio": (0.0980, 5e-3),
+        "built_amplitude_time": (892.0, 5e-3),
+    },
+    "08_match_notch": {
+        "rms_db": (1.44, 5e-3),
+        "built_rms_db": (2.44, 5e-3),
+        "built_stroke": (0.861, 5e-3),
+    },
+}
+
+
+def _settled_stroke(model, reference):
+    # the static tip from an lti step response after every mode (e^{−ζT}, ζT = 33) and the
+    # pressure have decayed, over the uniform layout's −K Φ_ref/2
+    r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
+    return float(r.tip[-1]) / (-float(model.gain) * reference * 0.5)
+
+
+def _reevaluate(stem: str) -> dict:
+    from efn_jax._app import load_study
+    from efn_jax._studies import sine_amplitude
+
+    study = load_study(ROOT / "design" / f"{stem}.toml")
+    stored = json.loads((RESULTS / f"{stem}.json").read_text())
+    spec, base, ref = study.spec, study.model, study.reference
+    at = lambda layout, model=base: eqx.tree_at(lambda m: m.layout, model, layout)
+    tables = [ej.read_chamber_table(text) for text in stored["chambers"].values()]
+    out: dict = {}
+    if study.kind == "networks":
+        for k, net in enumerate(stored["networks"], start=1):
+            sign = -1.0 if net["side"] == "far" else 1.0
+            model = at(ej.Chebyshev(sign * np.asarray(net["layout"]["coefficients"])))
+            band = tuple(spec["band"])
+            out[f"cross_leakage_{k}"] = ej.leakage(model, net["mode"], band=band, inviscid=True)
+            built = at(tables[0].layout(network=k))
+            out[f"built_cross_leakage_{k}"] = ej.leakage(
+                built, net["mode"], band=band, inviscid=True
+            )
+            out[f"built_stroke_{k}"] = _settled_stroke(built, ref)
+        return out
+    if study.kind == "front":  # each reported design of the (one) τ, and its build
+        ((label, points),) = stored["front_layouts"].items()
+        tau = float(label.split("=")[1])
+        base = eqx.tree_at(lambda m: m.tau, base, jnp.asarray(tau))
+        for p in points:
+            f = f"{p['floor']:g}"
+            model = at(study.parametrisation.constrain(jnp.asarray(p["coefficients"])), base)
+            built = at(
+                ej.read_chamber_table(
+                    stored["chambers"][f"chambers_tau{tau:g}_floor{f}.csv"]
+                ).layout(),
+                base,
+            )
+            out[f"leakage_{f}"] = float(ej.Isolate(spec["mode"]).check(model).leakage(model))
+            out[f"stroke_{f}"] = _settled_stroke(model, ref)
+            out[f"built_leakage_{f}"] = float(ej.Isolate(spec["mode"]).check(built).leakage(built))
+            out[f"built_stroke_{f}"] = _settled_stroke(built, ref)
+        return out
+    if stored["layout"]["parametrisation"] in ("chebyshev", "bounded_chebyshev"):
+        model = at(study.parametrisation.constrain(jnp.asarray(stored["layout"]["coefficients"])))
+    elif stored["layout"]["parametrisation"] == "segments":
+        c = stored["layout"]
+        model = at(ej.Segments(np.asarray(c["counts"], float) / c["c_ref"]))
+    else:
+        raise AssertionError(stored["layout"])
+    built = at(tables[0].layout()) if tables else None
+    objective = spec["objective"]
+    if objective == "isolate":
+        k = spec["mode"]
+        if spec["band"] is not None:
+            band = tuple(spec["band"])
+            leak = lambda m: ej.leakage(m, k, band=band, inviscid=spec["regime"] == "inviscid")
+        else:
+            leak = lambda m: float(ej.Isolate(k).check(m).leakage(m))
+        out["leakage"] = leak(model)
+        out["stroke_fraction"] = float(ej.stroke_fraction(model))
+        out["stroke"] = _settled_stroke(model, ref)
+        if built is not None:
+            out["built_leakage"] = leak(built)
+            out["built_stroke"] = _settled_stroke(built, ref)
+    elif objective == "eliminate":
+        report = study.measure.report(model)
+        out["participation_mode"] = report["participation_mode"]
+        out["stroke_fraction"] = report["stroke_fraction"]
+    elif objective == "peak_at":
+        omega = np.asarray(ej.cantilever_eigenvalues(base.n_modes)) ** 2
+        for name, m in (("", model), ("built_", built)):
+            H = np.abs(np.asarray(ej.frf(m, omega).tip))
+            out[name + "amplitude"] = H[1]
+            out[name + "worst_ratio"] = float(np.max(np.delete(H, 1)) / H[1])
+        out["built_amplitude_time"] = sine_amplitude(built, float(omega[1]))
+    else:  # match_magnitude: the target rebuilt from the scene's knots and the uniform FRF
+        nu = np.linspace(*spec["band"], spec["n_frequencies"])
+        uniform = at(ej.Uniform(ref))
+        target = 20 * np.log10(np.abs(np.asarray(ej.frf(uniform, nu).tip))) + np.interp(
+            nu, spec["target_nu"], spec["target_db"]
+        )
+        for name, m in (("", model), ("built_", built)):
+            error = 20 * np.log10(np.abs(np.asarray(ej.frf(m, nu).tip))) - target
+            out[name + "rms_db"] = float(np.sqrt(np.mean(error**2)))
+        out["built_stroke"] = _settled_stroke(built, ref)
+    return out
+
+
+def test_every_pinned_study_has_its_stored_design():
+    # quick: a pin without a stored design (or the reverse) is a mistake
+    assert sorted(p.stem for p in RESULTS.glob("*.json")) == sorted(PINS)
+    for stem in PINS:
+        assert (ROOT / "design" / f"{stem}.toml").is_file(), stem
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stem", sorted(PINS))
+def test_study_pins(stem):
+    numbers = _reevaluate(stem)
+    for name, (pinned, rel) in PINS[stem].items():
+        assert numbers[name] == pytest.approx(pinned, rel=rel), (name, numbers[name])
