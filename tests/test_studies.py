@@ -559,9 +559,11 @@ def test_network_length_ratio_is_its_own_channel_coordinate(tmp_path):
 # digit (3 significant digits: rel 5e-3; 4 digits: 5e-4); the re-evaluation of a stored design
 # is deterministic to ~1e-12, so a failure means the design or the library's numbers changed.
 # Paths: leakages by efn_jax.leakage (band) or the Isolate measure (bump), strokes from the
-# settled tip of an lti step response (a time-domain re-simulation), |H| by efn_jax.frf at
-# α_n² (and |H(ν*)| of study 8a's build from an lti sine response), rms dB errors from frf
-# against the target rebuilt from the scene's knots; built designs from the chamber tables.
+# closed-form static tip (quadrature of the stored layout), |H| by efn_jax.frf at α_n² (and
+# |H(ν*)| of study 8a's build from an lti sine response: the time-domain check of its fix),
+# rms dB errors from frf against the target rebuilt from the scene's knots; built designs from
+# the chamber tables. (The scene tests above check each of these paths in time at tiny sizes;
+# here each distinct model size and chamber pattern compiles, so only some builds are pinned.)
 RESULTS = ROOT / "design" / "results"
 
 #: stem: {number: (value printed in design/README.md, relative tolerance)}
@@ -584,23 +586,32 @@ PINS = {
         "built_stroke_2": (0.0580, 5e-3),
     },
     "07_fabricate_psi2": {"built_leakage": (3.66e-4, 5e-3), "built_stroke": (-0.236, 5e-3)},
+    "05_stroke_front": {
+        "leakage_0.01_1": (0.168, 5e-3),
+        "leakage_0.01_0.3": (8.10e-4, 5e-3),
+        "leakage_0.01_0.1": (2.97e-4, 5e-3),
+        "leakage_0.1_1": (0.315, 5e-3),
+        "leakage_0.1_0.3": (7.37e-3, 5e-3),
+        "leakage_0.1_0.1": (2.32e-3, 5e-3),
+        "leakage_1_1": (2.16, 5e-3),
+        "leakage_1_0.3": (0.120, 5e-3),
+        "leakage_1_0.1": (1.12e-2, 5e-3),
+        "built_leakage_0.01_0.3": (1.39e-3, 5e-3),
+        "built_stroke_0.01_0.3": (0.321, 5e-3),
+    },
     "06_front_mode1": {
-        "leakage_1": (4.16e-4, 5e-3),
-        "leakage_1.3": (4.98e-4, 5e-3),
-        "leakage_1.6": (1.74e-2, 5e-3),
-        "stroke_1.6": (1.59, 5e-3),
-        "built_leakage_1": (1.56e-3, 5e-3),
-        "built_leakage_1.3": (7.51e-3, 5e-3),
-        "built_leakage_1.6": (2.01e-2, 5e-3),
-        "built_stroke_1": (0.970, 5e-3),
-        "built_stroke_1.3": (1.37, 5e-3),
-        "built_stroke_1.6": (1.56, 5e-3),
+        "leakage_0.01_1": (4.16e-4, 5e-3),
+        "leakage_0.01_1.3": (4.98e-4, 5e-3),
+        "leakage_0.01_1.6": (1.74e-2, 5e-3),
+        "stroke_0.01_1.6": (1.59, 5e-3),
+        "built_leakage_0.01_1": (1.56e-3, 5e-3),
+        "built_stroke_0.01_1": (0.970, 5e-3),
     },
     "07_fabricate_stroke30": {
-        "leakage_0.3": (8.09e-4, 5e-3),
-        "stroke_0.3": (0.300, 5e-3),
-        "built_leakage_0.3": (1.51e-3, 5e-3),
-        "built_stroke_0.3": (0.346, 5e-3),
+        "leakage_0.01_0.3": (8.09e-4, 5e-3),
+        "stroke_0.01_0.3": (0.300, 5e-3),
+        "built_leakage_0.01_0.3": (1.51e-3, 5e-3),
+        "built_stroke_0.01_0.3": (0.346, 5e-3),
     },
     "08_peak_at_omega2": {
         "amplitude": (915.0, 5e-3),
@@ -617,14 +628,13 @@ PINS = {
 }
 
 
-def _settled_stroke(model, reference):
-    # the static tip from an lti step response after every mode (e^{−ζT}, ζT = 33) and the
-    # pressure have decayed, over the uniform layout's −K Φ_ref/2
-    r = ej.response(model, ej.Step(1.0), jnp.asarray([0.0, 300.0]), method="lti")
-    return float(r.tip[-1]) / (-float(model.gain) * reference * 0.5)
+def _static_stroke(model, reference):
+    # the static tip −K I₂[Φ](1) (the model's quadrature of the layout: for chambers, exact on
+    # each footprint) over the uniform layout's −K Φ_ref/2
+    return float(model.static_deflection(1.0)) / (-float(model.gain) * reference * 0.5)
 
 
-def _reevaluate(stem: str) -> dict:
+def _reevaluate(stem: str, wanted) -> dict:
     from efn_jax._app import load_study
     from efn_jax._studies import sine_amplitude
 
@@ -644,27 +654,33 @@ def _reevaluate(stem: str) -> dict:
             out[f"built_cross_leakage_{k}"] = ej.leakage(
                 built, net["mode"], band=band, inviscid=True
             )
-            out[f"built_stroke_{k}"] = _settled_stroke(built, ref)
+            out[f"built_stroke_{k}"] = _static_stroke(built, ref)
         return out
-    if study.kind == "front":  # each reported design of the (one) τ, and its build
-        ((label, points),) = stored["front_layouts"].items()
-        tau = float(label.split("=")[1])
-        base = eqx.tree_at(lambda m: m.tau, base, jnp.asarray(tau))
-        for p in points:
-            f = f"{p['floor']:g}"
-            model = at(study.parametrisation.constrain(jnp.asarray(p["coefficients"])), base)
-            built = at(
-                ej.read_chamber_table(
-                    stored["chambers"][f"chambers_tau{tau:g}_floor{f}.csv"]
-                ).layout(),
-                base,
-            )
-            out[f"leakage_{f}"] = float(ej.Isolate(spec["mode"]).check(model).leakage(model))
-            out[f"stroke_{f}"] = _settled_stroke(model, ref)
-            out[f"built_leakage_{f}"] = float(ej.Isolate(spec["mode"]).check(built).leakage(built))
-            out[f"built_stroke_{f}"] = _settled_stroke(built, ref)
+    if study.kind == "front":  # each reported design (τ, floor) and its build, as pinned
+        iso = ej.Isolate(spec["mode"]).check(base)  # one measure: its compiled form is reused
+        for label, points in stored["front_layouts"].items():
+            tau = float(label.split("=")[1])
+            on = eqx.tree_at(lambda m: m.tau, base, jnp.asarray(tau))
+            for p in points:
+                sfx = f"{tau:g}_{p['floor']:g}"
+                if not any(name.endswith("_" + sfx) for name in wanted):
+                    continue
+                model = at(study.parametrisation.constrain(jnp.asarray(p["coefficients"])), on)
+                name = f"chambers_tau{tau:g}_floor{p['floor']:g}.csv"
+                built = at(ej.read_chamber_table(stored["chambers"][name]).layout(), on)
+                for key, m, what in (
+                    ("leakage", model, "leakage"),
+                    ("stroke", model, "stroke"),
+                    ("built_leakage", built, "leakage"),
+                    ("built_stroke", built, "stroke"),
+                ):
+                    if f"{key}_{sfx}" in wanted:
+                        value = iso.leakage(m) if what == "leakage" else _static_stroke(m, ref)
+                        out[f"{key}_{sfx}"] = float(value)
         return out
-    if stored["layout"]["parametrisation"] in ("chebyshev", "bounded_chebyshev"):
+    if "layout" not in stored:  # parametrisation = "fixed": the scene's own [layout]
+        model = base
+    elif stored["layout"]["parametrisation"] in ("chebyshev", "bounded_chebyshev"):
         model = at(study.parametrisation.constrain(jnp.asarray(stored["layout"]["coefficients"])))
     elif stored["layout"]["parametrisation"] == "segments":
         c = stored["layout"]
@@ -682,10 +698,10 @@ def _reevaluate(stem: str) -> dict:
             leak = lambda m: float(ej.Isolate(k).check(m).leakage(m))
         out["leakage"] = leak(model)
         out["stroke_fraction"] = float(ej.stroke_fraction(model))
-        out["stroke"] = _settled_stroke(model, ref)
+        out["stroke"] = _static_stroke(model, ref)
         if built is not None:
             out["built_leakage"] = leak(built)
-            out["built_stroke"] = _settled_stroke(built, ref)
+            out["built_stroke"] = _static_stroke(built, ref)
     elif objective == "eliminate":
         report = study.measure.report(model)
         out["participation_mode"] = report["participation_mode"]
@@ -706,7 +722,7 @@ def _reevaluate(stem: str) -> dict:
         for name, m in (("", model), ("built_", built)):
             error = 20 * np.log10(np.abs(np.asarray(ej.frf(m, nu).tip))) - target
             out[name + "rms_db"] = float(np.sqrt(np.mean(error**2)))
-        out["built_stroke"] = _settled_stroke(built, ref)
+        out["built_stroke"] = _static_stroke(built, ref)
     return out
 
 
@@ -720,6 +736,25 @@ def test_every_pinned_study_has_its_stored_design():
 @pytest.mark.slow
 @pytest.mark.parametrize("stem", sorted(PINS))
 def test_study_pins(stem):
-    numbers = _reevaluate(stem)
+    numbers = _reevaluate(stem, PINS[stem])
     for name, (pinned, rel) in PINS[stem].items():
         assert numbers[name] == pytest.approx(pinned, rel=rel), (name, numbers[name])
+
+
+def test_headline_warns_when_a_build_misses_its_bound():
+    # quick: the CLI's lines for a built peak_at design that misses its bound (study 8a before
+    # refinement: 0.0998 → 0.157) say so, with the numbers
+    from efn_jax._studies import headline
+
+    row = {
+        "n_chambers": 45,
+        "objective_continuous": -2.96,
+        "objective_buildable": 1.69,
+        "worst_ratio_continuous": 0.0998,
+        "worst_ratio_buildable": 0.157,
+        "warning": "the built design design violates the resonance bound: worst other "
+        "resonance 0.1569 of |H(ν*)| > 0.1",
+    }
+    lines = headline({"kind": "design", "key_numbers": {"fabrication": {"design": row}}})
+    assert "worst other resonance 0.0998 → 0.157 of |H(ν*)|" in lines[0]
+    assert lines[1] == "  WARNING: " + row["warning"]
