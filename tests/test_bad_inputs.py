@@ -1297,7 +1297,8 @@ def _(f):
 
 
 @case(
-    "fabrication-with-networks", "[[network]]: [fabrication] of several networks is not supported"
+    "fabrication-with-networks-count",
+    "[fabrication] n_chambers: 10: with [[network]] only 'auto' (each network's own budget",
 )
 def _(f):
     text = _STUDY_ACTUATOR + _ISOLATE + "[fabrication]\nn_chambers = 10\n" + _NETWORK
