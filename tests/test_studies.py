@@ -73,8 +73,8 @@ kind = "mode_isolating"
 mode = 2
 [solver]
 beam = "euler-bernoulli"
-n_modes = 6
-n_pressure_modes = 12
+n_modes = 4
+n_pressure_modes = 8
 [design]
 objective = "isolate"
 mode = 2
@@ -87,10 +87,13 @@ n_chambers = 25
 """
 
 NETWORKS = """\
-[model]
-tau = 1.0e-6
-zeta = 0.11
+[actuator]
+preset = "gamus2018"
+[fluid]
+name = "water"
+tau_source = "paper"
 [solver]
+beam = "euler-bernoulli"
 n_modes = 4
 n_pressure_modes = 8
 [design]
@@ -109,6 +112,8 @@ mode = 2
 side = "far"
 tau = 1.0e-5
 inlet = { kind = "sine", amplitude = 0.5, frequency = 22.0 }
+[fabrication]
+min_wall_mm = 2.0
 """
 
 PEAK = """\
@@ -159,8 +164,8 @@ def test_every_study_scene_is_valid():
         builds[path.stem] = "fabrication" in tables
     assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] is True
     assert len(kinds) == 7
-    # every study writes its chamber tables and drawings, except the two networks (refused)
-    assert [k for k, v in builds.items() if not v] == ["06_two_networks"]
+    # every study writes its chamber tables and drawings (the two networks: one joint pattern)
+    assert all(builds.values()), builds
 
 
 @pytest.mark.slow
@@ -255,7 +260,7 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
     # summary records the basis, and the independent re-evaluation uses it.
     assert s["beam"] == "euler-bernoulli" and "rotary_inertia" not in s
     base = ej.Model.from_actuator(
-        act, "water", tau_source="paper", n_modes=6, n_pressure_modes=12, beam=s["beam"]
+        act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8, beam=s["beam"]
     )
     model = eqx.tree_at(lambda m: m.layout, base, pattern.layout())
     leak = ej.leakage(model, 2, band=(0.0, 91.0), inviscid=True)
@@ -308,11 +313,16 @@ def test_fabrication_scene_round_trip_and_drawings(tmp_path):
 
 
 @pytest.mark.slow
-def test_networks_scene_cross_leakage_and_resume(tmp_path):
+def test_networks_scene_cross_leakage_build_and_resume(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
     scene = _write(tmp_path, NETWORKS)
     out = tmp_path / "nets"
     s = design(scene, out)
-    base = ej.Model(tau=1e-6, zeta=0.11, n_modes=4, n_pressure_modes=8)
+    act = ej.Actuator.gamus2018()
+    base = ej.Model.from_actuator(
+        act, "water", tau_source="paper", n_modes=4, n_pressure_modes=8, beam="euler-bernoulli"
+    )
+    continuous = []
     for i, (entry, cross) in enumerate(zip(s["networks"], s["cross_leakage"])):
         layout = ej.Chebyshev(entry["layout"]["coefficients"])
         if entry["side"] == "far":
@@ -323,10 +333,57 @@ def test_networks_scene_cross_leakage_and_resume(tmp_path):
         )
         assert entry["static_tip"] == pytest.approx(float(model.static_deflection(1.0)), rel=1e-12)
         assert cross < 1e-3
+        continuous.append(layout)
     sup = s["superposition"]
     assert sup["max_abs_difference"] <= 1e-3 * sup["scale"], sup
     for check in s["time_domain_leakage"]:
         assert check["relative_difference"] < 5e-2, check
+    # [fabrication] with two networks: one interleaved pattern, labelled per network
+    built = s["fabrication"][0]
+    assert built["files"] == ["chambers.csv", "chambers.svg", "chambers.dxf"]
+    geometry = ej.ChamberGeometry.from_actuator(act)
+    # the joint budget, recomputed: own budgets φ* L ∫|Φ_i| scaled so that Σ|Φ_i| ≤ Φ_max
+    X = np.linspace(0.0, 1.0, 200001)
+    phis = [np.asarray(lay(jnp.asarray(X))) for lay in continuous]
+    own = [geometry.chambers_per_unit_phi * np.trapezoid(np.abs(p), X) for p in phis]
+    scale = min(1.0, geometry.phi_max / np.max(np.abs(phis[0]) + np.abs(phis[1])))
+    assert built["budget"]["scale"] == pytest.approx(scale, rel=1e-6)
+    pattern = ej.read_chamber_table(out / "chambers.csv")
+    counts = [int(np.sum(pattern.network == k)) for k in (1, 2)]
+    assert counts == built["budget"]["n_chambers"] == [round(scale * o) for o in own]
+    assert np.min(np.diff(pattern.x_mm)) >= geometry.pitch_mm - 1e-9  # walls between any two
+    assert np.sum(np.diff(pattern.network) != 0) >= 2  # interleaved
+    numbers = s["key_numbers"]["fabrication"]
+    for k, (entry, row) in enumerate(zip(s["networks"], built["per_network"]), start=1):
+        # the read-back layout of network k: its cross-leakage (ej.leakage) and static tip
+        # are the reported buildable ones to 1e-12
+        model = eqx.tree_at(
+            lambda m: (m.layout, m.tau),
+            base,
+            (pattern.layout(network=k), jnp.asarray(entry["tau"])),
+        )
+        leak = ej.leakage(model, k, band=(0.0, 91.0), inviscid=True)
+        assert abs(leak - row["buildable"]["leakage"]) <= 1e-12 * leak
+        assert numbers["cross_leakage_buildable"][k - 1] == row["buildable"]["leakage"]
+        tip = float(model.static_deflection(1.0))
+        assert abs(tip - row["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
+        # independent: the built network's lti step response settles at that tip, and its bump
+        # leakage from an lti response matches the closed form (1e-2)
+        timed = built["time_domain"][k - 1]
+        assert timed["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
+        assert timed["leakage"]["time"] == pytest.approx(timed["leakage"]["closed"], rel=1e-2)
+    assert numbers["round_trip_max_difference"] == 0.0
+    # the drawings: every chamber once, on its network's layer / with its network's label
+    msp = ezdxf.readfile(out / "chambers.dxf").modelspace()
+    for k in (1, 2):
+        rows = list(msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_NEAR']")) + list(
+            msp.query(f"LWPOLYLINE[layer=='NETWORK{k}_FAR']")
+        )
+        centres = sorted(np.mean([p[0] for p in e.get_points()]) for e in rows)
+        np.testing.assert_allclose(centres, pattern.x_mm[pattern.network == k], atol=1e-9)
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    rects = ET.parse(out / "chambers.svg").getroot().findall(".//s:g[@id='chambers']/s:rect", ns)
+    assert [int(r.get("data-network")) for r in rects] == pattern.network.tolist()
     # a resume of the finished run takes no step and gives the same layouts
     again = design(scene, out, "--resume", "--set", "design.verify=false")
     assert [n["layout"] for n in again["networks"]] == [n["layout"] for n in s["networks"]]
@@ -362,7 +419,7 @@ n_modes = 4
 n_pressure_modes = 8
 [design]
 objective = "match_magnitude"
-band = [0.5, 40.0]
+band = [0.5, 20.0]
 n_frequencies = 12
 target_reference = "uniform"
 target_nu = [0.5, 2.5, 3.5, 4.5, 40.0]
@@ -397,7 +454,7 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     )
     model = eqx.tree_at(lambda m: m.layout, base, layout)
     # the target, rebuilt: the uniform layout's dB plus the notch, linear between the knots
-    nu = np.linspace(0.5, 40.0, 12)
+    nu = np.linspace(0.5, 20.0, 12)
     uniform = eqx.tree_at(lambda m: m.layout, base, ej.Uniform(phi_bar))
     target = 20 * np.log10(np.abs(np.asarray(ej.frf(uniform, nu).tip))) + np.interp(
         nu, [0.5, 2.5, 3.5, 4.5, 40.0], [0.0, -3.0, -6.0, -3.0, 0.0]
@@ -418,7 +475,7 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
     tip = float(rebuilt.static_deflection(1.0))
     assert abs(tip - built["loss"]["buildable"]["static_tip"]) <= 1e-12 * abs(tip)
     # verify = true: the built design settles at that tip in an lti step response (1e-9), and
-    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 40) is recomputed with
+    # the optimised design's |H| at 4 of the fit's frequencies (ν = 0.5 … 20) is recomputed with
     # ej.frf (1e-12) and matched by lti sine responses to 1e-3 (the e^{−ζT} transient left
     # after T = 9/ζ and the hold; README study 8b: ≤ 1.6e-4)
     assert built["time_domain"]["static_tip_time_domain"] == pytest.approx(tip, rel=1e-9)
@@ -492,3 +549,212 @@ def test_network_length_ratio_is_its_own_channel_coordinate(tmp_path):
     )
     other = float(ej.Isolate(2).check(shared).leakage(shared))
     assert abs(other - s["networks"][1]["report"]["leakage"]) > 1e-3 * other
+
+
+# -- pinned numbers of the studies' final designs ---------------------------------------------
+# design/results/<stem>.json holds each study's final design as its full run wrote it
+# (design/collect_results.py: the layout, a front's reported designs, each network's layout,
+# the chamber tables). The test re-evaluates each design from scratch on the scene's model and
+# compares with the number the README row prints. Tolerance: half a unit in the last printed
+# digit (3 significant digits: rel 5e-3; 4 digits: 5e-4); the re-evaluation of a stored design
+# is deterministic to ~1e-12, so a failure means the design or the library's numbers changed.
+# Paths: leakages by efn_jax.leakage (band) or the Isolate measure (bump), strokes from the
+# closed-form static tip (quadrature of the stored layout), |H| by efn_jax.frf at α_n² (and
+# |H(ν*)| of study 8a's build from an lti sine response: the time-domain check of its fix),
+# rms dB errors from frf against the target rebuilt from the scene's knots; built designs from
+# the chamber tables. (The scene tests above check each of these paths in time at tiny sizes;
+# here each distinct model size and chamber pattern compiles, so only some builds are pinned.)
+RESULTS = ROOT / "design" / "results"
+
+#: stem: {number: (value printed in design/README.md, relative tolerance)}
+PINS = {
+    "01_isolate_mode2_inviscid": {"leakage": (9.25e-9, 5e-3)},
+    "02_eliminate_mode1": {
+        "participation_mode": (3.08e-9, 5e-3),
+        "stroke_fraction": (0.1978, 5e-4),
+    },
+    "03_isolate_mode2_tau0p1": {"leakage": (9.64e-4, 5e-3), "stroke_fraction": (-0.0556, 5e-3)},
+    "03_isolate_mode2_tau1": {"leakage": (1.24e-3, 5e-3), "stroke_fraction": (-0.00580, 5e-3)},
+    "04_segments_mode2_inviscid": {"leakage": (2.14e-3, 5e-3), "stroke_fraction": (0.269, 5e-3)},
+    "04_segments_mode2_water": {"leakage": (1.89e-3, 5e-3), "stroke_fraction": (0.280, 5e-3)},
+    "06_two_networks": {
+        "cross_leakage_1": (8.74e-10, 5e-3),
+        "cross_leakage_2": (5.76e-10, 5e-3),
+        "built_cross_leakage_1": (1.02e-3, 5e-3),
+        "built_cross_leakage_2": (5.44e-3, 5e-3),
+        "built_stroke_1": (0.567, 5e-3),
+        "built_stroke_2": (0.0580, 5e-3),
+    },
+    "07_fabricate_psi2": {"built_leakage": (3.66e-4, 5e-3), "built_stroke": (-0.236, 5e-3)},
+    "05_stroke_front": {
+        "leakage_0.01_1": (0.168, 5e-3),
+        "leakage_0.01_0.3": (8.10e-4, 5e-3),
+        "leakage_0.01_0.1": (2.97e-4, 5e-3),
+        "leakage_0.1_1": (0.315, 5e-3),
+        "leakage_0.1_0.3": (7.37e-3, 5e-3),
+        "leakage_0.1_0.1": (2.32e-3, 5e-3),
+        "leakage_1_1": (2.16, 5e-3),
+        "leakage_1_0.3": (0.120, 5e-3),
+        "leakage_1_0.1": (1.12e-2, 5e-3),
+        "built_leakage_0.01_0.3": (1.39e-3, 5e-3),
+        "built_stroke_0.01_0.3": (0.321, 5e-3),
+    },
+    "06_front_mode1": {
+        "leakage_0.01_1": (4.16e-4, 5e-3),
+        "leakage_0.01_1.3": (4.98e-4, 5e-3),
+        "leakage_0.01_1.6": (1.74e-2, 5e-3),
+        "stroke_0.01_1.6": (1.59, 5e-3),
+        "built_leakage_0.01_1": (1.56e-3, 5e-3),
+        "built_stroke_0.01_1": (0.970, 5e-3),
+    },
+    "07_fabricate_stroke30": {
+        "leakage_0.01_0.3": (8.09e-4, 5e-3),
+        "stroke_0.01_0.3": (0.300, 5e-3),
+        "built_leakage_0.01_0.3": (1.51e-3, 5e-3),
+        "built_stroke_0.01_0.3": (0.346, 5e-3),
+    },
+    "08_peak_at_omega2": {
+        "amplitude": (915.0, 5e-3),
+        "worst_ratio": (0.0998, 5e-3),
+        "built_amplitude": (892.0, 5e-3),
+        "built_worst_ratio": (0.0980, 5e-3),
+        "built_amplitude_time": (892.0, 5e-3),
+    },
+    "08_match_notch": {
+        "rms_db": (1.44, 5e-3),
+        "built_rms_db": (2.44, 5e-3),
+        "built_stroke": (0.861, 5e-3),
+    },
+}
+
+
+def _static_stroke(model, reference):
+    # the static tip −K I₂[Φ](1) (the model's quadrature of the layout: for chambers, exact on
+    # each footprint) over the uniform layout's −K Φ_ref/2
+    return float(model.static_deflection(1.0)) / (-float(model.gain) * reference * 0.5)
+
+
+def _reevaluate(stem: str, wanted) -> dict:
+    from efn_jax._app import load_study
+    from efn_jax._studies import sine_amplitude
+
+    study = load_study(ROOT / "design" / f"{stem}.toml")
+    stored = json.loads((RESULTS / f"{stem}.json").read_text())
+    spec, base, ref = study.spec, study.model, study.reference
+    at = lambda layout, model=base: eqx.tree_at(lambda m: m.layout, model, layout)
+    tables = [ej.read_chamber_table(text) for text in stored["chambers"].values()]
+    out: dict = {}
+    if study.kind == "networks":
+        for k, net in enumerate(stored["networks"], start=1):
+            sign = -1.0 if net["side"] == "far" else 1.0
+            model = at(ej.Chebyshev(sign * np.asarray(net["layout"]["coefficients"])))
+            band = tuple(spec["band"])
+            out[f"cross_leakage_{k}"] = ej.leakage(model, net["mode"], band=band, inviscid=True)
+            built = at(tables[0].layout(network=k))
+            out[f"built_cross_leakage_{k}"] = ej.leakage(
+                built, net["mode"], band=band, inviscid=True
+            )
+            out[f"built_stroke_{k}"] = _static_stroke(built, ref)
+        return out
+    if study.kind == "front":  # each reported design (τ, floor) and its build, as pinned
+        iso = ej.Isolate(spec["mode"]).check(base)  # one measure: its compiled form is reused
+        for label, points in stored["front_layouts"].items():
+            tau = float(label.split("=")[1])
+            on = eqx.tree_at(lambda m: m.tau, base, jnp.asarray(tau))
+            for p in points:
+                sfx = f"{tau:g}_{p['floor']:g}"
+                if not any(name.endswith("_" + sfx) for name in wanted):
+                    continue
+                model = at(study.parametrisation.constrain(jnp.asarray(p["coefficients"])), on)
+                name = f"chambers_tau{tau:g}_floor{p['floor']:g}.csv"
+                built = at(ej.read_chamber_table(stored["chambers"][name]).layout(), on)
+                for key, m, what in (
+                    ("leakage", model, "leakage"),
+                    ("stroke", model, "stroke"),
+                    ("built_leakage", built, "leakage"),
+                    ("built_stroke", built, "stroke"),
+                ):
+                    if f"{key}_{sfx}" in wanted:
+                        value = iso.leakage(m) if what == "leakage" else _static_stroke(m, ref)
+                        out[f"{key}_{sfx}"] = float(value)
+        return out
+    if "layout" not in stored:  # parametrisation = "fixed": the scene's own [layout]
+        model = base
+    elif stored["layout"]["parametrisation"] in ("chebyshev", "bounded_chebyshev"):
+        model = at(study.parametrisation.constrain(jnp.asarray(stored["layout"]["coefficients"])))
+    elif stored["layout"]["parametrisation"] == "segments":
+        c = stored["layout"]
+        model = at(ej.Segments(np.asarray(c["counts"], float) / c["c_ref"]))
+    else:
+        raise AssertionError(stored["layout"])
+    built = at(tables[0].layout()) if tables else None
+    objective = spec["objective"]
+    if objective == "isolate":
+        k = spec["mode"]
+        if spec["band"] is not None:
+            band = tuple(spec["band"])
+            leak = lambda m: ej.leakage(m, k, band=band, inviscid=spec["regime"] == "inviscid")
+        else:
+            leak = lambda m: float(ej.Isolate(k).check(m).leakage(m))
+        out["leakage"] = leak(model)
+        out["stroke_fraction"] = float(ej.stroke_fraction(model))
+        out["stroke"] = _static_stroke(model, ref)
+        if built is not None:
+            out["built_leakage"] = leak(built)
+            out["built_stroke"] = _static_stroke(built, ref)
+    elif objective == "eliminate":
+        report = study.measure.report(model)
+        out["participation_mode"] = report["participation_mode"]
+        out["stroke_fraction"] = report["stroke_fraction"]
+    elif objective == "peak_at":
+        omega = np.asarray(ej.cantilever_eigenvalues(base.n_modes)) ** 2
+        for name, m in (("", model), ("built_", built)):
+            H = np.abs(np.asarray(ej.frf(m, omega).tip))
+            out[name + "amplitude"] = H[1]
+            out[name + "worst_ratio"] = float(np.max(np.delete(H, 1)) / H[1])
+        out["built_amplitude_time"] = sine_amplitude(built, float(omega[1]))
+    else:  # match_magnitude: the target rebuilt from the scene's knots and the uniform FRF
+        nu = np.linspace(*spec["band"], spec["n_frequencies"])
+        uniform = at(ej.Uniform(ref))
+        target = 20 * np.log10(np.abs(np.asarray(ej.frf(uniform, nu).tip))) + np.interp(
+            nu, spec["target_nu"], spec["target_db"]
+        )
+        for name, m in (("", model), ("built_", built)):
+            error = 20 * np.log10(np.abs(np.asarray(ej.frf(m, nu).tip))) - target
+            out[name + "rms_db"] = float(np.sqrt(np.mean(error**2)))
+        out["built_stroke"] = _static_stroke(built, ref)
+    return out
+
+
+def test_every_pinned_study_has_its_stored_design():
+    # quick: a pin without a stored design (or the reverse) is a mistake
+    assert sorted(p.stem for p in RESULTS.glob("*.json")) == sorted(PINS)
+    for stem in PINS:
+        assert (ROOT / "design" / f"{stem}.toml").is_file(), stem
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("stem", sorted(PINS))
+def test_study_pins(stem):
+    numbers = _reevaluate(stem, PINS[stem])
+    for name, (pinned, rel) in PINS[stem].items():
+        assert numbers[name] == pytest.approx(pinned, rel=rel), (name, numbers[name])
+
+
+def test_headline_warns_when_a_build_misses_its_bound():
+    # quick: the CLI's lines for a built peak_at design that misses its bound (study 8a before
+    # refinement: 0.0998 → 0.157) say so, with the numbers
+    from efn_jax._studies import headline
+
+    row = {
+        "n_chambers": 45,
+        "objective_continuous": -2.96,
+        "objective_buildable": 1.69,
+        "worst_ratio_continuous": 0.0998,
+        "worst_ratio_buildable": 0.157,
+        "warning": "the built design design violates the resonance bound: worst other "
+        "resonance 0.1569 of |H(ν*)| > 0.1",
+    }
+    lines = headline({"kind": "design", "key_numbers": {"fabrication": {"design": row}}})
+    assert "worst other resonance 0.0998 → 0.157 of |H(ν*)|" in lines[0]
+    assert lines[1] == "  WARNING: " + row["warning"]
