@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from efn_jax._files import write_atomic
+from efn_jax import write_atomic
 
 
 def collect(run: Path) -> dict:

@@ -10,6 +10,7 @@ from ._data import TimeSeries as TimeSeries
 from ._data import read_data as read_data
 from ._data import write_data as write_data
 from ._fabrication import ChamberGeometry as ChamberGeometry
+from ._fabrication import ChamberLayout as ChamberLayout
 from ._fabrication import ChamberPattern as ChamberPattern
 from ._fabrication import chamber_pattern as chamber_pattern
 from ._fabrication import fabrication_loss as fabrication_loss
@@ -17,6 +18,7 @@ from ._fabrication import joint_budget as joint_budget
 from ._fabrication import joint_chamber_pattern as joint_chamber_pattern
 from ._fabrication import read_chamber_table as read_chamber_table
 from ._fabrication import refine_pattern as refine_pattern
+from ._files import write_atomic as write_atomic
 from ._frf import frf as frf
 from ._frf import modal_excitation as modal_excitation
 from ._frf import pressure_frf as pressure_frf
