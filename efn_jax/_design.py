@@ -222,19 +222,35 @@ class _StopOnSigint:
         return False
 
 
-def _progress(step, steps, value, start, enabled, end=False):
-    if not enabled:
-        return
-    width = 24
-    done = int(width * step / max(steps, 1))
-    rate = step / max(time.perf_counter() - start, 1e-9)
-    sys.stderr.write(
-        f"\r  design [{'#' * done}{'.' * (width - done)}] {step}/{steps} "
-        f"objective {value: .6e}  {rate:.1f} it/s"
-    )
-    if end:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+class _ProgressLine:
+    """The design loop's one-line progress on stderr, redrawn at most every ``interval`` s.
+
+    Steps of a small design take microseconds: a line per step would write megabytes per
+    minute to the terminal (or fill a pipe that nobody reads, which blocks the run, Ctrl-C
+    included).
+    """
+
+    def __init__(self, steps, start, enabled, interval=0.1):
+        self.steps, self.start, self.enabled, self.interval = steps, start, enabled, interval
+        self._shown_at = -math.inf
+
+    def update(self, step, value, end=False):
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if not end and step != 1 and now - self._shown_at < self.interval:
+            return
+        self._shown_at = now
+        width = 24
+        done = int(width * step / max(self.steps, 1))
+        rate = step / max(now - self.start, 1e-9)
+        sys.stderr.write(
+            f"\r  design [{'#' * done}{'.' * (width - done)}] {step}/{self.steps} "
+            f"objective {value: .6e}  {rate:.1f} it/s"
+        )
+        if end:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
 
 
 def _check_number(name, value, low, high, low_open=False) -> None:
@@ -402,6 +418,7 @@ def optimise(
     compile_time = 0.0
     good = (theta, state)
     sigint = _StopOnSigint()
+    progress_line = _ProgressLine(steps, start_time, progress)
     try:
         with sigint:
             while done < steps and not status.startswith(_FINISHED):
@@ -431,7 +448,7 @@ def optimise(
                 theta, state = new_theta, new_state
                 history.append(value)
                 done += 1
-                _progress(done, steps, value, start_time, progress)
+                progress_line.update(done, value)
                 if callback is not None:
                     callback(done, value)
                 if out_dir is not None and done % checkpoint_every == 0:
@@ -460,7 +477,7 @@ def optimise(
         status = "stopped by callback"
     if sigint.requested:
         status = "interrupted"
-    _progress(done, steps, history[-1] if history else value0, start_time, progress, end=True)
+    progress_line.update(done, history[-1] if history else value0, end=True)
     if status.startswith("nonfinite"):
         # The iterate of the failed step is discarded; the checkpoint on disk stays the last good.
         if out_dir is not None:

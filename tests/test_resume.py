@@ -9,10 +9,12 @@ once per module; the SIGINT test runs subprocesses and is marked slow.
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -140,11 +142,18 @@ def test_sigint_stops_at_the_next_step_and_exits_130(tmp_path):
             # million steps) would refuse it under the default 5-minute budget.
             env={**os.environ, "EFN_JAX_WORK_BUDGET": "1h"},
         )
-        seen = ""
-        while " 20/" not in seen:  # the progress line: the loop is running
-            char = proc.stderr.read(1)
-            assert char, f"exited early: {seen}"
-            seen += char
+        # stderr is drained all along: a pipe nobody reads fills up and blocks the child's
+        # progress writes, and then the signal could never be acted on.
+        chunks: list[str] = []
+        reader = threading.Thread(
+            target=lambda: chunks.extend(iter(lambda: proc.stderr.read(1), ""))
+        )
+        reader.start()
+        begun = time.perf_counter()
+        while _last_step("".join(chunks)) < 20:  # the loop is running, 20 steps done
+            assert proc.poll() is None, f"exited early: {''.join(chunks)}"
+            assert time.perf_counter() - begun < 120.0, "no progress line within 120 s"
+            time.sleep(0.01)
         time.sleep(0.2 * attempt)
         sent = time.perf_counter()
         proc.send_signal(signal.SIGINT)
@@ -157,12 +166,20 @@ def test_sigint_stops_at_the_next_step_and_exits_130(tmp_path):
             time.sleep(0.02)
         stopped = time.perf_counter() - sent
         proc.wait(timeout=60)
-        assert proc.returncode == 130, seen + proc.stderr.read()
+        reader.join(timeout=10)
+        seen = "".join(chunks)
+        assert proc.returncode == 130, seen
         assert stopped < 2.0, stopped
         assert (out / "checkpoint.eqx").exists() and not (out / "summary.json").exists()
         assert json.loads((out / MANIFEST).read_text())["status"] == "interrupted"
         record = json.loads((out / "history.json").read_text())
         assert record["status"] == "interrupted" and record["step"] >= 20
+
+
+def _last_step(progress: str) -> int:
+    """The step of the last complete progress line ``design [...] k/n objective ...``."""
+    steps = re.findall(r"\] (\d+)/\d+ objective", progress)
+    return int(steps[-1]) if steps else 0
 
 
 def test_library_resume_without_checkpoint_raises(tmp_path):
