@@ -14,8 +14,27 @@ executable. ``rm -rf .pytest_cache`` clears it.
 
 import os
 
-import jax
-import pytest
+#: XLA's CPU compiler flag the suite runs under (before jax is imported, so that it is in force
+#: when the CPU backend starts; inherited by xdist workers, subprocesses and notebook kernels).
+#: XLA's default MLIR fusion emitters spend more time compiling than the elemental IR emitters
+#: this selects: on the suite's many small programs, a third to two fifths less compile time
+#: (``tests/README.md``, "Compile settings"), with the same numbers to the tolerances asserted.
+#: ``EFN_TEST_XLA_DEFAULTS=1`` runs the suite with XLA's own defaults instead, as does an
+#: ``XLA_FLAGS`` that already names the flag.
+TEST_XLA_FLAG = "--xla_cpu_use_fusion_emitters=false"
+
+
+def _set_test_xla_flags() -> None:
+    flags = os.environ.get("XLA_FLAGS", "")
+    if os.environ.get("EFN_TEST_XLA_DEFAULTS") == "1" or "xla_cpu_use_fusion_emitters" in flags:
+        return
+    os.environ["XLA_FLAGS"] = f"{flags} {TEST_XLA_FLAG}".strip()
+
+
+_set_test_xla_flags()
+
+import jax  # noqa: E402  (after the flags above)
+import pytest  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_rank_promotion", "raise")

@@ -24,9 +24,10 @@ def test_quick_start_runs():
 
 def test_readme_test_command_is_what_ci_runs():
     ci = (README.parent / ".ci" / "run").read_text()
-    command = 'pip install -e ".[test]" && pytest'
-    assert command in README.read_text()
-    assert command in ci
+    command = 'pip install -e ".[test]" && pytest -n 2'
+    # whole lines, so that neither can add an option the other lacks
+    assert command in README.read_text().splitlines()
+    assert command in ci.splitlines()
     # ... and CI runs the slow tests and the documentation build as the README says.
     for step in ("pytest -m slow", "mkdocs build --strict"):
         assert step in ci and step in README.read_text(), step
