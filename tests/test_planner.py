@@ -200,11 +200,19 @@ def _brute_force(run, ref, scale, tol, n_eval):
     def err(N, M):
         return float(np.max(np.abs(run(N, M) - ref))) / scale
 
+    # Branch and bound on the cost model, which grows with N and with M: at each N only the
+    # M that could still undercut the best so far are searched, and once the smallest M at
+    # an N cannot, no larger N can. The same optimum as the full sweep (ties keep the first,
+    # as ``c < best`` always did), with fewer evaluations.
     best = (np.inf, None)
     for N in N_GRID:
-        if err(N, M_GRID[-1]) > tol:
+        cheaper = [i for i, M in enumerate(M_GRID) if cost_model(N, M, n_eval, 1) < best[0]]
+        if not cheaper:
+            break
+        top = cheaper[-1]
+        if err(N, M_GRID[top]) > tol:
             continue
-        lo, hi = -1, len(M_GRID) - 1  # M_GRID[hi] adequate
+        lo, hi = -1, top  # M_GRID[hi] adequate
         while hi - lo > 1:
             mid = (lo + hi) // 2
             if err(N, M_GRID[mid]) <= tol:
