@@ -335,7 +335,9 @@ class Model(eqx.Module):
             from ._budget import check_prepare
 
             check_prepare(self, 0, 0, what="Model.coupling")
-        return self._operators(None, rule or self.rule())[0]
+        if rule is None:
+            return _coupling(self)
+        return self._operators(None, rule)[0]
 
     def output_operators(self, X, rule=None):
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).
@@ -398,6 +400,12 @@ class Model(eqx.Module):
         each a dispatch of its own when run eagerly).
         """
         return _static_deflection(self, _as_float(X), _as_float(pressure))
+
+
+@eqx.filter_jit
+def _coupling(model):
+    # The rule and the operators as one program, as for _static_deflection below.
+    return model._operators(None, model.rule())[0]
 
 
 @eqx.filter_jit

@@ -150,6 +150,15 @@ def modal_energies(model, nu, weights, inviscid: bool) -> jax.Array:
     return jnp.sum(weights[:, None] * (jnp.real(a) ** 2 + jnp.imag(a) ** 2), axis=0)
 
 
+@eqx.filter_jit
+def _compiled_modal_energies(model, nu, weights, inviscid: bool) -> jax.Array:
+    # One program per model structure: called on a concrete model (leakage, reports, a
+    # design's verification), the coupling's quadrature and projections would otherwise run
+    # primitive by primitive, each compiled on its own for every new size. Inside a traced
+    # objective it is inlined like any nested jit.
+    return modal_energies(model, nu, weights, inviscid)
+
+
 def _tip_stroke(model):
     """Static tip deflection ``−K I₂[Φ](1) = −K ∫₀¹ (1 − ξ) Φ dξ``."""
     x, w = _fixed_rule(model.layout)
@@ -212,7 +221,7 @@ class _Measure:
         if self._rule is None:
             self.check(model)
         nu, w = self._rule
-        return modal_energies(model, nu, w, self.inviscid)
+        return _compiled_modal_energies(model, nu, w, self.inviscid)
 
     def describe(self):
         return {
