@@ -324,7 +324,7 @@ class Eliminate(_Measure):
 
 
 def leakage(model, mode: int, band=None, bump=None, inviscid=False) -> float:
-    """Leakage ``L_k`` of a model's layout (module docstring); checked, not jitted."""
+    """Leakage ``L_k`` of a model's layout (module docstring); checked, then one compiled program."""
     objective = Isolate(mode, band=band, bump=bump, inviscid=inviscid, log=False).check(model)
     return float(objective.leakage(model))
 
