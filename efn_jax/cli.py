@@ -39,7 +39,7 @@ def _out_path(args, default: Path) -> Path:
 
 
 def _cmd_run(args) -> int:
-    from ._app import run_scene
+    from ._app._runs import run_scene
 
     summary = run_scene(args.scene, args.out, args.set, force=args.force)
     model = summary["model"]
@@ -58,9 +58,9 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_info(args) -> int:
-    from ._app import model_summary
-    from ._files import json_text
-    from ._scene import load_scene
+    from ._app._runs import model_summary
+    from ._app._scene import load_scene
+    from ._io._files import json_text
 
     plan = load_scene(args.scene, args.set)
     derived = plan.derived()
@@ -120,9 +120,9 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from . import _paper_figures as figures
-    from . import _plot
-    from ._files import RunFolder, check_out
+    from ._app import _paper_figures as figures
+    from ._io import _plot
+    from ._io._files import RunFolder, check_out
 
     out = check_out(_out_path(args, Path("efn_out") / "reproduce"), force=args.force)
     t0 = time.perf_counter()
@@ -151,10 +151,10 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from ._app import run_design_scene
+    from ._app._runs import run_design_scene
 
     out = _out_path(args, Path("design_out") / Path(args.scene).stem)
-    from ._budget import ResourceError
+    from ._core._resources import ResourceError
 
     try:
         result = run_design_scene(
@@ -163,15 +163,15 @@ def _cmd_design(args) -> int:
     except (ResourceError, ValueError) as err:
         # A value the scene passed to the design library that it refuses (a range, a resource
         # estimate): an input fault, one line. Scene, output and checkpoint errors are ValueErrors already one line.
-        from ._files import CheckpointError, OutputError
-        from ._scene import SceneError
+        from ._app._scene import SceneError
+        from ._io._files import CheckpointError, OutputError
 
         if isinstance(err, SceneError | OutputError | CheckpointError):
             raise
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise InputError(f"{args.scene}: [design]: {first}") from None
     print(f"efn-jax design: {args.scene} → {out}")
-    from ._studies import headline
+    from ._app._studies import headline
 
     if result.get("kind", "design") != "design":
         print(f"  {result['kind']} done in {result['wall_s']:.1f} s")
@@ -201,7 +201,7 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_fit(args) -> int:
-    from ._app import run_fit_scene
+    from ._app._runs import run_fit_scene
 
     out = _out_path(args, Path("efn_out") / f"{Path(args.scene).stem}_fit")
     result = run_fit_scene(
@@ -373,8 +373,8 @@ def main(argv=None) -> int:
 
     jax.config.update("jax_enable_x64", True)
     _enable_compilation_cache(jax)
-    from ._files import CheckpointError, OutputError
-    from ._scene import SceneError
+    from ._app._scene import SceneError
+    from ._io._files import CheckpointError, OutputError
 
     try:
         if getattr(args, "out", None) is not None and not str(args.out).strip():
@@ -389,7 +389,7 @@ def main(argv=None) -> int:
         print("efn-jax: interrupted", file=sys.stderr)
         return 130
     except Exception as err:
-        from ._validate import error_line
+        from ._core._validate import error_line
 
         # A run-time check of a traced value (equinox.error_if) that fired under jit: JAX wraps
         # it in a JaxRuntimeError (or equinox in an EquinoxRuntimeError) whose text is a stack

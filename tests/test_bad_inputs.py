@@ -295,7 +295,7 @@ def _(f):
     return ["run", _scene(f, text), "--out", str(f / "o"), "--set", "output.n_times=3"]
 
 
-# -- resource guards (efn_jax._budget): refused before anything is allocated or run ---------
+# -- resource guards (efn_jax._core._resources): refused before anything is allocated or run ---------
 GUARD = ["--set", "output.n_times=11", "--set", "output.plots=false"]
 
 
@@ -1376,7 +1376,7 @@ def test_inlet_and_layout_are_abstract_and_their_subclasses_final():
 
 def _no_build(monkeypatch):
     """Make building or running a scene fail loudly: a path check must come first."""
-    from efn_jax import _scene
+    from efn_jax._app._runs import _scene
 
     def refuse(*args, **kwargs):
         raise AssertionError("the scene was built before the paths were checked")
@@ -1411,8 +1411,8 @@ def test_missing_fit_data_is_refused_before_the_scene_is_built(tmp_path, monkeyp
 )
 def test_design_path_value_and_resource_errors_are_exit_2_one_line(tmp_path, monkeypatch, error):
     """A ValueError or ResourceError raised inside the design path: exit 2, its first line."""
-    from efn_jax import _studies
-    from efn_jax._budget import ResourceError as RE
+    from efn_jax._app._runs import _studies
+    from efn_jax._core._resources import ResourceError as RE
 
     exc = eval(error, {"ResourceError": RE, "ValueError": ValueError})
 
@@ -1449,7 +1449,7 @@ def _api_actuator(**kw):
 
 
 def _api_series(D=None, n=9):
-    from efn_jax._data import TimeSeries
+    from efn_jax._fit._data import TimeSeries
 
     return TimeSeries(np.linspace(0.0, 2.0, n), np.zeros(n) if D is None else D)
 
@@ -1469,7 +1469,7 @@ def _jit(fn, value):
 
 
 class ResourceError(Exception):
-    """Placeholder replaced by :class:`efn_jax._budget.ResourceError` at test time."""
+    """Placeholder replaced by :class:`efn_jax._core._resources.ResourceError` at test time."""
 
 
 BIG = {"tau": 0.1, "zeta": 0.1, "n_pressure_modes": 100_000}
@@ -1952,7 +1952,7 @@ API_CASES = [
         ValueError,
         "got ('deflecton',)",
     ),
-    # resource guards of the entry points that had none (efn_jax._budget)
+    # resource guards of the entry points that had none (efn_jax._core._resources)
     (
         "prepare-M-1e5",
         lambda ej: ej.prepare(ej.Model(n_modes=20, **BIG), X=np.linspace(0, 1, 2000)),
@@ -2178,7 +2178,7 @@ API_CASES = [
 def test_bad_api_argument_raises_naming_it(call, kind, expected):
     """Every bad API argument raises the stated type; its first line names it and its range."""
     import efn_jax as ej
-    from efn_jax._budget import ResourceError as Real
+    from efn_jax._core._resources import ResourceError as Real
 
     kind = Real if kind is ResourceError else kind
     with pytest.raises(kind) as info:
@@ -2314,7 +2314,7 @@ def test_cli_maps_a_jit_check_to_exit_2_with_its_line(command, tmp_path, monkeyp
     """A run-time check that fires in a command (here: the JaxRuntimeError of a real
     ``jax.jit`` call with τ = −1, raised where the command would compute) is exit 2 and the
     one line, not exit 1 "internal error" with jaxlib's traceback text."""
-    import efn_jax._app as app
+    import efn_jax._app._runs as app
     from efn_jax import cli
 
     error = _run_time_error("jit", -1.0, 0.1)

@@ -21,7 +21,7 @@ import pytest
 
 import efn_jax as ej
 from efn_jax import cli
-from efn_jax._scene import load_scene
+from efn_jax._app._scene import load_scene
 
 ROOT = Path(__file__).parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
@@ -78,7 +78,7 @@ def test_run_default_writes_files(default_run):
     assert summary["model"]["method"] == "closed"
     assert summary["derived"]["tau"] == pytest.approx(1e-2)
     # Table I is Timoshenko here: f1 = ω₁Ω/(2π) with the Timoshenko ω₁ (0.31 % below EB's 2.0664)
-    from efn_jax._timoshenko import timoshenko_frequencies
+    from efn_jax._core._timoshenko import timoshenko_frequencies
 
     omega1 = timoshenko_frequencies(1, 3.0e-4, 1.05e-3)[0]
     scale = summary["derived"]["omega_rad_per_s"] / (2 * np.pi)
@@ -173,7 +173,7 @@ def test_internal_error_exits_1(monkeypatch, capsys, tmp_path):
     def boom(plan):
         raise RuntimeError("kaboom")
 
-    monkeypatch.setattr("efn_jax._scene.execute", boom)
+    monkeypatch.setattr("efn_jax._app._scene.execute", boom)
     assert cli.main(["run", "--out", str(tmp_path / "o"), *SMALL]) == 1
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: kaboom" in err and "Traceback" not in err

@@ -1,6 +1,6 @@
-"""The fast core: pole–residue evaluation (efn_jax._poles) against the full-state evaluation.
+"""The fast core: pole–residue evaluation (efn_jax._solvers._poles) against the full-state evaluation.
 
-Reference: :meth:`efn_jax._system.DiagonalSystem.closed` / ``.hold`` + ``assemble_outputs``
+Reference: :meth:`efn_jax._core._system.DiagonalSystem.closed` / ``.hold`` + ``assemble_outputs``
 form the whole modal state ``(a, b)`` on the grid (divided differences per time, pole and
 inlet rate) and project it afterwards — the same mathematics by a different algorithm, with a
 different cancellation structure, so agreement to ~1e-13 checks the residues, the masks of the
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax import _poles
-from efn_jax._response import _hold_grid
-from efn_jax._solution import inlet_values
-from efn_jax._system import DiagonalSystem, assemble_outputs
+from efn_jax._core._solution import inlet_values
+from efn_jax._core._system import DiagonalSystem, assemble_outputs
+from efn_jax._solvers import _poles
+from efn_jax._solvers._response import _hold_grid
 
 N, M = 6, 40
 X = jnp.array([0.0, 0.3, 0.7, 1.0])
@@ -237,7 +237,7 @@ def test_jit_with_traced_times_points_and_frequencies():
 def test_time_grid_is_uniform_under_jit_and_equals_the_array(monkeypatch):
     # A traced array of times takes the direct (n_T, Z) path; a TimeGrid keeps the blocked
     # uniform products under jit and vmap. Reference: the same times as a concrete linspace.
-    from efn_jax import _poles
+    from efn_jax._solvers import _poles
 
     seen = []
     pole_sum = _poles._pole_sum
@@ -275,8 +275,8 @@ def test_eager_programs_have_no_host_callbacks_and_edited_models_are_checked():
     # Run-time checks (equinox.error_if) are host callbacks, and JAX never writes a program
     # with one to its persistent compilation cache. A concrete model is checked eagerly, so its
     # compiled preparation carries none; a traced one keeps them (the test can fail both ways).
-    from efn_jax import _poles
-    from efn_jax._validate import checked_inputs
+    from efn_jax._core._validate import checked_inputs
+    from efn_jax._solvers import _poles
 
     model = ej.Model(tau=0.1, zeta=0.11, n_modes=N, n_pressure_modes=M)
     fields = ("deflection",)

@@ -1,4 +1,4 @@
-"""Layout design (efn_jax._design): objectives, gradients, the optax loop, scenes, studies.
+"""Layout design (efn_jax._design._optimise): objectives, gradients, the optax loop, scenes, studies.
 
 Fast tests use small models (N ≤ 8 beam modes, M ≤ 24 pressure modes); the full studies of
 design/*.toml are marked slow.
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax import _design as d
+from efn_jax._app import _runs
+from efn_jax._design import _objectives, _optimise
 
 ROOT = Path(__file__).resolve().parents[1]
 BAND = (0.0, 91.0)  # holds ω_1..ω_3 = 3.5, 22.0, 61.7; below ω_4 = 120.9
@@ -42,17 +43,21 @@ def _corr(layout, mode=2):
 def test_mode_isolating_layout_has_no_inviscid_leakage():
     # Ψ_k'' orthogonality: g_n ∝ ∫Ψ_2''Ψ_n'' = α⁴δ — zero leakage up to quadrature.
     model = _model(layout=ej.ModeIsolating(2))
-    assert d.leakage(model, 2, band=BAND, inviscid=True) < 1e-20
+    assert ej.leakage(model, 2, band=BAND, inviscid=True) < 1e-20
     # and the inviscid g equals the model's own coupling (a different quadrature rule)
-    np.testing.assert_allclose(d._inviscid_g(model), model.coupling().g, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(
+        _objectives._inviscid_g(model), model.coupling().g, rtol=1e-10, atol=1e-14
+    )
 
 
 @pytest.mark.slow
 def test_viscous_energies_reduce_to_inviscid_as_tau_vanishes():
-    nu, w = d.frequency_rule(np.asarray(ej.cantilever_eigenvalues(6)) ** 2, 0.11, band=BAND)
+    nu, w = _objectives.frequency_rule(
+        np.asarray(ej.cantilever_eigenvalues(6)) ** 2, 0.11, band=BAND
+    )
     model = _model(tau=1e-7, n_pressure_modes=24)
-    viscous = d.modal_energies(model, nu, w, inviscid=False)
-    inviscid = d.modal_energies(model, nu, w, inviscid=True)
+    viscous = _objectives.modal_energies(model, nu, w, inviscid=False)
+    inviscid = _objectives.modal_energies(model, nu, w, inviscid=True)
     np.testing.assert_allclose(viscous, inviscid, rtol=1e-4)
 
 
@@ -60,7 +65,7 @@ def test_frequency_rule_integrates_a_resonance():
     # ∫₀^∞ |H|² dν for H = ω²/(ω² − ν² + 2iζν) is πω³/(4ζ(ω² − ... )) — compare with a
     # brute-force trapezoid on a very fine grid instead of a formula.
     omega = np.asarray(ej.cantilever_eigenvalues(3)) ** 2
-    nu, w = d.frequency_rule(omega, 0.11, band=(0.0, 90.0))
+    nu, w = _objectives.frequency_rule(omega, 0.11, band=(0.0, 90.0))
     H = lambda v: omega[1] ** 2 / (omega[1] ** 2 - v**2 + 0.22j * v)
     fine = np.linspace(0.0, 90.0, 2_000_001)
     ref = np.trapezoid(np.abs(H(fine)) ** 2, fine)
@@ -73,10 +78,10 @@ def test_verify_leakage_time_domain_agrees_with_closed_form(tau):
     # Second path: lti response to a Bump, deflection projected on the modes by GL quadrature.
     # Tolerance 1e-2: Simpson on 16 samples per period of ω_N, a 40-unit horizon and the FOH
     # of the bump (max_step = w/64) each contribute < 1e-3.
-    theta = d.SmoothChebyshev(5).init("mode:2")
+    theta = ej.SmoothChebyshev(5).init("mode:2")
     layout = ej.Chebyshev(theta + 0.3)  # an imperfect isolator: leakage ~1e-4..1e-1
     model = _model(tau=tau or 1e-6, n_modes=4, n_pressure_modes=16, layout=layout)
-    out = d.verify_leakage(model, 2, inviscid=tau is None, horizon=30.0)
+    out = ej.verify_leakage(model, 2, inviscid=tau is None, horizon=30.0)
     assert 1e-6 < out["closed"] < 10
     assert out["relative_difference"] < 1e-2, out
 
@@ -88,7 +93,7 @@ def _fd_check(objective, base, parametrisation, theta, weight=0.0, budget="fixed
     objective.check(base)
 
     def f(t):
-        model = d._model_for(base, parametrisation, budget, t)
+        model = _optimise._model_for(base, parametrisation, budget, t)
         return objective(model) + parametrisation.penalty(t, weight)
 
     grad = jax.jit(jax.grad(f))(theta)
@@ -101,22 +106,22 @@ def _fd_check(objective, base, parametrisation, theta, weight=0.0, budget="fixed
 
 @pytest.mark.slow
 def test_gradients_match_central_differences():
-    cheb = d.SmoothChebyshev(5)
+    cheb = ej.SmoothChebyshev(5)
     theta = cheb.init("uniform") + 0.1 * jnp.arange(6.0)
-    _fd_check(d.Isolate(2, band=BAND, inviscid=True), _model(), cheb, theta)
+    _fd_check(ej.Isolate(2, band=BAND, inviscid=True), _model(), cheb, theta)
     _fd_check(
-        d.Isolate(2, band=BAND, inviscid=False),
+        ej.Isolate(2, band=BAND, inviscid=False),
         _model(tau=0.1, n_pressure_modes=16),
         cheb,
         theta,
     )
-    _fd_check(d.Isolate(2, inviscid=False), _model(tau=1.0, n_pressure_modes=16), cheb, theta)
-    _fd_check(d.Eliminate(1, band=BAND), _model(), cheb, theta)
-    _fd_check(d.Eliminate(1, keep_stroke=0.9, band=BAND), _model(), cheb, theta)
-    segments = d.ChannelCounts(8, 3)
+    _fd_check(ej.Isolate(2, inviscid=False), _model(tau=1.0, n_pressure_modes=16), cheb, theta)
+    _fd_check(ej.Eliminate(1, band=BAND), _model(), cheb, theta)
+    _fd_check(ej.Eliminate(1, keep_stroke=0.9, band=BAND), _model(), cheb, theta)
+    segments = ej.ChannelCounts(8, 3)
     theta_s = segments.init("mode:2") + 0.05
     _fd_check(
-        d.Isolate(2, band=BAND, inviscid=False),
+        ej.Isolate(2, band=BAND, inviscid=False),
         _model(tau=1e-2, n_pressure_modes=16),
         segments,
         theta_s,
@@ -131,17 +136,17 @@ def test_gradients_match_central_differences():
 @pytest.mark.slow
 def test_inviscid_isolation_from_uniform_without_recompiling():
     """Study 1 (N = 10, degree 9): leakage <= 1e-6 and Φ ∝ Ψ_2''; one trace only."""
-    before = d.TRACE_COUNT["step"]
-    objective = d.Isolate(2, band=BAND, inviscid=True)
-    result = d.optimise(
+    before = _optimise.TRACE_COUNT["step"]
+    objective = ej.Isolate(2, band=BAND, inviscid=True)
+    result = ej.optimise(
         objective,
         _model(n_modes=10),
-        d.SmoothChebyshev(9),
+        ej.SmoothChebyshev(9),
         steps=300,
         target=-8.0,
         progress=False,
     )
-    assert d.TRACE_COUNT["step"] - before == 1  # compiled once for all steps
+    assert _optimise.TRACE_COUNT["step"] - before == 1  # compiled once for all steps
     assert result.steps >= 5
     assert objective.report(result.model)["leakage"] <= 1e-6
     assert _corr(result.layout) >= 0.999
@@ -163,8 +168,8 @@ def test_elimination_matches_the_analytic_optimum():
     vJ = basis.T @ (w * v)  # coefficients in an orthonormal basis of P_J
     u_dot_v = float(np.sum(w * (1 - X) * v))
     f_star = 2 * np.sqrt(1 / 3 - u_dot_v**2 / np.sum(vJ**2))
-    objective = d.Eliminate(1, penalty=1e4, band=BAND)
-    result = d.optimise(objective, _model(), d.SmoothChebyshev(J), steps=200, progress=False)
+    objective = ej.Eliminate(1, penalty=1e4, band=BAND)
+    result = ej.optimise(objective, _model(), ej.SmoothChebyshev(J), steps=200, progress=False)
     report = objective.report(result.model)
     assert report["participation_mode"] < 1e-4
     np.testing.assert_allclose(report["stroke_fraction"], f_star, rtol=2e-3)
@@ -172,9 +177,9 @@ def test_elimination_matches_the_analytic_optimum():
 
 @pytest.mark.slow
 def test_manufacturable_counts_are_rounded_integers():
-    counts = d.ChannelCounts(25, 3)
-    result = d.design(
-        d.Isolate(2, band=BAND, inviscid=True),
+    counts = ej.ChannelCounts(25, 3)
+    result = ej.design(
+        ej.Isolate(2, band=BAND, inviscid=True),
         _model(),
         counts,
         "uniform",
@@ -194,13 +199,13 @@ def test_manufacturable_counts_are_rounded_integers():
 
 @pytest.mark.slow
 def test_checkpoint_resume_continues_the_same_run(tmp_path):
-    objective = d.Isolate(2, band=BAND, inviscid=True)
-    par = d.SmoothChebyshev(4)
+    objective = ej.Isolate(2, band=BAND, inviscid=True)
+    par = ej.SmoothChebyshev(4)
     kw = dict(optimizer="adam", learning_rate=0.05, tol=0.0, progress=False, checkpoint_every=2)
-    full = d.optimise(objective, _model(), par, steps=6, **kw)
-    d.optimise(objective, _model(), par, steps=4, out_dir=tmp_path, **kw)
+    full = ej.optimise(objective, _model(), par, steps=6, **kw)
+    ej.optimise(objective, _model(), par, steps=4, out_dir=tmp_path, **kw)
     assert (tmp_path / "checkpoint.eqx").exists() and (tmp_path / "history.json").exists()
-    resumed = d.optimise(objective, _model(), par, steps=6, out_dir=tmp_path, resume=True, **kw)
+    resumed = ej.optimise(objective, _model(), par, steps=6, out_dir=tmp_path, resume=True, **kw)
     assert resumed.steps == 6 and len(resumed.history) == 6
     np.testing.assert_allclose(resumed.params, full.params, rtol=1e-12, atol=1e-14)
 
@@ -211,10 +216,10 @@ def test_nonfinite_step_stops_and_keeps_last_good(tmp_path):
         c0 = model.layout.coefficients[0]
         return jnp.where(c0 > 1.3, jnp.nan, -c0)
 
-    result = d.optimise(
+    result = ej.optimise(
         blows_up,
         _model(),
-        d.SmoothChebyshev(2, normalise="none"),
+        ej.SmoothChebyshev(2, normalise="none"),
         optimizer="adam",
         learning_rate=0.1,
         steps=50,
@@ -224,10 +229,10 @@ def test_nonfinite_step_stops_and_keeps_last_good(tmp_path):
     )
     assert result.status.startswith("nonfinite")
     assert np.all(np.isfinite(result.params)) and float(result.params[0]) <= 1.3
-    again = d.optimise(
+    again = ej.optimise(
         lambda m: -m.layout.coefficients[0],
         _model(),
-        d.SmoothChebyshev(2, normalise="none"),
+        ej.SmoothChebyshev(2, normalise="none"),
         optimizer="adam",
         steps=result.steps,
         out_dir=tmp_path,
@@ -243,10 +248,10 @@ def test_keyboard_interrupt_saves(tmp_path):
         if step == 3:
             raise KeyboardInterrupt
 
-    result = d.optimise(
-        d.Isolate(2, band=BAND, inviscid=True),
+    result = ej.optimise(
+        ej.Isolate(2, band=BAND, inviscid=True),
         _model(),
-        d.SmoothChebyshev(4),
+        ej.SmoothChebyshev(4),
         optimizer="adam",
         steps=20,
         out_dir=tmp_path,
@@ -264,12 +269,12 @@ def test_keyboard_interrupt_saves(tmp_path):
 @pytest.mark.parametrize(
     "make, match",
     [
-        (lambda: d.ChannelCounts(25, 0), "c_max"),
-        (lambda: d.Isolate(12, band=BAND).check(_model()), "mode 12"),
-        (lambda: d.Isolate(2, band=(0.0, 500.0)).check(_model()), "highest mode"),
-        (lambda: d.Isolate(2, band=(30.0, 50.0)).check(_model()), "resonance"),
-        (lambda: d.Eliminate(1, keep_stroke=1.5), "keep_stroke"),
-        (lambda: d.SmoothChebyshev(3, normalise="l3"), "normalise"),
+        (lambda: ej.ChannelCounts(25, 0), "c_max"),
+        (lambda: ej.Isolate(12, band=BAND).check(_model()), "mode 12"),
+        (lambda: ej.Isolate(2, band=(0.0, 500.0)).check(_model()), "highest mode"),
+        (lambda: ej.Isolate(2, band=(30.0, 50.0)).check(_model()), "resonance"),
+        (lambda: ej.Eliminate(1, keep_stroke=1.5), "keep_stroke"),
+        (lambda: ej.SmoothChebyshev(3, normalise="l3"), "normalise"),
     ],
 )
 def test_infeasible_constraints_raise_before_optimising(make, match):
@@ -278,21 +283,21 @@ def test_infeasible_constraints_raise_before_optimising(make, match):
 
 
 def test_scene_errors_name_file_and_key(tmp_path):
-    from efn_jax._scene import SceneError
+    from efn_jax._app._scene import SceneError
 
     path = tmp_path / "bad.toml"
     path.write_text("[model]\ntau = 0.1\n[solver]\nn_modes = 6\n[design]\nmdoe = 2\n")
     with pytest.raises(SceneError, match=r"bad.toml: \[design\] mdoe: .*did you mean 'mode'"):
-        d.run_design_scene(path, tmp_path / "out")
+        _runs.run_design_scene(path, tmp_path / "out")
     path.write_text("[model]\ntau = 0.1\n[solver]\nn_modes = 6\n[design]\nc_max = 0\n")
     with pytest.raises(SceneError, match=r"\[design\] c_max"):
-        d.run_design_scene(path, tmp_path / "out")
+        _runs.run_design_scene(path, tmp_path / "out")
     path.write_text(
         "[model]\ntau = 0.1\n[solver]\nn_modes = 6\nn_pressure_modes = 10\n"
         "[design]\nmode = 8\nband = [0, 50]\n"
     )
     with pytest.raises(SceneError, match=r"\[design\]: mode 8"):
-        d.run_design_scene(path, tmp_path / "out")
+        _runs.run_design_scene(path, tmp_path / "out")
 
 
 @pytest.mark.slow
@@ -302,7 +307,7 @@ def test_run_design_scene_writes_outputs(tmp_path):
         "[model]\ntau = 1e-6\nzeta = 0.11\n[solver]\nn_modes = 5\nn_pressure_modes = 10\n"
         "[design]\nmode = 2\nband = [0.0, 91.0]\ndegree = 4\nsteps = 5\nverify = false\n"
     )
-    summary = d.run_design_scene(path, tmp_path / "out")
+    summary = _runs.run_design_scene(path, tmp_path / "out")
     for name in (
         "layout.csv",
         "layout.json",
@@ -323,7 +328,7 @@ def test_run_design_scene_writes_outputs(tmp_path):
 
 @pytest.mark.slow
 def test_study1_scene(tmp_path):
-    s = d.run_design_scene(ROOT / "design/01_isolate_mode2_inviscid.toml", tmp_path)
+    s = _runs.run_design_scene(ROOT / "design/01_isolate_mode2_inviscid.toml", tmp_path)
     assert s["final"]["leakage"] <= 1e-6
     coefficients = s["layout"]["coefficients"]
     assert _corr(ej.Chebyshev(coefficients)) >= 0.999
@@ -332,7 +337,7 @@ def test_study1_scene(tmp_path):
 
 @pytest.mark.slow
 def test_study2_scene(tmp_path):
-    s = d.run_design_scene(ROOT / "design/02_eliminate_mode1.toml", tmp_path)
+    s = _runs.run_design_scene(ROOT / "design/02_eliminate_mode1.toml", tmp_path)
     assert s["final"]["participation_mode"] < 1e-4
     assert s["final"]["stroke_fraction"] > 0.15
 
@@ -340,7 +345,7 @@ def test_study2_scene(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["03_isolate_mode2_tau0p1", "03_isolate_mode2_tau1"])
 def test_study3_scene(tmp_path, name):
-    s = d.run_design_scene(ROOT / f"design/{name}.toml", tmp_path)
+    s = _runs.run_design_scene(ROOT / f"design/{name}.toml", tmp_path)
     # the start is the Chebyshev fit of Ψ_2'': the optimum must beat it
     assert s["final"]["leakage"] < s["initial"]["leakage"]
     assert s["verification"]["relative_difference"] < 1e-2
@@ -349,6 +354,6 @@ def test_study3_scene(tmp_path, name):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["inviscid", "water"])
 def test_study4_scene(tmp_path, case):
-    s = d.run_design_scene(ROOT / f"design/04_segments_mode2_{case}.toml", tmp_path)
+    s = _runs.run_design_scene(ROOT / f"design/04_segments_mode2_{case}.toml", tmp_path)
     assert s["rounded"]["leakage"] < 0.1 * s["initial"]["leakage"]
     assert max(abs(c) for c in s["layout"]["counts"]) <= 3

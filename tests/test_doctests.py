@@ -23,22 +23,22 @@ MODULES = sorted(
 #: Modules whose examples compile whole models or solvers (10–40 s each on a 2-core CPU):
 #: run with the slow tests (CI runs both), so that the default run stays within 5 minutes.
 HEAVY = {
-    "efn_jax._frf",
-    "efn_jax._ode",
-    "efn_jax._pressure",
-    "efn_jax._response",
-    "efn_jax._sharding",
-    "efn_jax._timoshenko",
-    "efn_jax._validity",
-    "efn_jax._fd",
-    "efn_jax._design",
-    "efn_jax._fit",
-    "efn_jax._stroke",
-    "efn_jax._shaping",
-    "efn_jax._networks",
-    "efn_jax._fabrication",
-    "efn_jax._objectives",
-    "efn_jax._studies",
+    "efn_jax._solvers._frf",
+    "efn_jax._solvers._ode",
+    "efn_jax._core._pressure",
+    "efn_jax._solvers._response",
+    "efn_jax._solvers._sharding",
+    "efn_jax._core._timoshenko",
+    "efn_jax._analysis._validity",
+    "efn_jax._solvers._fd",
+    "efn_jax._design._optimise",
+    "efn_jax._fit._fit",
+    "efn_jax._design._stroke",
+    "efn_jax._design._shaping",
+    "efn_jax._design._networks",
+    "efn_jax._design._fabrication",
+    "efn_jax._design._objectives",
+    "efn_jax._app._studies",
 }
 
 

@@ -1,4 +1,4 @@
-"""From Φ(X) to a chamber pattern: placement, walls, round trip, drawings (efn_jax._fabrication).
+"""From Φ(X) to a chamber pattern: placement, walls, round trip, drawings (efn_jax._design._fabrication).
 
 References: the box-chamber static tip in closed form (``∫_box (1 − ξ) dξ`` is the footprint
 times ``1 − X_i`` exactly, a linear integrand), the midpoint sum ``Σ(1 − (i−½)/n)/n = ½``, an
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._fabrication import _isotonic
+from efn_jax._design._fabrication import _isotonic
 
 # A small beam: 60 mm, 2 mm chambers, 2 mm walls (pitch 4 mm): at most 14 chambers.
 GEOM = ej.ChamberGeometry(
@@ -385,7 +385,7 @@ VISCOUS = ej.Model(tau=1e-2, zeta=0.11, gain=1.0, length_ratio=0.05, n_modes=4, 
 
 @pytest.mark.slow
 def test_refined_chambers_keep_a_peak_bound_by_exact_gradients():
-    from efn_jax._fabrication import ChamberLayout
+    from efn_jax._design._fabrication import ChamberLayout
 
     # 12 chambers of a smooth two-signed layout on the small beam, the FRF objective of study
     # 8a (|H(ω₂)| up, the other resonances below 0.3 of it) on a τ = 1e-2 model.

@@ -1,4 +1,4 @@
-"""Tests of the appendix finite-difference scheme (efn_jax._fd).
+"""Tests of the appendix finite-difference scheme (efn_jax._solvers._fd).
 
 Reference: the exact modal ``closed`` response with M = 1000 pressure modes (its pressure
 truncation is far below the FD errors). Tolerances are ~2x the errors measured when the tests

@@ -1,4 +1,4 @@
-"""Output files (efn_jax._files): atomic writes, run folders, manifests, locks, stale temporaries.
+"""Output files (efn_jax._io._files): atomic writes, run folders, manifests, locks, stale temporaries.
 
 The references are properties of the file system after each operation: which files exist,
 their bytes, their permission bits against the process umask, and what the manifest lists.
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from efn_jax import _files
-from efn_jax._files import MANIFEST, OutputError, RunFolder, check_out, json_text, write_atomic
+from efn_jax._io import _files
+from efn_jax._io._files import MANIFEST, OutputError, RunFolder, check_out, json_text, write_atomic
 from efn_jax.cli import main
 
 TINY = [
@@ -227,7 +227,7 @@ def test_cli_failed_run_keeps_previous_results(tmp_path, capsys, monkeypatch):
     def boom(plan):
         raise RuntimeError("kaboom")
 
-    monkeypatch.setattr("efn_jax._scene.execute", boom)
+    monkeypatch.setattr("efn_jax._app._scene.execute", boom)
     assert main(["run", "--out", str(out), "--force", *TINY]) == 1
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert _names(tmp_path) == ["out"]

@@ -1,4 +1,4 @@
-"""Calibration (`efn_jax._fit`): recovery of ζ, K, τ (and δ) from noisy synthetic data.
+"""Calibration (`efn_jax._fit._fit`): recovery of ζ, K, τ (and δ) from noisy synthetic data.
 
 References and tolerances:
 
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._fit import (
+from efn_jax import (
     DataError,
     FrequencyData,
     SmoothedRelease,
@@ -278,7 +278,7 @@ def test_coverage_50_seeds(tau):
 
 
 def test_fit_table_errors():
-    from efn_jax._schema import SceneError, validate
+    from efn_jax._app._schema import SceneError, validate
 
     with pytest.raises(SceneError) as info:
         validate(

@@ -1,4 +1,4 @@
-"""Unit tests of the fit's warnings (:func:`efn_jax._fit.diagnose`, :func:`data_warnings`).
+"""Unit tests of the fit's warnings (:func:`efn_jax._fit._fit.diagnose`, :func:`data_warnings`).
 
 Reference: the contract of ``diagnose`` (a parameter on a bound of :data:`BOUNDS`, a residual
 more than 10× the noise of the data and above 0.1 % of the signal, all-zero data, deflections
@@ -15,7 +15,7 @@ import pytest
 
 
 def _series(D, units="nondimensional"):
-    from efn_jax._data import TimeSeries
+    from efn_jax._fit._data import TimeSeries
 
     return TimeSeries(np.linspace(0.0, 20.0, D.size), D, units=units)
 
@@ -39,14 +39,14 @@ def _result(data, estimates=None, sigma=1e-3, converged=True):
 
 
 def test_all_zero_data_warn():
-    from efn_jax._fit import data_warnings
+    from efn_jax._fit._fit import data_warnings
 
     warnings = data_warnings(_series(np.zeros(51)))
     assert warnings == ["the measured deflection is zero everywhere: there is nothing to fit"]
 
 
 def test_a_result_on_a_bound_warns_with_name_value_and_range():
-    from efn_jax._fit import diagnose
+    from efn_jax._fit._fit import diagnose
 
     data = _series(_signal())
     warnings = diagnose(_result(data, {"zeta": 0.999, "gain": 1.0, "tau": 0.5}))
@@ -57,7 +57,7 @@ def test_a_result_on_a_bound_warns_with_name_value_and_range():
 
 
 def test_a_residual_far_above_the_noise_warns():
-    from efn_jax._fit import diagnose
+    from efn_jax._fit._fit import diagnose
 
     data = _series(_signal(noise=1e-4))
     (warning,) = diagnose(_result(data, sigma=0.05))
@@ -69,7 +69,7 @@ def test_a_residual_far_above_the_noise_warns():
 def test_millimetres_labelled_si_warn_without_strict():
     """A deflection 10× the beam length in an SI file is a warning (``--strict`` makes it an error)."""
     import efn_jax as ej
-    from efn_jax._fit import data_warnings
+    from efn_jax._fit._fit import data_warnings
 
     act = ej.Actuator.gamus2018()
     D = _signal(noise=0.0) * 10.0 * float(act.L) / float(act.h)  # d = 10 L at the peak
@@ -79,14 +79,14 @@ def test_millimetres_labelled_si_warn_without_strict():
 
 
 def test_a_sound_fit_has_no_warning():
-    from efn_jax._fit import diagnose
+    from efn_jax._fit._fit import diagnose
 
     data = _series(_signal(noise=1e-3))
     assert diagnose(_result(data, sigma=1.1e-3)) == []
 
 
 def test_an_unconverged_fit_says_so():
-    from efn_jax._fit import diagnose
+    from efn_jax._fit._fit import diagnose
 
     data = _series(_signal())
     assert diagnose(_result(data, converged=False)) == [
@@ -98,7 +98,7 @@ def test_an_unconverged_fit_says_so():
 def test_a_real_clean_fit_has_no_warning():
     """Noiseless synthetic step data of the fitted model itself: a fit with no warning."""
     import efn_jax as ej
-    from efn_jax._fit import diagnose
+    from efn_jax._fit._fit import diagnose
 
     truth = ej.Model(tau=0.5, zeta=0.2, n_modes=4, n_pressure_modes=8)
     T = np.linspace(0.0, 20.0, 81)

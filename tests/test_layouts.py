@@ -182,7 +182,7 @@ def test_float32_layouts(float32):
 def test_integral_weights_equal_the_cumulative_integrals():
     # cumulative_weights / double_integral_weights are the same linear functionals as
     # cumulative / double_integral_from_nodes, written as node weights: equal to rounding.
-    from efn_jax._layouts import double_integral_from_nodes, double_integral_weights
+    from efn_jax._core._layouts import double_integral_from_nodes, double_integral_weights
 
     layout = ej.Chebyshev(jnp.asarray([0.3, 1.0, -0.4]))
     rule = layout.rule(16, 12)

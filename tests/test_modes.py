@@ -194,7 +194,7 @@ def test_pressure_modes_by_angle_addition_against_mpmath(n_modes):
     table = np.asarray(ej.pressure_mode(jnp.asarray(X_f), n_modes))
     assert np.max(np.abs(table - reference)) <= bound
     # the same sines folded into a weighted sum over the nodes (the coupling's j, the outputs' d)
-    from efn_jax._modes import pressure_mode_projection
+    from efn_jax._core._modes import pressure_mode_projection
 
     rows = rng.standard_normal((3, X_f.size))
     projected = np.asarray(pressure_mode_projection(jnp.asarray(rows), jnp.asarray(X_f), n_modes))
@@ -205,7 +205,7 @@ def test_pressure_modes_by_angle_addition_against_mpmath(n_modes):
 def test_pressure_mode_projection_in_blocks_equals_one_block(monkeypatch):
     # M = 5000 on the 31 416 nodes of its rule exceeds one block; force the blocked path on a
     # small case (3 outer indices per block, padding in the last) and compare with one block.
-    from efn_jax import _modes
+    from efn_jax._core import _modes
 
     rng = np.random.default_rng(2)
     X_f, rows = jnp.asarray(rng.random(50)), jnp.asarray(rng.standard_normal((4, 50)))

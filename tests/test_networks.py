@@ -1,4 +1,4 @@
-"""Several channel networks in one beam (efn_jax._networks).
+"""Several channel networks in one beam (efn_jax._design._networks).
 
 References: (i) one network is today's single model, bit for bit; (ii) two networks with
 proportional layouts ``Φ`` and ``cΦ`` (c > 0) share the channel coordinate ``X_f`` (it is

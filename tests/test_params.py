@@ -1,4 +1,4 @@
-"""Tests of the physical parameters, fluids and derived nondimensional groups (efn_jax._params)."""
+"""Tests of the physical parameters, fluids and derived nondimensional groups (efn_jax._core._params)."""
 
 import math
 
@@ -10,7 +10,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from efn_jax._params import (
+from efn_jax._core._params import (
     FLUID_PRESETS,
     PAPER_QUOTED_TAU,
     Actuator,

@@ -1,4 +1,4 @@
-"""The model-selection planner (efn_jax._planner) against a brute-force sweep.
+"""The model-selection planner (efn_jax._analysis._planner) against a brute-force sweep.
 
 For each scene a converged reference (N = 40, M = 1024, quadrature resolving every pressure
 mode) is computed once. A truncated model (N, M) is *exactly* the reference's coupling with
@@ -9,7 +9,7 @@ DiagonalSystem. The brute force: for each N of a grid, the smallest adequate M o
 bisection (the error is non-increasing in M along the grid, checked at the ends).
 
 Error: ``max_{T,X} |D − D_ref| / S₀``, ``S₀ = |K| max |I₂[Φ]| max|P_in|`` (the planner's scale).
-Cost: the deterministic flop count ``N·M·n_T + n_T·(N + M)·P`` (``efn_jax._planner.cost_model``);
+Cost: the deterministic flop count ``N·M·n_T + n_T·(N + M)·P`` (``efn_jax._analysis._planner.cost_model``);
 wall times are recorded once in ``RECORD`` (printed with ``-s``), not asserted.
 """
 
@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._model import Coupling
-from efn_jax._planner import cost_model, panels_for, plan
-from efn_jax._response import _hold_grid, inlet_values
-from efn_jax._system import DiagonalSystem, assemble_outputs
+from efn_jax._analysis._planner import cost_model, panels_for, plan
+from efn_jax._core._model import Coupling
+from efn_jax._core._system import DiagonalSystem, assemble_outputs
+from efn_jax._solvers._response import _hold_grid, inlet_values
 
 N_REF, M_REF = 40, 1024
 N_GRID = [1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40]
@@ -323,7 +323,7 @@ def test_planner_binds_no_jax_primitive(monkeypatch):
 @pytest.mark.slow
 def test_numpy_modal_data_matches_model(layout, length_ratio):
     """The planner's numpy layout integrals equal the Model's JAX quadrature (a second rule)."""
-    from efn_jax._planner import _modal_data
+    from efn_jax._analysis._planner import _modal_data
 
     N, M = 6, 24
     model = ej.Model(
@@ -355,7 +355,12 @@ def test_closed_drive_matches_first_order_hold(inlet):
     Reference: ``_propagate`` integrates ``z' = −r z + P_in'`` exactly for the piecewise-linear
     interpolant of P_in on a grid of step 1e-3, whose error is O(Δ²·max|P_in''|) ~ 1e-5 here.
     """
-    from efn_jax._planner import _closed_drive, _exponential_terms, _inlet_pieces, _propagate
+    from efn_jax._analysis._planner import (
+        _closed_drive,
+        _exponential_terms,
+        _inlet_pieces,
+        _propagate,
+    )
 
     T = np.linspace(0.0, 4.0, 21)
     grid = np.union1d(np.linspace(0.0, 4.0, 4001), T)
@@ -402,7 +407,7 @@ def test_beam_choice_slender_is_euler_bernoulli():
 
 
 def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_one():
-    from efn_jax._validity import beam_theory_error_estimate
+    from efn_jax._analysis._validity import beam_theory_error_estimate
 
     groups = TABLE_I.beam_parameters()
     model = _water(TABLE_I)

@@ -1,4 +1,4 @@
-"""Tests of the channel pressure field (efn_jax._pressure).
+"""Tests of the channel pressure field (efn_jax._core._pressure).
 
 The independent reference is mpmath's Talbot inversion (30 digits) of the exact Laplace-domain
 solution ``P̂(X, p) = P̂_in(p) cosh(√p(1 − X))/cosh(√p)``, which uses neither the modal nor the
@@ -11,7 +11,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from efn_jax import _pressure as pr
+from efn_jax._core import _pressure as pr
 
 TIMES = [1e-8, 1e-6, 1e-4, 1e-2, 1.0, 1e3]  # fluid times t = T/τ
 X_REF = np.array([0.0, 1e-3, 0.1, 0.5, 0.9, 1.0])

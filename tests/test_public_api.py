@@ -89,9 +89,9 @@ def test_the_private_name_pattern_catches_what_it_should():
     # the test above must be able to fail: its pattern matches imports, attribute paths and
     # doctest lines, and not public names or other packages
     for text in (
-        "from efn_jax._frf import _frf",
-        "import efn_jax._pressure as p",
-        ">>> efn_jax._design.design(...)",
+        "from efn_jax._solvers._frf import _frf",
+        "import efn_jax._core._pressure as p",
+        ">>> efn_jax._design._optimise.design(...)",
         "see `efn_jax._budget`",
         "from efn_jax import _plot",
         "from efn_jax import fit, _design as d",

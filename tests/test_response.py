@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import quad
 
 import efn_jax as ej
-from efn_jax._system import DiagonalSystem, assemble_outputs
+from efn_jax._core._system import DiagonalSystem, assemble_outputs
 
 TAUS = [1e-4, 1e-2, 1.0, 100.0]
 T_GRID = np.linspace(0.0, 20.0, 201)

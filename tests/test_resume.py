@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from efn_jax._files import MANIFEST
+from efn_jax._io._files import MANIFEST
 from efn_jax.cli import main
 
 SCENE = """\
@@ -184,15 +184,14 @@ def _last_step(progress: str) -> int:
 
 def test_library_resume_without_checkpoint_raises(tmp_path):
     import efn_jax as ej
-    from efn_jax import _design as d
-    from efn_jax._files import CheckpointError
+    from efn_jax._io._files import CheckpointError
 
     model = ej.Model(tau=1e-6, zeta=0.11, n_modes=5, n_pressure_modes=10)
     with pytest.raises(CheckpointError, match="not found"):
-        d.optimise(
-            d.Isolate(2, band=(0.0, 91.0), inviscid=True),
+        ej.optimise(
+            ej.Isolate(2, band=(0.0, 91.0), inviscid=True),
             model,
-            d.SmoothChebyshev(4),
+            ej.SmoothChebyshev(4),
             steps=2,
             out_dir=tmp_path,
             resume=True,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._scene import (
+from efn_jax._app._scene import (
     SCHEMA,
     SceneError,
     load_scene,
@@ -166,7 +166,7 @@ def test_derived_natural_frequencies_are_the_models_own(beam):
     Reference: the Timoshenko ω_n from ``timoshenko_frequencies`` (checked against an mpmath
     frequency equation in test_timoshenko.py), the EB ones α_n² (1.8751², 4.6941²).
     """
-    from efn_jax._timoshenko import timoshenko_frequencies
+    from efn_jax._core._timoshenko import timoshenko_frequencies
 
     plan = load_scene(overrides=[f"solver.beam={beam}", "output.n_times=11", "output.frf=false"])
     assert plan.model.beam == beam
@@ -186,7 +186,7 @@ def test_derived_natural_frequencies_are_the_models_own(beam):
 
 @pytest.mark.parametrize("table", ["design", "front", "fabrication", "network"])
 def test_scenes_md_documents_exactly_the_schema_keys(table):
-    # The reference is efn_jax._schema.SCHEMA itself: docs/scenes.md's key table of the section
+    # The reference is efn_jax._app._schema.SCHEMA itself: docs/scenes.md's key table of the section
     # "### `[table]`" (or "### `[[network]]`") lists each of its keys once, and no other.
     import re
 

@@ -1,4 +1,4 @@
-"""FRF shaping objectives (efn_jax._shaping).
+"""FRF shaping objectives (efn_jax._design._shaping).
 
 References: central differences of the objectives in the layout parameters (the gradient goes
 through :func:`efn_jax.frf`); a target curve generated from a known layout (the objective is

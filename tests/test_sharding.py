@@ -1,4 +1,4 @@
-"""Sharded sweeps (efn_jax._sharding) on 4 forced host devices, in a subprocess.
+"""Sharded sweeps (efn_jax._solvers._sharding) on 4 forced host devices, in a subprocess.
 
 ``XLA_FLAGS=--xla_force_host_platform_device_count=4`` must be set before jax is imported, so
 the check runs in a fresh interpreter. Reference: the same function under a plain ``jax.vmap``
@@ -20,9 +20,9 @@ SCRIPT = textwrap.dedent(
     import jax.numpy as jnp
     import numpy as np
     import efn_jax as ej
-    from efn_jax._frf import _frf
-    from efn_jax._response import _closed
-    from efn_jax._sharding import device_mesh, sweep
+    from efn_jax._solvers._frf import _frf
+    from efn_jax._solvers._response import _closed
+    from efn_jax._solvers._sharding import device_mesh, sweep
 
     assert jax.device_count() == 4, jax.devices()
     nu = jnp.linspace(0.0, 40.0, 33)
@@ -85,8 +85,8 @@ def test_sweep_single_device_matches_vmap():
     import numpy as np
 
     import efn_jax as ej
-    from efn_jax._frf import _frf
-    from efn_jax._sharding import device_mesh, sweep
+    from efn_jax._solvers._frf import _frf
+    from efn_jax._solvers._sharding import device_mesh, sweep
 
     nu = jnp.linspace(0.0, 20.0, 9)
 
@@ -150,7 +150,7 @@ def test_sweep_refuses_degenerate_batches_naming_them(case):
     without array leaves raise a ValueError that names the leaf and its size (an empty batch
     is refused, not answered with empty results: it is nearly always an upstream mistake, and
     fn would still be traced and compiled). fn is never called."""
-    from efn_jax._sharding import sweep
+    from efn_jax._solvers._sharding import sweep
 
     name, batch, message = _degenerate_batches()[case]
     calls = []
@@ -165,7 +165,7 @@ def test_sweep_accepts_static_leaves_and_numpy_arrays():
     import jax.numpy as jnp
     import numpy as np
 
-    from efn_jax._sharding import sweep
+    from efn_jax._solvers._sharding import sweep
 
     batch = {"x": np.array([1.0, 2.0, 3.0]), "scale": 2.0, "label": "s"}
     out = sweep(lambda p: p["x"] * p["scale"] + len(p["label"]), batch)

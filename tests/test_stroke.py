@@ -1,4 +1,4 @@
-"""Stroke-aware isolation (efn_jax._stroke).
+"""Stroke-aware isolation (efn_jax._design._stroke).
 
 References: the static tip of ``Φ ≡ c`` is ``−K c/2`` (stroke fraction ``c/Φ_ref``); the
 tanh bound; ``I₂[Ψ_k''](1) = Ψ_k(1) = ±2`` (integrate ``∫(1 − ξ)Ψ_k''`` by parts with the
@@ -109,7 +109,7 @@ def test_front_rejects_bad_floors():
 
 def test_front_envelope_is_the_least_leakage_with_enough_stroke():
     # Hand-made points: the 0.1 point is worse than the 0.3 one, which has more stroke.
-    from efn_jax._stroke import FrontPoint, front_envelope, front_table
+    from efn_jax._design._stroke import FrontPoint, front_envelope, front_table
 
     layout = ej.Uniform(1.0)
 

@@ -152,7 +152,7 @@ def _write(folder: Path, text: str, name: str = "s.toml") -> Path:
 def test_every_study_scene_is_valid():
     # The scene files of design/ 05–08 pass the schema and the cross-table checks (quick:
     # nothing is built).
-    from efn_jax import _scene, _studies
+    from efn_jax._app._runs import _scene, _studies
 
     kinds, builds = {}, {}
     for path in STUDIES:
@@ -171,7 +171,7 @@ def test_every_study_scene_is_valid():
 @pytest.mark.slow
 def test_every_study_scene_loads():
     # ... and build their objects (models, objectives, parametrisations; no optimisation).
-    from efn_jax._app import load_study
+    from efn_jax._app._runs import load_study
 
     kinds = {p.stem: load_study(p).kind for p in STUDIES}
     assert kinds["05_stroke_front"] == "front" and kinds["06_two_networks"] == "networks"
@@ -491,8 +491,8 @@ def test_match_magnitude_with_stroke_floor_and_drawing(tmp_path):
 def test_peak_at_default_target_is_the_models_own_resonance(tmp_path):
     """``peak_at`` without ``nu_star`` targets ω₂ of the scene's beam: on a Timoshenko model the
     Timoshenko ω₂ (mpmath-checked ``timoshenko_frequencies``; 2.1 % below EB's α₂² = 22.0345)."""
-    from efn_jax._app import load_study
-    from efn_jax._timoshenko import timoshenko_frequencies
+    from efn_jax._app._runs import load_study
+    from efn_jax._core._timoshenko import timoshenko_frequencies
 
     text = PEAK.replace(
         "zeta = 0.11\n", "zeta = 0.11\nrotary_inertia = 3.0e-4\nshear_flexibility = 1.05e-3\n"
@@ -635,8 +635,8 @@ def _static_stroke(model, reference):
 
 
 def _reevaluate(stem: str, wanted) -> dict:
-    from efn_jax._app import load_study
-    from efn_jax._studies import sine_amplitude
+    from efn_jax._app._runs import load_study
+    from efn_jax._app._studies import sine_amplitude
 
     study = load_study(ROOT / "design" / f"{stem}.toml")
     stored = json.loads((RESULTS / f"{stem}.json").read_text())
@@ -744,7 +744,7 @@ def test_study_pins(stem):
 def test_headline_warns_when_a_build_misses_its_bound():
     # quick: the CLI's lines for a built peak_at design that misses its bound (study 8a before
     # refinement: 0.0998 → 0.157) say so, with the numbers
-    from efn_jax._studies import headline
+    from efn_jax._app._studies import headline
 
     row = {
         "n_chambers": 45,

@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg as sl
 
 import efn_jax as ej
-from efn_jax._timoshenko import TimoshenkoBasis, timoshenko_frequencies
+from efn_jax._core._timoshenko import TimoshenkoBasis, timoshenko_frequencies
 
 TABLE_I = (3.0e-4, 1.05e-3)  # r², s² of the paper's actuator (h/L = 0.06, G = E/3, k = 6/7)
 
@@ -223,7 +223,7 @@ def test_shape_interface_and_errors():
 
 @pytest.mark.slow
 def test_float32(float32):
-    from efn_jax._timoshenko import _terms
+    from efn_jax._core._timoshenko import _terms
 
     basis = TimoshenkoBasis(10, *TABLE_I)
     x = np.linspace(0, 1, 33)
@@ -454,7 +454,7 @@ def test_band_leakage_uses_timoshenko_resonances():
     assert got == pytest.approx(5.349e-4, rel=1e-3)
     # The test can fail: the frequency rule graded at the EB α_n² (the old code) misses the
     # Timoshenko peaks and gives 4.35e-4.
-    from efn_jax._objectives import frequency_rule, modal_energies
+    from efn_jax._design._objectives import frequency_rule, modal_energies
 
     alpha2 = np.asarray(ej.cantilever_eigenvalues(N)) ** 2
     E = np.asarray(modal_energies(model, *frequency_rule(alpha2, zeta, band), inviscid=True))
@@ -470,7 +470,7 @@ def test_frf_plot_resonance_lines_at_the_given_frequencies():
     import matplotlib
 
     matplotlib.use("Agg")
-    from efn_jax import _plot
+    from efn_jax._io import _plot
 
     omega = timoshenko_frequencies(3, *TABLE_I)
     nu = np.geomspace(1.0, 100.0, 20)
@@ -626,7 +626,7 @@ def test_fit_on_timoshenko_recovers_parameters_from_finite_element_data():
     """ζ, K, τ of a thick beam (h/L = 0.15) from FE data (independent of the modal model) plus
     1 % noise: each estimate within 3 standard errors and 2 % of the truth (tests/test_fit.py's
     criterion; the FE–modal difference, ~1e-6 of the tip, is far below the noise)."""
-    from efn_jax._fit import TimeSeries, fit
+    from efn_jax._fit._fit import TimeSeries, fit
 
     truth = {"tau": 1.0, "zeta": 0.11, "gain": 1.0}
     T = np.linspace(0.0, 15.0, 300)

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import efn_jax as ej
-from efn_jax._validity import (
+from efn_jax._analysis._validity import (
     LINEARITY_LIMITS,
     beam_theory_error_estimate,
     elastica,
@@ -117,7 +117,7 @@ def test_linearity_report_table_i():
 
 
 def test_linearity_points_and_precomputed_deflection_shape():
-    from efn_jax._validity import linearity_points
+    from efn_jax._analysis._validity import linearity_points
 
     points = linearity_points()
     np.testing.assert_array_equal(points[:21], np.linspace(0.0, 1.0, 21))
@@ -208,7 +208,7 @@ def test_linearity_in_summary_and_cli_warning(tmp_path):
     # The run computes the report's response inside the scene's one compiled program (its
     # points appended to the output points); the public function solves it on its own.
     # Reference: that separate solve; 1e-12 allows for the two programs' rounding.
-    from efn_jax._scene import load_scene
+    from efn_jax._app._scene import load_scene
 
     plan = load_scene(None, [small[k] for k in range(1, len(small), 2)])
     alone = linearity_report(plan.model, plan.inlet, plan.T, plan.actuator).as_dict()
@@ -242,7 +242,7 @@ def test_frf_only_physical_scene_reports_static_linearity(tmp_path):
     import json
 
     from efn_jax import cli
-    from efn_jax._scene import load_scene
+    from efn_jax._app._scene import load_scene
 
     sets = ["output.time_response=false", "output.plots=false", "output.n_nu=5"]
     args = ["run", "--out", str(tmp_path / "frf")]
