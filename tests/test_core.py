@@ -473,3 +473,31 @@ def test_float32_gradients_agree_with_float64(float32):
     for case, g32, g64 in zip(GRADIENT_CASES, values32, values64, strict=True):
         assert np.isfinite(g32), case
         assert abs(g32 - g64) <= 2e-3 * abs(g64), (case, g32, g64)
+
+
+def test_replace_derives_models_concrete_and_traced():
+    # Model.replace is the one way to derive a model: leaves swapped (traced values and a
+    # layout of another type accepted), concrete values checked, static changes rebuilt.
+    model = ej.Model(tau=1e-2, zeta=0.11, n_modes=4, n_pressure_modes=8)
+    assert float(model.replace(gain=2.0).static_deflection(1.0)) == pytest.approx(-1.0, abs=1e-14)
+    assert model.replace(n_modes=3).n_modes == 3
+    T = jnp.linspace(0.0, 1.0, 3)
+
+    def tip(tau):
+        derived = model.replace(tau=tau, layout=ej.ModeIsolating(2))
+        return ej.response(derived, ej.Step(1.0), T).tip
+
+    eager = tip(0.02)
+    np.testing.assert_allclose(jax.jit(tip)(0.02), eager, rtol=1e-13, atol=1e-15)
+    direct = ej.Model(
+        tau=0.02, zeta=0.11, n_modes=4, n_pressure_modes=8, layout=ej.ModeIsolating(2)
+    )
+    np.testing.assert_array_equal(eager, ej.response(direct, ej.Step(1.0), T).tip)
+    with pytest.raises(
+        ValueError, match=r"Model\.tau must be finite and in \(0\.0, inf\), got -1\.0"
+    ):
+        model.replace(tau=-1.0)
+    with pytest.raises(TypeError, match="no field named 'taux'"):
+        model.replace(taux=1.0)
+    with pytest.raises(TypeError, match="must be an efn_jax Layout"):
+        model.replace(layout=1.0)

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._modes import _check_count, cantilever_eigenvalues, mode_shape
+from ._modes import _check_count, _eigenvalues_float64, mode_shape
 from ._quadrature import PanelRule, panel_rule
 from ._validate import check_final, check_range, check_real, is_concrete
 
@@ -251,7 +251,8 @@ class ModeIsolating(Layout):
     def __init__(self, mode: int, scale=None):
         self.mode = _check_count("ModeIsolating.mode", mode, maximum=2000)
         if scale is None:
-            scale = 1.0 / float(cantilever_eigenvalues(self.mode)[-1]) ** 2
+            # numpy, not jax: a layout built under jax.jit must not stage its own constants
+            scale = 1.0 / float(_eigenvalues_float64(self.mode)[-1]) ** 2
         self.scale = _float_array(scale)
 
     def __check_init__(self):

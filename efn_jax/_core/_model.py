@@ -274,6 +274,47 @@ class Model(eqx.Module):
             **config,
         )
 
+    def replace(self, **changes) -> Model:
+        """This model with some fields replaced: the one way to derive a model.
+
+        Array fields (``tau``, ``zeta``, ``gain``, ``length_ratio``) and the ``layout`` are
+        swapped as pytree leaves, so the values may be traced (inside ``jax.jit``, ``vmap``,
+        ``grad``) and a layout of another type is accepted. Concrete values are checked as
+        the constructor checks them; traced ones are checked where the solvers call
+        :meth:`checked`. Changing a static field (mode counts, quadrature, beam theory)
+        builds a new model through the constructor.
+
+        Args:
+            **changes: field names and their new values.
+
+        Returns:
+            The derived model.
+
+        Example:
+            >>> import efn_jax
+            >>> model = efn_jax.Model(tau=1e-2, zeta=0.11)
+            >>> float(model.replace(gain=2.0).static_deflection(1.0))
+            -1.0
+        """
+        fields = {field.name: field for field in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - set(fields))
+        if unknown:
+            raise TypeError(f"Model.replace: no field named {', '.join(map(repr, unknown))}")
+        if any(fields[name].metadata.get("static", False) for name in changes):
+            return dataclasses.replace(self, **changes)
+        leaves = {
+            name: value if name == "layout" else real_array(f"Model.{name}")(value)
+            for name, value in changes.items()
+        }
+        if "layout" in leaves and not isinstance(leaves["layout"], Layout):
+            raise TypeError(f"Model.layout must be an efn_jax Layout, got {leaves['layout']!r}")
+        names = tuple(leaves)
+        derived = eqx.tree_at(
+            lambda m: tuple(getattr(m, n) for n in names), self, tuple(leaves.values())
+        )
+        derived.__check_init__()  # concrete values now; traced ones in checked()
+        return derived
+
     def with_truncation(self, n_modes: int | None = None, n_pressure_modes: int | None = None):
         """The same actuator with other mode counts (``None`` keeps the current one)."""
         return dataclasses.replace(
