@@ -293,7 +293,7 @@ class Model(eqx.Module):
         Example:
             >>> import efn_jax
             >>> model = efn_jax.Model(tau=1e-2, zeta=0.11)
-            >>> float(model.replace(gain=2.0).static_deflection(1.0))
+            >>> round(float(model.replace(gain=2.0).static_deflection(1.0)), 12)
             -1.0
         """
         fields = {field.name: field for field in dataclasses.fields(self)}
