@@ -102,6 +102,7 @@ from ._solvers._state_space import StateSpace as StateSpace
 from ._solvers._state_space import state_space as state_space
 
 if TYPE_CHECKING:
+    from ._app._keys import SceneError as SceneError
     from ._app._paper_figures import paper_figure_2 as paper_figure_2
     from ._app._paper_figures import paper_figure_3 as paper_figure_3
     from ._app._paper_figures import paper_figure_4_layout as paper_figure_4_layout
@@ -112,7 +113,6 @@ if TYPE_CHECKING:
     from ._app._runs import run_fit_scene as run_fit_scene
     from ._app._runs import run_scene as run_scene
     from ._app._scene import load_scene as load_scene
-    from ._app._schema import SceneError as SceneError
     from ._design._optimise import constrained_model as constrained_model
     from ._design._optimise import design as design
     from ._design._optimise import optimise as optimise
@@ -146,7 +146,7 @@ _LAZY = {
     "run_design_scene": "._app._runs",
     "run_fit_scene": "._app._runs",
     "run_scene": "._app._runs",
-    "SceneError": "._app._schema",
+    "SceneError": "._app._keys",
     "front_figure": "._design._stroke",
     "paper_figure_2": "._app._paper_figures",
     "paper_figure_3": "._app._paper_figures",

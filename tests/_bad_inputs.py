@@ -189,13 +189,13 @@ def check_exit_2_one_line(make, expected, folder):
 
 def _no_build(monkeypatch):
     """Make building or running a scene fail loudly: a path check must come first."""
-    from efn_jax._app._runs import _scene
+    from efn_jax._app import _execute, _scene
 
     def refuse(*args, **kwargs):
         raise AssertionError("the scene was built before the paths were checked")
 
     monkeypatch.setattr(_scene, "build", refuse)
-    monkeypatch.setattr(_scene, "execute", refuse, raising=False)
+    monkeypatch.setattr(_execute, "execute", refuse)
 
 
 def _api_model(**kw):

@@ -173,7 +173,7 @@ def test_internal_error_exits_1(monkeypatch, capsys, tmp_path):
     def boom(plan):
         raise RuntimeError("kaboom")
 
-    monkeypatch.setattr("efn_jax._app._scene.execute", boom)
+    monkeypatch.setattr("efn_jax._app._execute.execute", boom)
     assert cli.main(["run", "--out", str(tmp_path / "o"), *SMALL]) == 1
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: kaboom" in err and "Traceback" not in err

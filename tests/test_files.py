@@ -227,7 +227,7 @@ def test_cli_failed_run_keeps_previous_results(tmp_path, capsys, monkeypatch):
     def boom(plan):
         raise RuntimeError("kaboom")
 
-    monkeypatch.setattr("efn_jax._app._scene.execute", boom)
+    monkeypatch.setattr("efn_jax._app._execute.execute", boom)
     assert main(["run", "--out", str(out), "--force", *TINY]) == 1
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert _names(tmp_path) == ["out"]

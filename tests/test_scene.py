@@ -6,15 +6,11 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._app._scene import (
-    SCHEMA,
-    SceneError,
-    load_scene,
-    parse_override,
-    read_scene,
-    validate,
-    write_atomic,
-)
+from efn_jax._app._keys import SceneError
+from efn_jax._app._scene import load_scene
+from efn_jax._app._scene_files import parse_override, read_scene
+from efn_jax._app._schema import SCHEMA, validate
+from efn_jax._io._files import write_atomic
 
 EXAMPLES = sorted((Path(__file__).parents[1] / "examples").glob("*.toml"))
 
@@ -184,7 +180,20 @@ def test_derived_natural_frequencies_are_the_models_own(beam):
         )
 
 
-@pytest.mark.parametrize("table", ["design", "front", "fabrication", "network"])
+@pytest.mark.parametrize(
+    "table",
+    ["scene", "actuator", "fluid", "model", "layout", "inlet", "solver"]
+    + ["design", "front", "fabrication", "network"]
+    + [
+        pytest.param(
+            "output",
+            marks=pytest.mark.xfail(
+                reason="docs/scenes.md's [output] table has no row for `linearity` yet",
+                strict=True,
+            ),
+        )
+    ],
+)
 def test_scenes_md_documents_exactly_the_schema_keys(table):
     # The reference is efn_jax._app._schema.SCHEMA itself: docs/scenes.md's key table of the section
     # "### `[table]`" (or "### `[[network]]`") lists each of its keys once, and no other.
@@ -200,3 +209,73 @@ def test_scenes_md_documents_exactly_the_schema_keys(table):
         sorted(set(SCHEMA[table]) - set(documented)),
         sorted(set(documented) - set(SCHEMA[table])),
     )
+
+
+# -- the kinds of [inlet] and [layout]: one registration table per family (efn_jax._app._kinds)
+#: A minimal table of every registered kind, and what its object must hold. A kind without a
+#: row here fails the test below: a new kind comes with its test.
+KIND_EXAMPLES = {
+    "inlet": {
+        "step": ({"amplitude": 0.5}, {"amplitude": 0.5}),
+        "smoothed_step": ({"delta": 0.2}, {"amplitude": 1.0, "delta": 0.2}),
+        "release": ({}, {"amplitude": 1.0}),
+        "sine": ({"frequency": 2.0, "phase": 0.3}, {"frequency": 2.0, "phase": 0.3}),
+        "bump": ({"width": 0.3, "amplitude": 2.0}, {"width": 0.3, "amplitude": 2.0}),
+        "samples": ({"times": [0.0, 1.0], "values": [0.0, 2.0]}, {"values": [0.0, 2.0]}),
+    },
+    "layout": {
+        "uniform": ({"value": 0.7}, {"value": 0.7}),
+        "segments": ({"values": [1.0, -1.0]}, {"values": [1.0, -1.0]}),
+        "mode_isolating": ({"mode": 2}, {"mode": 2}),
+        "chebyshev": ({"coefficients": [1.0, 0.5]}, {"coefficients": [1.0, 0.5]}),
+        "sampled": ({"X": [0.0, 1.0], "values": [1.0, 2.0]}, {"values": [1.0, 2.0]}),
+    },
+}
+
+
+@pytest.mark.parametrize("table", ["inlet", "layout"])
+def test_every_registered_kind_builds_its_object(table):
+    """Each kind of :data:`INLETS` / :data:`LAYOUTS`, from a validated minimal table, builds an
+    object of its class holding the table's values (the reference: the values given)."""
+    from efn_jax._app._kinds import INLETS, LAYOUTS
+    from efn_jax._app._scene import build_inlet, build_layout
+
+    family = {"inlet": INLETS, "layout": LAYOUTS}[table]
+    assert list(KIND_EXAMPLES[table]) == list(family.names)
+    assert SCHEMA[table]["kind"].choices == family.names
+    for kind, (keys, expected) in KIND_EXAMPLES[table].items():
+        checked = validate({"model": {"tau": 0.1}, table: {"kind": kind, **keys}}, "k", Path("."))
+        spec = checked[table]
+        obj = build_inlet(spec, "k") if table == "inlet" else build_layout(spec)
+        if table == "inlet":
+            assert type(obj) is family[kind].cls, kind
+        assert type(obj).__name__.lower() == kind.replace("_", ""), kind
+        for name, value in expected.items():
+            np.testing.assert_allclose(np.asarray(getattr(obj, name)), value, err_msg=kind)
+
+
+def test_kind_tables_give_the_schema_its_kind_rules(tmp_path):
+    # A key of another kind, a missing key and an SI key without an actuator are read from the
+    # registrations; the exponential kinds (closed method) from the inlet classes.
+    from efn_jax._app._kinds import INLETS, LAYOUTS
+    from efn_jax._app._scene import _closed_inlets
+
+    assert LAYOUTS.owners("values") == ["segments", "sampled"]
+    assert INLETS.allowed("sine") == {"kind", "amplitude", "pressure_pa"} | {
+        "frequency",
+        "frequency_hz",
+        "phase",
+    }
+    assert _closed_inlets() == "a step, smoothed_step, release or sine inlet"
+    problems, path = _problems(
+        tmp_path, "[model]\ntau = 1\n[layout]\nkind = 'sampled'\nedges = [0]\n"
+    )
+    assert problems == [
+        f"{path}: [layout] edges: not used by kind 'sampled' (used by kind 'segments')",
+        f"{path}: [layout] X: missing (needed by kind 'sampled')",
+        f"{path}: [layout] values: missing (needed by kind 'sampled')",
+    ]
+    problems, path = _problems(tmp_path, "[model]\ntau = 1\n[inlet]\nkind = 'bump'\nwidth_s = 1\n")
+    assert problems == [
+        f"{path}: [inlet] width_s: needs a physical [actuator] (this scene uses [model])"
+    ]

@@ -27,7 +27,7 @@ from .._fit._data import DataError, TimeSeries, read_data
 from .._fit._fit import data_warnings, diagnose, fit
 from .._io import _files
 from .._io._provenance import package_version
-from . import _scene, _studies
+from . import _execute, _scene, _studies
 from ._schema import SCHEMA, SceneError
 
 __all__ = [
@@ -111,7 +111,7 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     )
     t_built = time.perf_counter()
     try:
-        results = _scene.execute(plan)
+        results = _execute.execute(plan)
     except (ValueError, TypeError) as err:
         raise _scene._prefix(plan.source, "[solver]", err) from None
     _require_finite(plan, results)
@@ -173,7 +173,7 @@ def _linearity(plan, deflection=None):
     """
     from .._analysis._validity import inlet_peak, linearity_report, static_linearity_report
 
-    method = _scene.linearity_method(plan)
+    method = _execute.linearity_method(plan)
     if method is None:
         return None
     if method == "static":

@@ -1,147 +1,40 @@
-"""Scene files: a small TOML document saying what to compute (schema: ``docs/scenes.md``).
+"""Scenes: what a scene file asks to compute, as library objects (schema: ``docs/scenes.md``).
 
 A scene is read in three steps, each reporting problems as one line per problem that names
 the file and the key path (``scene.toml: [inlet] kind: unknown value 'stpe' (did you mean
 'step'?)``), raised together as one :class:`SceneError`:
 
-1. :func:`read_scene` parses the TOML and applies ``--set`` overrides (:func:`parse_override`);
+1. :func:`read_scene` parses the TOML and applies ``--set`` overrides
+   (:mod:`efn_jax._app._scene_files`);
 2. :func:`validate` checks every table against :data:`SCHEMA` (unknown tables and keys with the
    nearest valid name, types, ranges, mutually exclusive keys, missing files) and fills in the
-   defaults;
+   defaults (:mod:`efn_jax._app._schema`);
 3. :func:`build` turns the validated tables into library objects — the :class:`Model`, the
-   inlet, the output grids and the solver choice — in a :class:`Scene`, which :func:`execute`
-   runs.
+   inlet and the layout (through their kinds' registration tables, :mod:`efn_jax._app._kinds`),
+   the output grids and the solver choice — in a :class:`Scene`, which
+   :func:`efn_jax._app._execute.execute` runs.
 
-The schema (every table, ``[design]`` and ``[fit]`` included) is :mod:`efn_jax._schema`.
+:func:`load_scene` does all three.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
-import time
-import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._core import _params as _parameters
-from .._core._inlets import Bump, Inlet, Release, Samples, Sine, SmoothedStep, Step
-from .._core._layouts import Chebyshev, ModeIsolating, Sampled, Segments, Uniform
 from .._core._model import Model
 from .._core._params import Actuator
-from .._core._validate import checked_inputs
-from .._io._files import write_atomic as write_atomic
-from .._solvers import _frf as _frfs
-from .._solvers import _response as _responses
-from ._schema import SCHEMA as SCHEMA
-from ._schema import SceneError as SceneError
-from ._schema import prefixed as _prefix_error
-from ._schema import validate as validate
+from ._keys import SceneError, prefixed
+from ._kinds import INLETS, LAYOUTS, InletKind, Units
+from ._scene_files import read_scene
+from ._schema import validate
 
-__all__ = [
-    "SCHEMA",
-    "Scene",
-    "SceneError",
-    "build",
-    "build_inlet",
-    "default_scene_text",
-    "execute",
-    "load_scene",
-    "parse_override",
-    "read_scene",
-    "validate",
-    "write_atomic",
-]
-
-
-# --------------------------------------------------------------------------------------------
-# reading
-
-
-def default_scene_text() -> str:
-    """The text of the embedded default scene (``efn_jax/scenes/default.toml``)."""
-    return resources.files("efn_jax").joinpath("scenes/default.toml").read_text("utf-8")
-
-
-def packaged_scene_text(name: str) -> str:
-    """The text of a scene packaged in ``efn_jax/scenes`` (``name`` without ``.toml``)."""
-    return resources.files("efn_jax").joinpath(f"scenes/{name}.toml").read_text("utf-8")
-
-
-def parse_override(text: str) -> tuple[list[str], Any]:
-    """``"fluid.name=air"`` → ``(["fluid", "name"], "air")``; values are TOML literals.
-
-    A value that is not a TOML literal is taken as a string (``fluid.name=air`` needs no
-    quotes); ``output.X=[0.5, 1.0]`` gives a list.
-
-    Raises:
-        SceneError: without ``=`` or with an empty key.
-    """
-    if "=" not in text:
-        raise SceneError(f"--set {text!r}: expected KEY=VALUE (e.g. fluid.name=air)")
-    key, raw = text.split("=", 1)
-    parts = [p.strip() for p in key.strip().split(".")]
-    if not parts or any(not p for p in parts):
-        raise SceneError(f"--set {text!r}: bad key {key!r} (dotted, e.g. output.t_end)")
-    raw = raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return parts, value
-
-
-def read_scene(path=None, overrides=(), *, text=None, name=None):
-    """Parse a scene and apply overrides.
-
-    Args:
-        path: the scene file; ``None`` (and no ``text``) reads the embedded default scene.
-        overrides: ``"key=value"`` strings (see :func:`parse_override`), applied in order.
-        text: TOML text instead of a file (``name`` labels it in messages).
-
-    Returns:
-        ``(data, source, base_dir)``: the raw tables, the label used in messages, and the
-        folder that relative paths in the scene are resolved against.
-    """
-    if text is None and path is None:
-        text, name = default_scene_text(), name or "default.toml"
-    if text is None:
-        path = Path(path)
-        source = str(path)
-        try:
-            text = path.read_text("utf-8")
-        except FileNotFoundError:
-            raise SceneError(f"{source}: scene file not found") from None
-        except UnicodeDecodeError as err:
-            raise SceneError(
-                f"{source}: not a UTF-8 text file (byte 0x{err.object[err.start]:02x} at "
-                f"offset {err.start}); save the scene as UTF-8"
-            ) from None
-        except IsADirectoryError:
-            raise SceneError(f"{source}: is a folder, not a scene file") from None
-        except OSError as err:
-            raise SceneError(f"{source}: cannot read scene file ({err.strerror})") from None
-        base = path.resolve().parent
-    else:
-        source = name or "<scene>"
-        base = Path.cwd()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise SceneError(f"{source}: invalid TOML: {err}") from None
-    for item in overrides:
-        keys, value = parse_override(item)
-        node = data
-        for k in keys[:-1]:
-            node = node.setdefault(k, {})
-            if not isinstance(node, dict):
-                raise SceneError(f"{source}: --set {item}: {k!r} is not a table")
-        node[keys[-1]] = value
-    return data, source, base
+__all__ = ["Scene", "build", "build_inlet", "build_layout", "load_scene"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -234,7 +127,7 @@ class Scene:
 
 
 def _prefix(source, where, error):
-    return _prefix_error(source, where, error)
+    return prefixed(source, where, error)
 
 
 def _alpha_sq(n):
@@ -243,96 +136,27 @@ def _alpha_sq(n):
     return np.asarray(cantilever_eigenvalues(n), float) ** 2
 
 
-def _read_samples(source, path, columns=2):
-    """Two numeric columns of a CSV file; header and comment lines (#) are skipped."""
-    rows = []
-    try:
-        text = Path(path).read_text("utf-8")
-    except UnicodeDecodeError as err:
-        raise SceneError(
-            f"{source}: [inlet] file: {path}: not a UTF-8 text file (byte "
-            f"0x{err.object[err.start]:02x} at offset {err.start})"
-        ) from None
-    for lineno, row in enumerate(csv.reader(text.splitlines()), 1):
-        if not row or row[0].lstrip().startswith("#"):
-            continue
-        try:
-            values = [float(c) for c in row[:columns]]
-        except ValueError:
-            if rows:
-                raise SceneError(
-                    f"{source}: [inlet] file: {path}: line {lineno}: not a number"
-                ) from None
-            continue  # a header line
-        if len(values) < columns:
-            raise SceneError(
-                f"{source}: [inlet] file: {path}: line {lineno}: expected {columns} columns"
-            )
-        rows.append(values)
-    if len(rows) < 2:
-        raise SceneError(f"{source}: [inlet] file: {path}: needs at least 2 samples")
-    array = np.asarray(rows)
-    return array[:, 0], array[:, 1]
-
-
 def build_inlet(spec: dict, source: str = "<scene>", actuator=None, where: str = "[inlet]"):
     """The inlet of a validated ``[inlet]`` table (SI keys need the ``actuator``).
 
     Raises:
         SceneError: a value the library rejects, prefixed with the file and ``where``.
     """
-    import jax.numpy as jnp
+    return INLETS.build(spec, Units.of(actuator, source), where)
 
-    omega = E = None
-    if actuator is not None:
-        omega, E = float(actuator.omega), float(actuator.E)
-    kind = spec["kind"]
 
-    def nd_time(key):
-        if key in spec:
-            return spec[key]
-        if key + "_s" in spec:
-            return spec[key + "_s"] * omega
-        return None
+def build_layout(spec: dict, actuator=None):
+    """The layout of a validated ``[layout]`` table: ``None`` for a physical scene's uniform
+    layout without a value (the actuator's own Φ̄).
 
-    amplitude: Any = spec.get("amplitude")
-    if "pressure_pa" in spec:
-        amplitude = spec["pressure_pa"] / E
-    try:
-        if kind == "step":
-            inlet: Inlet = Step(amplitude)
-        elif kind == "release":
-            inlet = Release(amplitude)
-        elif kind == "smoothed_step":
-            delta = nd_time("delta")
-            inlet = SmoothedStep(amplitude, jnp.asarray(0.1) if delta is None else delta)
-        elif kind == "sine":
-            nu = (
-                spec["frequency"]
-                if "frequency" in spec
-                else (2 * math.pi * spec["frequency_hz"] / omega)
-            )
-            inlet = Sine(amplitude, nu, spec.get("phase", 0.0))
-        elif kind == "bump":
-            width = nd_time("width")
-            inlet = Bump(amplitude, jnp.asarray(0.1) if width is None else width)
-        else:
-            if "file" in spec:
-                times, values = _read_samples(source, spec["file"])
-            else:
-                times, values = np.asarray(spec["times"]), np.asarray(spec["values"])
-            if spec.get("time_unit") == "s":
-                times = times * omega
-            if spec.get("value_unit") == "Pa":
-                values = values / E
-            if amplitude is not None:
-                values = values * amplitude
-            inlet = Samples(times, values)
-    except SceneError:
-        raise  # already names the file and the key
-    except (ValueError, TypeError) as e:
-        raise _prefix(source, f"{where} ({kind})", e) from None
-    return inlet
+    Raises:
+        ValueError, TypeError: a value the library rejects.
+    """
+    return LAYOUTS[spec["kind"]].build(spec, Units.of(actuator))
+
+
+#: ``_app._studies`` builds its networks' layouts by this name.
+_layout = build_layout
 
 
 def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Scene:
@@ -341,28 +165,63 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
     Raises:
         SceneError: a value the library rejects, prefixed with the file and table.
     """
+    actuator, fluid = _physical(tables, source)
+    units = Units.of(actuator, source)
+    kind = INLETS[tables["inlet"]["kind"]]
+    assert isinstance(kind, InletKind)
+    inlet = INLETS.build(tables["inlet"], units, "[inlet]")
+    X, T, nu, snaps = _grids(tables["output"], kind, inlet, units)
+    nu_content = _frequency_content(kind, inlet, T, nu, snaps)
 
-    actuator = fluid = None
-    omega = None
-    if "model" not in tables:
-        spec = {k: v for k, v in tables["actuator"].items() if k != "preset"}
-        try:
-            actuator = Actuator.gamus2018(**spec)
-        except (ValueError, TypeError) as e:
-            raise _prefix(source, "[actuator]", e) from None
-        f = tables["fluid"]
-        try:
-            fluid = _parameters.fluid(f["name"] if "name" in f else f["viscosity"])
-        except (ValueError, TypeError) as e:
-            raise _prefix(source, "[fluid]", e) from None
-        omega = float(actuator.omega)
+    solver = tables["solver"]
+    choices: dict[str, str] = {}
+    n_modes, n_pm = _mode_counts(solver, nu_content, choices)
+    method, options = _method(solver, kind, inlet, nu_content, choices, source)
+    model = _model(tables, actuator, fluid, units, n_modes, n_pm)
+    model, n_modes, n_pm, beam = _beam(
+        tables, model, n_modes, n_pm, inlet, (T, nu, X), method, choices, actuator, source
+    )
+    return Scene(
+        source=source,
+        name=name or tables.get("scene", {}).get("name") or Path(source).stem,
+        tables=tables,
+        actuator=actuator,
+        fluid=fluid,
+        model=model,
+        inlet=inlet,
+        X=X,
+        T=T,
+        nu=nu,
+        snapshot_times=snaps,
+        method=method,
+        n_modes=n_modes,
+        n_pressure_modes=n_pm,
+        nu_content=nu_content,
+        options=options,
+        choices=choices,
+        beam=beam,
+    )
 
-    # inlet
-    kind = tables["inlet"]["kind"]
-    inlet = build_inlet(tables["inlet"], source, actuator)
 
-    # outputs
-    out = tables["output"]
+def _physical(tables: dict, source: str):
+    """The :class:`Actuator` and fluid of a physical scene, ``(None, None)`` for ``[model]``."""
+    if "model" in tables:
+        return None, None
+    spec = {k: v for k, v in tables["actuator"].items() if k != "preset"}
+    try:
+        actuator = Actuator.gamus2018(**spec)
+    except (ValueError, TypeError) as e:
+        raise _prefix(source, "[actuator]", e) from None
+    f = tables["fluid"]
+    try:
+        fluid = _parameters.fluid(f["name"] if "name" in f else f["viscosity"])
+    except (ValueError, TypeError) as e:
+        raise _prefix(source, "[fluid]", e) from None
+    return actuator, fluid
+
+
+def _grids(out: dict, kind: InletKind, inlet, units: Units):
+    """``(X, T, nu, snapshot_times)`` of ``[output]`` (``None`` for what is not computed)."""
     X = np.asarray(out["X"], float)
     T = None
     if out["time_response"] or out["pressure"]:
@@ -371,9 +230,9 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         else:
             t_end = out.get("t_end")
             if "t_end_s" in out:
-                t_end = out["t_end_s"] * omega
+                t_end = out["t_end_s"] * units.omega
             if t_end is None:
-                t_end = _default_t_end(inlet)
+                t_end = kind.horizon(inlet)
             T = np.linspace(0.0, t_end, out["n_times"])
     nu = None
     if out["frf"]:
@@ -384,8 +243,12 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         else:
             nu = np.linspace(out["nu_min"], out["nu_max"], out["n_nu"])
     snaps = np.asarray(out["snapshot_times"], float) if out.get("snapshots") else None
+    return X, T, nu, snaps
 
-    # frequency content and solver choices
+
+def _frequency_content(kind: InletKind, inlet, T, nu, snaps) -> float:
+    """The highest frequency the scene contains: its FRF grid, and its inlet's content up to
+    the time grid's Nyquist frequency."""
     content = []
     if nu is not None:
         content.append(float(nu.max()))
@@ -394,19 +257,13 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         assert grid is not None
         dt = float(np.min(np.diff(grid))) if grid.size > 1 else float(grid[0] or 1.0)
         nyquist = math.pi / dt if dt > 0 else 1e3
-        if isinstance(inlet, Sine):
-            content.append(float(inlet.frequency))
-        elif isinstance(inlet, Bump):
-            content.append(min(6 * math.pi / float(inlet.width), nyquist))
-        elif isinstance(inlet, SmoothedStep):
-            content.append(min(5.0 / float(inlet.delta), nyquist))
-        else:
-            content.append(min(nyquist, 1e3))
-    nu_content = max(content) if content else 1.0
+        content.append(kind.content(inlet, nyquist))
+    return max(content) if content else 1.0
 
-    solver = tables["solver"]
+
+def _mode_counts(solver: dict, nu_content: float, choices: dict) -> tuple[int, int]:
+    """N and M: given, or the automatic rule (the planner may raise them later)."""
     accuracy = solver["accuracy"]
-    choices = {}
     if solver["n_modes"] == "auto":
         alpha_sq = _alpha_sq(200)
         factor = 3.0 if accuracy >= 1e-3 else 6.0
@@ -425,7 +282,17 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
     else:
         n_pm = int(solver["n_pressure_modes"])
         choices["n_pressure_modes"] = "given"
+    return n_modes, n_pm
 
+
+def _closed_inlets() -> str:
+    """``"a step, smoothed_step, release or sine inlet"``: the kinds ``closed`` solves."""
+    names = [k.name for k in INLETS if isinstance(k, InletKind) and k.exponential]
+    return f"a {', '.join(names[:-1])} or {names[-1]} inlet"
+
+
+def _method(solver: dict, kind: InletKind, inlet, nu_content: float, choices: dict, source):
+    """The time-response method and its options."""
     closed_ok = inlet.is_exponential
     method = solver["method"]
     if method == "auto":
@@ -439,27 +306,25 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         choices["method"] = "given"
         if method == "closed" and not closed_ok:
             raise SceneError(
-                f"{source}: [solver] method: 'closed' needs a step, smoothed_step, release or "
-                f"sine inlet, not {kind!r}; use 'lti' or 'auto'"
+                f"{source}: [solver] method: 'closed' needs {_closed_inlets()}, not "
+                f"{kind.name!r}; use 'lti' or 'auto'"
             )
     options = {}
     if method in ("lti",):
         max_step = solver.get("max_step")
-        if max_step is None and isinstance(inlet, Bump):
-            max_step = float(inlet.width) / 40.0
-        elif max_step is None and isinstance(inlet, Sine | SmoothedStep):
-            max_step = 0.05 / max(nu_content, 1e-9)
+        if max_step is None:
+            max_step = kind.hold_step(inlet, nu_content)
         if max_step is not None:
             options["max_step"] = max_step
     elif method == "ode" and solver.get("max_step") is not None:
         options["max_step"] = solver["max_step"]
+    return method, options
 
-    # layout and model
-    layout_spec = tables["layout"]
-    try:
-        layout = _layout(layout_spec, actuator)
-    except (ValueError, TypeError) as e:
-        raise _prefix(source, f"[layout] ({layout_spec['kind']})", e) from None
+
+def _model(tables: dict, actuator, fluid, units: Units, n_modes: int, n_pm: int) -> Model:
+    """The :class:`Model` of the scene's layout and physics, with N and M."""
+    layout = LAYOUTS.build(tables["layout"], units, "[layout]")
+    source = units.source
     try:
         if actuator is not None:
             model = Model.from_actuator(
@@ -490,7 +355,15 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
             )
         )
         raise _prefix(source, where, e) from None
+    return model
 
+
+def _beam(tables, model, n_modes, n_pm, inlet, grids, method, choices, actuator, source):
+    """The beam theory and, when asked (``auto`` N or M, or the beam's r², s² known), the
+    planner's N and M for the grids ``(T, nu, X)``. Returns ``(model, N, M, beam)``."""
+    solver = tables["solver"]
+    accuracy = solver["accuracy"]
+    T, nu, X = grids
     if actuator is not None:
         groups = actuator.beam_parameters()
     elif "rotary_inertia" in tables["model"]:
@@ -521,27 +394,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
     choices["beam"] = beam["reason"] if note is None else f"{note}; {beam['reason']}"
     if note is not None:
         beam["request"] = "auto"
-
-    return Scene(
-        source=source,
-        name=name or tables.get("scene", {}).get("name") or Path(source).stem,
-        tables=tables,
-        actuator=actuator,
-        fluid=fluid,
-        model=model,
-        inlet=inlet,
-        X=X,
-        T=T,
-        nu=nu,
-        snapshot_times=snaps,
-        method=method,
-        n_modes=n_modes,
-        n_pressure_modes=n_pm,
-        nu_content=nu_content,
-        options=options,
-        choices=choices,
-        beam=beam,
-    )
+    return model, n_modes, n_pm, beam
 
 
 def _planned_model(
@@ -620,29 +473,6 @@ def _planned_model(
     return model, n_modes, n_pm, beam_info
 
 
-def _default_t_end(inlet):
-    if isinstance(inlet, Samples):
-        return float(np.asarray(inlet.times)[-1])
-    if isinstance(inlet, Sine):
-        return max(40.0, 10 * 2 * math.pi / max(float(inlet.frequency), 1e-3))
-    return 40.0
-
-
-def _layout(spec, actuator):
-    kind = spec["kind"]
-    if kind == "uniform":
-        if "value" in spec:
-            return Uniform(spec["value"])
-        return None if actuator is not None else Uniform(1.0)
-    if kind == "segments":
-        return Segments(spec["values"], spec.get("edges"))
-    if kind == "mode_isolating":
-        return ModeIsolating(spec["mode"], spec.get("scale"))
-    if kind == "chebyshev":
-        return Chebyshev(spec["coefficients"])
-    return Sampled(spec["X"], spec["values"])
-
-
 def load_scene(path=None, overrides=(), *, text=None, name=None) -> Scene:
     """Read, validate and build a scene: ``path`` (``None``: the embedded default).
 
@@ -655,154 +485,3 @@ def load_scene(path=None, overrides=(), *, text=None, name=None) -> Scene:
     tables = validate(data, source, base)
     stem = Path(source).stem if path is not None or name else "default"
     return build(tables, source, name=tables.get("scene", {}).get("name") or stem)
-
-
-# --------------------------------------------------------------------------------------------
-# running
-
-
-def _truncation_estimate(plan, frequency: bool, computed) -> dict:
-    """A-priori truncation error of the run's own model (N, M), from the planner's modal tails.
-
-    Numpy only: no second model is compiled or run (:mod:`efn_jax._planner`). ``estimate`` is
-    relative to the static scale ``S₀`` (``static_scale``, units of D); ``relative_to_max_abs``
-    rescales it by the largest |D| the run computed.
-    """
-    from .._analysis._planner import plan as plan_model
-
-    counts = {"n_modes": plan.model.n_modes, "n_pressure_modes": plan.model.n_pressure_modes}
-    accuracy = plan.tables["solver"]["accuracy"]
-    if frequency:
-        p = plan_model(plan.model, nu=plan.nu, X=plan.X, tolerance=accuracy, **counts)
-    else:
-        p = plan_model(plan.model, plan.inlet, T=plan.T, X=plan.X, tolerance=accuracy, **counts)
-    largest = float(np.max(np.abs(computed))) if np.size(computed) else 0.0
-    return {
-        "estimate": p.estimated_error,
-        "beam_tail": p.beam_tail,
-        "pressure_tail": p.pressure_tail,
-        "static_scale": p.scale,
-        "relative_to_max_abs": p.estimated_error * p.scale / largest if largest > 0 else None,
-        "target": accuracy,
-        "how": "a-priori modal tails of the planner (no second model run)",
-    }
-
-
-def linearity_method(plan: Scene) -> str | None:
-    """How the run's linearity report is made: ``"closed"`` or ``"lti"`` (the method of its
-    response over the horizon), ``"static"`` (an FRF-only scene: the static numbers at the
-    inlet's peak pressure), or ``None`` (no report: ``[output] linearity = "off"``, or a
-    nondimensional scene, which has no ``h/L`` or ``A_P``).
-    """
-    if plan.tables["output"].get("linearity", "warn") == "off" or plan.actuator is None:
-        return None
-    if plan.T is None:
-        return "static"
-    method = plan.method if plan.method in ("closed", "lti") else "lti"
-    if method == "closed" and not plan.inlet.is_exponential:
-        method = "lti"
-    return method
-
-
-def _outputs(
-    model, inlet, T, T_pressure, nu, X, snapshots, method, options, pressure_model, linearity
-):
-    """Every requested output of a run, for one trace.
-
-    Returns:
-        ``(response, pressure, frf, snapshots, linearity)``; ``linearity`` is the deflection
-        on ``linearity = (T, points)`` that the linearity report reads (``None`` if not asked).
-        Where the report's horizon is the response's, both come from one evaluation.
-    """
-    r = p = f = s = lin = None
-    if linearity is not None:
-        T_lin, X_lin = linearity
-        if T is not None and T_lin is T:
-            both = np.concatenate([np.asarray(X, float), X_lin])
-            D = _responses.response(model, inlet, T, both, method=method, **options).deflection
-            r, lin = D[:, : len(X)], D[:, len(X) :]
-        else:
-            lin = _responses.response(
-                model, inlet, T_lin, X_lin, method=method, **options
-            ).deflection
-    if T is not None and r is None:
-        r = _responses.response(model, inlet, T, X, method=method, **options).deflection
-    if T_pressure is not None:
-        p = _responses.pressure(model, inlet, T_pressure, X)
-    if snapshots is not None:
-        s = _responses.response(model, inlet, snapshots[0], snapshots[1], method=method, **options)
-        s = s.deflection
-    if nu is not None:
-        f = _frfs.frf(model, nu, X, pressure=pressure_model).deflection
-    return r, p, f, s, lin
-
-
-def execute(plan: Scene) -> dict:
-    """Compute what the plan asks for.
-
-    The time response, pressure, FRF and snapshots of a ``closed`` run are traced
-    together and compiled as one function of the model (one compilation per run, which a
-    persistent JAX cache then serves); the truncation-error estimate is the planner's a-priori
-    bound for the run's own N and M, so it compiles nothing either.
-
-    Returns:
-        A dict with numpy arrays ``response`` (``(n_T, P)`` deflection), ``pressure``,
-        ``frf`` (complex ``(F, P)``), ``snapshots`` (``(n_S, Q)`` on ``snapshot_X``), where
-        requested; ``errors`` (truncation-error estimates) and ``wall_s`` (seconds per stage).
-    """
-    import equinox as eqx
-
-    out = plan.tables["output"]
-    estimate = plan.tables["solver"]["error_estimate"]
-    res: dict[str, Any] = {"errors": {}, "wall_s": {}}
-    T = plan.T if out["time_response"] else None
-    nu = plan.nu if out["frf"] else None
-    snapshots = None
-    if plan.snapshot_times is not None:
-        Xs = np.linspace(0.0, 1.0, out["n_snapshot_points"])
-        snapshots = (plan.snapshot_times, Xs)
-        res["snapshot_X"] = Xs
-    T_pressure = plan.T if out["pressure"] else None
-    args = (plan.inlet, T, T_pressure, nu, plan.X, snapshots, plan.method, dict(plan.options))
-    pressure_model = plan.tables["solver"]["frf_pressure"]
-    linearity = None
-    if plan.method == "closed" and linearity_method(plan) == "closed":
-        # The report's response rides in the same compiled program (its points appended).
-        from .._analysis._validity import linearity_points
-
-        linearity = (plan.T, linearity_points())
-
-    t0 = time.perf_counter()
-    if plan.method == "closed":
-        # The grids are closed over (concrete, as the solvers' checks need them); the model
-        # is the one traced argument. (lti builds its hold grid from concrete inlet samples,
-        # which an outer trace would hide.)
-        # The model was checked when the scene was built, and checked_inputs() leaves the
-        # run-time checks out: a program with their host callbacks is never written to the
-        # persistent compilation cache, and the next run would compile it again.
-        plan.model.checked()
-        fused = eqx.filter_jit(lambda model: _outputs(model, *args, pressure_model, linearity))
-        with checked_inputs():
-            computed = fused(plan.model)
-    else:  # lti / ode / pde / fd: their own grids, solvers and step control
-        computed = _outputs(plan.model, *args, pressure_model, None)
-    r, p, f, s, lin = (None if v is None else np.asarray(v) for v in computed)
-    if lin is not None:
-        res["linearity_deflection"] = lin
-    res["wall_s"]["compute"] = time.perf_counter() - t0
-    if r is not None:
-        res["response"] = r
-    if p is not None:
-        res["pressure"] = p
-    if f is not None:
-        res["frf"] = f
-    if s is not None:
-        res["snapshots"] = s
-    if estimate:
-        t0 = time.perf_counter()
-        if r is not None:
-            res["errors"]["time_response"] = _truncation_estimate(plan, False, r)
-        if f is not None:
-            res["errors"]["frf"] = _truncation_estimate(plan, True, f)
-        res["wall_s"]["error_estimate"] = time.perf_counter() - t0
-    return res
