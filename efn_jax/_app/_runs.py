@@ -1,18 +1,17 @@
 """The application layer: run, design and fit scenes into output folders.
 
 :func:`run_scene`, :func:`run_design_scene` and :func:`run_fit_scene` are what ``efn-jax
-run``, ``design`` and ``fit`` call. Each reads its scene (:mod:`efn_jax._scene`, validated by
-:mod:`efn_jax._schema`), checks the output folder (and data file) before any work, computes
-with the library (:func:`efn_jax._scene.execute`, :mod:`efn_jax._design`, :mod:`efn_jax._fit`)
-and writes every output the same way, through one :class:`efn_jax._files.RunFolder`: atomic
-files, moved into place when the run is complete, listed in the folder's manifest.
+run``, ``design`` and ``fit`` call. Each reads its scene (:mod:`efn_jax._app._scene`, validated
+by :mod:`efn_jax._app._schema`), checks the output folder (and data file) before any work,
+computes with the library (:func:`efn_jax._app._execute.execute`, :mod:`efn_jax._design`,
+:mod:`efn_jax._fit`) and writes every output the same way, through one
+:class:`efn_jax._io._files.RunFolder`: atomic files, moved into place when the run is complete,
+listed in the folder's manifest. What a run writes is :mod:`efn_jax._app._run_files`' to say.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import json
 import time
 from collections.abc import Sequence
@@ -28,6 +27,7 @@ from .._fit._fit import data_warnings, diagnose, fit
 from .._io import _files
 from .._io._provenance import package_version
 from . import _execute, _scene, _studies
+from ._run_files import write_run_files
 from ._schema import SCHEMA, SceneError
 
 __all__ = [
@@ -42,19 +42,6 @@ __all__ = [
 
 # --------------------------------------------------------------------------------------------
 # run scenes
-
-
-def _csv_text(header, columns) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(header)
-    for row in zip(*columns):
-        writer.writerow([f"{float(v):.12g}" for v in row])
-    return buffer.getvalue()
-
-
-def _label(x: float) -> str:
-    return f"{float(x):g}"
 
 
 def model_summary(plan) -> dict:
@@ -118,47 +105,51 @@ def run_scene(path=None, out_dir=None, overrides=(), force: bool = False) -> dic
     linearity = _linearity(plan, results.get("linearity_deflection"))
     inputs = [path, plan.tables["inlet"].get("file")]
     with _files.RunFolder(out, command="run", force=force, inputs=inputs) as run:
-        written = _write_run(run, plan, results)
-        written += _write_elastica(run, plan, linearity)
+        written = write_run_files(run, plan, results, linearity)
         wall = dict(results["wall_s"])
         wall["load"] = t_built - t_start
         wall["total"] = time.perf_counter() - t_start
-        tables = plan.tables
-        summary = {
-            "efn_jax_version": package_version(),
-            "scene": plan.name,
-            "source": plan.source,
-            "inputs": plan.tables,
-            "derived": plan.derived(),
-            "model": {
-                **model_summary(plan),
-                "frf_pressure": tables["solver"]["frf_pressure"],
-                "options": plan.options,
-            },
-            "grids": {
-                "X": plan.X,
-                "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
-                "nu": None
-                if plan.nu is None
-                else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
-            },
-            "error_estimate": results["errors"],
-            "linearity": None
-            if linearity is None
-            else {
-                **linearity.as_dict(),
-                # What the numbers are of: the response over the horizon, or (no horizon,
-                # an FRF-only scene) the static shape at the inlet's peak pressure.
-                "basis": "response" if plan.T is not None else "static",
-            },
-            "wall_s": wall,
-            "files": sorted(written + ["summary.json"]),
-        }
+        summary = run_summary(plan, results, linearity, wall, written)
         run.write_json("summary.json", summary)
     summary["out"] = str(out)
     summary["regime"] = plan.regime()
     summary["linearity_warning"] = None if linearity is None else linearity.warning()
     return summary
+
+
+def run_summary(plan, results, linearity, wall, written) -> dict:
+    """What ``summary.json`` of a run holds: the inputs, derived groups, the model chosen and
+    why, the grids, error estimates, the linearity report, timings and the files written."""
+    return {
+        "efn_jax_version": package_version(),
+        "scene": plan.name,
+        "source": plan.source,
+        "inputs": plan.tables,
+        "derived": plan.derived(),
+        "model": {
+            **model_summary(plan),
+            "frf_pressure": plan.tables["solver"]["frf_pressure"],
+            "options": plan.options,
+        },
+        "grids": {
+            "X": plan.X,
+            "T": None if plan.T is None else [float(plan.T[0]), float(plan.T[-1]), len(plan.T)],
+            "nu": None
+            if plan.nu is None
+            else [float(plan.nu[0]), float(plan.nu[-1]), len(plan.nu)],
+        },
+        "error_estimate": results["errors"],
+        "linearity": None
+        if linearity is None
+        else {
+            **linearity.as_dict(),
+            # What the numbers are of: the response over the horizon, or (no horizon,
+            # an FRF-only scene) the static shape at the inlet's peak pressure.
+            "basis": "response" if plan.T is not None else "static",
+        },
+        "wall_s": wall,
+        "files": sorted(written + ["summary.json"]),
+    }
 
 
 def _linearity(plan, deflection=None):
@@ -167,7 +158,7 @@ def _linearity(plan, deflection=None):
     A physical scene without a time horizon (FRF only) gets the static numbers at the inlet's
     peak pressure (:func:`efn_jax._validity.static_linearity_report`).
 
-    ``deflection`` is the report's response when :func:`efn_jax._scene.execute` computed it
+    ``deflection`` is the report's response when :func:`efn_jax._app._execute.execute` computed it
     already. ``[output] linearity = "error"`` turns an exceeded limit into a
     :class:`SceneError` (exit 2, nothing written); ``"off"`` skips the check.
     """
@@ -185,139 +176,6 @@ def _linearity(plan, deflection=None):
     if plan.tables["output"].get("linearity") == "error" and report.exceeded:
         raise _scene.SceneError(f'{plan.source}: [output] linearity = "error": {report.warning()}')
     return report
-
-
-#: ``efn-jax run`` plots the exact static shape when the linear tip is off it by more than this.
-ELASTICA_PLOT_THRESHOLD = 0.01
-
-
-def _write_elastica(run, plan, linearity) -> list[str]:
-    """``elastica.png`` (exact vs linear static shape at the inlet's peak pressure) when the
-    linear static tip differs from the exact one by more than 1 % and plots are on."""
-    if (
-        linearity is None
-        or not plan.tables["output"]["plots"]
-        or not linearity.elastica_tip_error > ELASTICA_PLOT_THRESHOLD
-    ):
-        return []
-    from .._analysis._validity import elastica, inlet_peak
-    from .._io import _plot
-
-    shape = elastica(
-        plan.model,
-        inlet_peak(plan.inlet),
-        thickness_ratio=float(plan.actuator.h / plan.actuator.L),
-    )
-    fig = _plot.plot_elastica(shape, title=f"{plan.name}: static shape at the peak pressure")
-    run.write("elastica.png", _plot.png_bytes(fig, plan.tables["output"]["dpi"]))
-    return ["elastica.png"]
-
-
-def _write_run(run, plan, results) -> list[str]:
-    """Stage the CSV tables and figures of a run; returns the file names."""
-    import numpy as np
-
-    from .._io import _plot
-
-    written: list[str] = []
-
-    def put(name, data):
-        run.write(name, data)
-        written.append(name)
-
-    X = plan.X
-    dpi = plan.tables["output"]["dpi"]
-    plots = plan.tables["output"]["plots"]
-    act = plan.actuator
-    cols_x = [_label(x) for x in X]
-
-    if "response" in results:
-        D = results["response"]
-        put(
-            "response.csv",
-            _csv_text(
-                ["T"] + [f"D(X={c})" for c in cols_x], [plan.T] + [D[:, k] for k in range(len(X))]
-            ),
-        )
-        if act is not None:
-            t_s = np.asarray(act.to_time(plan.T))
-            d_mm = np.asarray(act.to_deflection(D)) * 1e3
-            put(
-                "response_si.csv",
-                _csv_text(
-                    ["t_s"] + [f"d_mm(X={c})" for c in cols_x],
-                    [t_s] + [d_mm[:, k] for k in range(len(X))],
-                ),
-            )
-        if plots:
-            if act is not None:
-                fig = _plot.plot_time_response(
-                    t_s,
-                    {f"X = {c}": d_mm[:, k] for k, c in enumerate(cols_x)},
-                    xlabel="$t$ [s]",
-                    ylabel="$d$ [mm]",
-                    title=f"{plan.name}: deflection",
-                )
-            else:
-                fig = _plot.plot_time_response(
-                    plan.T,
-                    {f"X = {c}": D[:, k] for k, c in enumerate(cols_x)},
-                    title=f"{plan.name}: deflection",
-                )
-            put("response.png", _plot.png_bytes(fig, dpi))
-    if "pressure" in results:
-        P = results["pressure"]
-        put(
-            "pressure.csv",
-            _csv_text(
-                ["T"] + [f"P(X={c})" for c in cols_x], [plan.T] + [P[:, k] for k in range(len(X))]
-            ),
-        )
-        if plots:
-            put("pressure.png", _plot.png_bytes(_plot.plot_pressure(plan.T, X, P), dpi))
-    if "frf" in results:
-        F = results["frf"]
-        header, columns = ["nu"], [plan.nu]
-        for k, c in enumerate(cols_x):
-            header += [f"|D|(X={c})", f"arg D(X={c})"]
-            columns += [np.abs(F[:, k]), np.angle(F[:, k])]
-        put("frf.csv", _csv_text(header, columns))
-        if act is not None:
-            f_hz = plan.nu * float(act.omega) / (2 * np.pi)
-            mm_per_bar = float(act.h) * 1e3 * 1e5 / float(act.E)
-            header, columns = ["f_hz"], [f_hz]
-            for k, c in enumerate(cols_x):
-                header += [f"|d|/p_mm_per_bar(X={c})", f"arg d(X={c})"]
-                columns += [np.abs(F[:, k]) * mm_per_bar, np.angle(F[:, k])]
-            put("frf_si.csv", _csv_text(header, columns))
-        if plots:
-            fig = _plot.plot_frf(
-                plan.nu,
-                {f"X = {c}": F[:, k] for k, c in enumerate(cols_x)},
-                title=f"{plan.name}: frequency response",
-                phase=True,
-                resonances=np.asarray(plan.model.basis.frequencies(), float)[:8],
-            )
-            put("frf.png", _plot.png_bytes(fig, dpi))
-    if "snapshots" in results:
-        S = results["snapshots"]
-        Xs = results["snapshot_X"]
-        put(
-            "snapshots.csv",
-            _csv_text(
-                ["X"] + [f"D(T={_label(t)})" for t in plan.snapshot_times],
-                [Xs] + [S[k] for k in range(S.shape[0])],
-            ),
-        )
-        if plots:
-            fig = _plot.plot_snapshots(
-                Xs, plan.snapshot_times, S, title=f"{plan.name}: snapshots D(X, T)"
-            )
-            put("snapshots.png", _plot.png_bytes(fig, dpi))
-    if plots:
-        fig = _plot.plot_layout(plan.model.layout, title=f"{plan.name}: channel layout")
-        put("layout.png", _plot.png_bytes(fig, dpi))
-    return written
 
 
 # --------------------------------------------------------------------------------------------

@@ -31,9 +31,11 @@ Example:
 from __future__ import annotations
 
 import contextlib
+import csv
 import datetime
 import errno
 import fcntl
+import io
 import json
 import math
 import os
@@ -51,6 +53,7 @@ __all__ = [
     "OutputError",
     "RunFolder",
     "check_out",
+    "csv_text",
     "json_text",
     "read_manifest",
     "store",
@@ -165,6 +168,23 @@ def json_text(data: Any) -> str:
         '{\\n  "x": null,\\n  "y": 1.5\\n}\\n'
     """
     return json.dumps(_plain(data), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+def csv_text(header, columns) -> str:
+    """CSV text of equal-length ``columns`` under ``header``; numbers with 12 significant digits.
+
+    Example:
+        >>> print(csv_text(["T", "D"], [[0.0, 0.5], [1.0, 1 / 3]]), end="")
+        T,D
+        0,1
+        0.5,0.333333333333
+    """
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in zip(*columns):
+        writer.writerow([f"{float(v):.12g}" for v in row])
+    return buffer.getvalue()
 
 
 # --------------------------------------------------------------------------------------------
@@ -381,6 +401,10 @@ class RunFolder:
     def write_json(self, name: str, data) -> Path:
         """Stage strict JSON (:func:`json_text`)."""
         return self.write(name, json_text(data))
+
+    def write_csv(self, name: str, header, columns) -> Path:
+        """Stage a CSV table (:func:`csv_text`): ``columns`` of equal length under ``header``."""
+        return self.write(name, csv_text(header, columns))
 
     def write_live(self, name: str, data: bytes | str) -> Path:
         """Write a file straight into the target (a checkpoint that must survive a kill)."""
