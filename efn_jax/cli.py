@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 import traceback
 from pathlib import Path
 
@@ -120,29 +119,17 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from ._app import _paper_figures as figures
-    from ._io import _plot
-    from ._io._files import RunFolder, check_out
+    from ._app._paper_figures import reproduce
 
-    out = check_out(_out_path(args, Path("efn_out") / "reproduce"), force=args.force)
-    t0 = time.perf_counter()
-    makers = [
-        ("fig2_step_response", figures.paper_figure_2),
-        ("fig3_frf", figures.paper_figure_3),
-        ("fig4a_snapshots", figures.paper_figure_4a),
-        ("fig4b_frf", figures.paper_figure_4b),
-        ("fig4_layout", figures.paper_figure_4_layout),
-        ("fig6_stepped_sine", figures.paper_figure_6),
-    ]
-    with RunFolder(out, command="reproduce", force=args.force) as run:
-        for name, maker in makers:
-            t = time.perf_counter()
-            fig, note = maker()
-            run.write(f"{name}.png", _plot.png_bytes(fig))
-            note["wall_s"] = time.perf_counter() - t
-            run.write_json(f"{name}.json", note)
-            print(f"  {name}.png  ({note['wall_s']:.1f} s)")
-    print(f"efn-jax reproduce: {len(makers)} figures → {out} [{time.perf_counter() - t0:.1f} s]")
+    def progress(name, seconds):
+        print(f"  {name}.png  ({seconds:.1f} s)")
+
+    out = _out_path(args, Path("efn_out") / "reproduce")
+    done = reproduce(out, force=args.force, progress=progress)
+    print(
+        f"efn-jax reproduce: {len(done['figures'])} figures → {done['out']} "
+        f"[{done['wall_s']:.1f} s]"
+    )
     return 0
 
 
@@ -163,7 +150,7 @@ def _cmd_design(args) -> int:
     except (ResourceError, ValueError) as err:
         # A value the scene passed to the design library that it refuses (a range, a resource
         # estimate): an input fault, one line. Scene, output and checkpoint errors are ValueErrors already one line.
-        from ._app._scene import SceneError
+        from ._app._keys import SceneError
         from ._io._files import CheckpointError, OutputError
 
         if isinstance(err, SceneError | OutputError | CheckpointError):
@@ -223,6 +210,121 @@ def _cmd_fit(args) -> int:
 # entry point
 
 
+def _output_args(p, default):
+    p.add_argument("--out", metavar="DIR", help=f"output folder (default: {default})")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="reuse a non-empty output folder: replace the files efn-jax wrote there "
+        "(listed in its .efn_jax_manifest.json); no other file is touched",
+    )
+
+
+def _set_arg(p):
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene value with a dotted key, e.g. --set "
+        "fluid.name=air --set output.t_end=10 (values are TOML literals, "
+        "else strings); repeatable",
+    )
+
+
+def _scene_args(p):
+    p.add_argument(
+        "scene",
+        nargs="?",
+        default=None,
+        help="scene file (TOML); default: the embedded default scene (Table I "
+        "actuator, water, 1 bar step, tip response and FRF)",
+    )
+    _set_arg(p)
+
+
+def _add_run(sub, common):
+    run = sub.add_parser(
+        "run",
+        parents=[common],
+        help="run a scene",
+        description="Run a scene and write CSV, PNG and summary.json.",
+    )
+    _scene_args(run)
+    _output_args(run, "efn_out/<scene name>")
+    run.set_defaults(func=_cmd_run)
+
+
+def _add_reproduce(sub, common):
+    rep = sub.add_parser(
+        "reproduce",
+        parents=[common],
+        help="regenerate the paper's figures",
+        description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
+        "PNG with a JSON note of its parameters.",
+    )
+    _output_args(rep, "efn_out/reproduce")
+    rep.set_defaults(func=_cmd_reproduce)
+
+
+def _add_info(sub, common):
+    info = sub.add_parser(
+        "info",
+        parents=[common],
+        help="derived groups and model choice",
+        description="Print the derived groups (Ω, f₁, τ, regime) and the "
+        "model a scene would use (method, N, M).",
+    )
+    _scene_args(info)
+    info.add_argument("--json", action="store_true", help="print JSON instead of text")
+    info.set_defaults(func=_cmd_info)
+
+
+def _add_design(sub, common):
+    design = sub.add_parser(
+        "design",
+        parents=[common],
+        help="optimise a channel layout from a design scene",
+        description="Optimise the channel layout of a scene with a [design] table "
+        "(see design/README.md); writes the layout (CSV, JSON), summary.json and figures, "
+        "checkpointing as it goes.",
+    )
+    design.add_argument("scene", help="design scene file (TOML)")
+    _set_arg(design)
+    _output_args(design, "design_out/<scene name>")
+    design.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from the last checkpoint in the output folder",
+    )
+    design.set_defaults(func=_cmd_design)
+
+
+def _add_fit(sub, common):
+    fit = sub.add_parser(
+        "fit",
+        parents=[common],
+        help="calibrate ζ, gain and τ against a measured response",
+        description="Least-squares fit of the parameters named in the scene's [fit] table "
+        "to a measured tip time series or stepped-sine FRF (docs/fit.md).",
+    )
+    fit.add_argument("scene", help="scene file (TOML) with a [fit] table")
+    fit.add_argument("--data", required=True, metavar="FILE.csv", help="measured data (CSV)")
+    _set_arg(fit)
+    _output_args(fit, "efn_out/<scene name>_fit")
+    fit.add_argument(
+        "--strict",
+        action="store_true",
+        help="fail (exit 2, nothing written) when the fit has warnings: a parameter on its "
+        "bound, a residual far above the noise, implausible data for the stated units",
+    )
+    fit.set_defaults(func=_cmd_fit)
+
+
+#: The subcommands, in the order of ``efn-jax --help``: each adds its parser.
+_COMMANDS = (_add_run, _add_reproduce, _add_info, _add_design, _add_fit)
+
+
 def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument(
@@ -237,104 +339,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-
-    def output_args(p, default):
-        p.add_argument("--out", metavar="DIR", help=f"output folder (default: {default})")
-        p.add_argument(
-            "--force",
-            action="store_true",
-            help="reuse a non-empty output folder: replace the files efn-jax wrote there "
-            "(listed in its .efn_jax_manifest.json); no other file is touched",
-        )
-
-    def set_arg(p):
-        p.add_argument(
-            "--set",
-            action="append",
-            default=[],
-            metavar="KEY=VALUE",
-            help="override a scene value with a dotted key, e.g. --set "
-            "fluid.name=air --set output.t_end=10 (values are TOML literals, "
-            "else strings); repeatable",
-        )
-
-    def scene_args(p):
-        p.add_argument(
-            "scene",
-            nargs="?",
-            default=None,
-            help="scene file (TOML); default: the embedded default scene (Table I "
-            "actuator, water, 1 bar step, tip response and FRF)",
-        )
-        set_arg(p)
-
-    run = sub.add_parser(
-        "run",
-        parents=[common],
-        help="run a scene",
-        description="Run a scene and write CSV, PNG and summary.json.",
-    )
-    scene_args(run)
-    output_args(run, "efn_out/<scene name>")
-    run.set_defaults(func=_cmd_run)
-
-    rep = sub.add_parser(
-        "reproduce",
-        parents=[common],
-        help="regenerate the paper's figures",
-        description="Regenerate Figs. 2, 3, 4 and a stepped-sine Fig. 6, each "
-        "PNG with a JSON note of its parameters.",
-    )
-    output_args(rep, "efn_out/reproduce")
-    rep.set_defaults(func=_cmd_reproduce)
-
-    info = sub.add_parser(
-        "info",
-        parents=[common],
-        help="derived groups and model choice",
-        description="Print the derived groups (Ω, f₁, τ, regime) and the "
-        "model a scene would use (method, N, M).",
-    )
-    scene_args(info)
-    info.add_argument("--json", action="store_true", help="print JSON instead of text")
-    info.set_defaults(func=_cmd_info)
-
-    design = sub.add_parser(
-        "design",
-        parents=[common],
-        help="optimise a channel layout from a design scene",
-        description="Optimise the channel layout of a scene with a [design] table "
-        "(see design/README.md); writes the layout (CSV, JSON), summary.json and figures, "
-        "checkpointing as it goes.",
-    )
-    design.add_argument("scene", help="design scene file (TOML)")
-    set_arg(design)
-    output_args(design, "design_out/<scene name>")
-    design.add_argument(
-        "--resume",
-        action="store_true",
-        help="continue from the last checkpoint in the output folder",
-    )
-    design.set_defaults(func=_cmd_design)
-
-    fit = sub.add_parser(
-        "fit",
-        parents=[common],
-        help="calibrate ζ, gain and τ against a measured response",
-        description="Least-squares fit of the parameters named in the scene's [fit] table "
-        "to a measured tip time series or stepped-sine FRF (docs/fit.md).",
-    )
-    fit.add_argument("scene", help="scene file (TOML) with a [fit] table")
-    fit.add_argument("--data", required=True, metavar="FILE.csv", help="measured data (CSV)")
-    set_arg(fit)
-    output_args(fit, "efn_out/<scene name>_fit")
-    fit.add_argument(
-        "--strict",
-        action="store_true",
-        help="fail (exit 2, nothing written) when the fit has warnings: a parameter on its "
-        "bound, a residual far above the noise, implausible data for the stated units",
-    )
-    fit.set_defaults(func=_cmd_fit)
+    for add in _COMMANDS:
+        add(sub, common)
     return parser
 
 
@@ -373,7 +379,7 @@ def main(argv=None) -> int:
 
     jax.config.update("jax_enable_x64", True)
     _enable_compilation_cache(jax)
-    from ._app._scene import SceneError
+    from ._app._keys import SceneError
     from ._io._files import CheckpointError, OutputError
 
     try:

@@ -1,11 +1,16 @@
 """The paper's figures (Gamus et al. 2018, Figs. 2, 3, 4 and a stepped-sine Fig. 6).
 
 Each ``paper_figure_*`` builds its models, computes and returns ``(figure, note)``: a
-matplotlib Figure (drawn with :mod:`efn_jax._plot`) and a JSON-ready dict of the parameters
-and checks; ``efn-jax reproduce`` writes both.
+matplotlib Figure (drawn with :mod:`efn_jax._io._plot`) and a JSON-ready dict of the parameters
+and checks; :func:`reproduce` (``efn-jax reproduce``) has a
+:class:`efn_jax._io._files.RunFolder` write both.
 """
 
 from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +19,7 @@ from .._core._inlets import Bump, Sine, SmoothedStep, Step
 from .._core._layouts import ModeIsolating
 from .._core._model import Model
 from .._core._params import Actuator
+from .._io._files import RunFolder, check_out
 from .._io._plot import (
     figure,
     plot_frf,
@@ -21,6 +27,7 @@ from .._io._plot import (
     plot_snapshots,
     plot_step_responses,
     plot_stepped_sine,
+    png_bytes,
 )
 from .._solvers import _frf as _frfs
 from .._solvers import _response as _responses
@@ -32,6 +39,7 @@ __all__ = [
     "paper_figure_4a",
     "paper_figure_4b",
     "paper_figure_6",
+    "reproduce",
 ]
 
 # --------------------------------------------------------------------------------------------
@@ -273,3 +281,40 @@ def paper_figure_6(
         "f1_hz": float(act.natural_frequency_hz(1)),
     }
     return fig, note
+
+
+#: The figures of ``efn-jax reproduce``: file stem → the function that makes it.
+FIGURES: dict[str, Callable] = {
+    "fig2_step_response": paper_figure_2,
+    "fig3_frf": paper_figure_3,
+    "fig4a_snapshots": paper_figure_4a,
+    "fig4b_frf": paper_figure_4b,
+    "fig4_layout": paper_figure_4_layout,
+    "fig6_stepped_sine": paper_figure_6,
+}
+
+
+def reproduce(out_dir, force: bool = False, progress: Callable | None = None) -> dict:
+    """Make every figure of :data:`FIGURES` and write ``NAME.png`` and ``NAME.json`` (its note,
+    with ``wall_s``) into ``out_dir`` through one :class:`efn_jax._io._files.RunFolder`.
+
+    Args:
+        out_dir: the output folder (checked before anything is computed).
+        force: reuse a non-empty folder (only efn_jax's files in it are replaced).
+        progress: called as ``progress(name, seconds)`` after each figure.
+
+    Returns:
+        ``{"out": folder, "figures": [names], "wall_s": seconds}``.
+    """
+    out = check_out(Path(out_dir), force=force)
+    t0 = time.perf_counter()
+    with RunFolder(out, command="reproduce", force=force) as run:
+        for name, maker in FIGURES.items():
+            t = time.perf_counter()
+            fig, note = maker()
+            run.write(f"{name}.png", png_bytes(fig))
+            note["wall_s"] = time.perf_counter() - t
+            run.write_json(f"{name}.json", note)
+            if progress is not None:
+                progress(name, note["wall_s"])
+    return {"out": out, "figures": list(FIGURES), "wall_s": time.perf_counter() - t0}
