@@ -722,7 +722,7 @@ def _base_summary(study, kind) -> dict:
         "stroke_reference_phi": study.reference,
         "phi_max": study.phi_max,
         "geometry": None if study.geometry is None else study.geometry.as_dict(),
-        "jax_version": jax.package_version(),
+        "jax_version": jax.__version__,
         "device": str(jax.devices()[0]),
     }
 
