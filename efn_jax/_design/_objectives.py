@@ -1,8 +1,9 @@
 """Design objectives: modal energies, leakage and stroke of a layout (paper §IV-C).
 
-An objective is a function ``model -> scalar`` (:class:`Isolate`, :class:`Eliminate` or
-any user callable) that :func:`efn_jax._design.optimise` minimises over a
-parametrisation (:mod:`efn_jax._parametrisations`).
+:class:`Isolate` and :class:`Eliminate` are modal measures
+(:class:`efn_jax._design._objective.AbstractModalMeasure`): objectives ``model -> scalar`` that
+:func:`efn_jax.optimise` minimises over a parametrisation (:mod:`efn_jax._design._parametrisations`).
+``check(model)`` returns the measure with its frequency rule built for that model.
 
 Measures (all per unit inlet amplitude). ``a_n = ⟨Ψ_n, D⟩`` is mode n's share of the
 deflection (the total modal coordinate of :mod:`efn_jax._model`; ‖Ψ_n‖ = 1 so its energy is
@@ -42,7 +43,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core._inlets import Bump
-from .._core._modes import mode_shape
+from .._core._modes import EulerBernoulliBasis, mode_shape
+from ._objective import AbstractModalMeasure
 
 __all__ = [
     "Eliminate",
@@ -199,31 +201,41 @@ def _check_band(band, model, mode):
         )
 
 
-class _Measure:
-    """Shared set-up of :class:`Isolate`/:class:`Eliminate`: the frequency weights."""
+def _measure_settings(band, bump):
+    """``(band, bump)`` of a modal measure: one of them, by default ``Bump(1, 0.1)``."""
+    if band is not None and bump is not None:
+        raise ValueError("give band= or bump=, not both")
+    if band is None and bump is None:
+        bump = Bump(1.0, 0.1)
+    return (None if band is None else tuple(band)), bump
 
-    def __init__(self, mode, band, bump, inviscid):
-        if band is not None and bump is not None:
-            raise ValueError("give band= or bump=, not both")
-        if band is None and bump is None:
-            bump = Bump(1.0, 0.1)
-        self.mode, self.band, self.bump, self.inviscid = mode, band, bump, bool(inviscid)
-        self._rule = None
+
+class _ModalMeasure(AbstractModalMeasure):
+    """Shared by :class:`Isolate` and :class:`Eliminate`: the frequency weight and its rule.
+
+    ``rule`` is ``(nu, weights)`` of :func:`frequency_rule` for the model :meth:`check` was
+    given (``None`` until then: :meth:`energies` builds it from the model it is called on).
+    """
+
+    mode: eqx.AbstractVar[int]
+    band: eqx.AbstractVar[tuple | None]
+    bump: eqx.AbstractVar[Bump | None]
+    inviscid: eqx.AbstractVar[bool]
+    rule: eqx.AbstractVar[tuple | None]
 
     def check(self, model):
         _check_mode(self.mode, model)
         _check_band(self.band, model, self.mode)
         omega = _resonances(model)
-        self._rule = frequency_rule(omega, float(model.zeta), self.band, self.bump)
-        return self
+        rule = frequency_rule(omega, float(model.zeta), self.band, self.bump)
+        return eqx.tree_at(lambda m: m.rule, self, rule, is_leaf=lambda x: x is None)
 
     def energies(self, model):
-        if self._rule is None:
-            self.check(model)
-        nu, w = self._rule
+        rule = self.rule if self.rule is not None else self.check(model).rule
+        nu, w = rule
         return _compiled_modal_energies(model, nu, w, self.inviscid)
 
-    def describe(self):
+    def _settings(self) -> dict:
         return {
             "mode": int(self.mode),
             "band": None if self.band is None else [float(v) for v in self.band],
@@ -232,7 +244,7 @@ class _Measure:
         }
 
 
-class Isolate(_Measure):
+class Isolate(_ModalMeasure):
     """Objective: isolate mode k — ``log10`` of the leakage ``L_k`` (or ``L_k`` itself).
 
     Args:
@@ -243,9 +255,16 @@ class Isolate(_Measure):
         log: minimise ``log10 L`` (better scaled down to 1e-12; default) instead of ``L``.
     """
 
+    mode: int = eqx.field(static=True)
+    band: tuple | None = eqx.field(static=True)
+    bump: Bump | None
+    inviscid: bool = eqx.field(static=True)
+    log: bool = eqx.field(static=True)
+    rule: tuple | None
+
     def __init__(self, mode: int, band=None, bump=None, inviscid=False, log=True):
-        super().__init__(mode, band, bump, inviscid)
-        self.log = bool(log)
+        self.band, self.bump = _measure_settings(band, bump)
+        self.mode, self.inviscid, self.log, self.rule = mode, bool(inviscid), bool(log), None
 
     def leakage(self, model):
         E = self.energies(model)
@@ -266,10 +285,10 @@ class Isolate(_Measure):
         }
 
     def describe(self):
-        return {"objective": "isolate", "log": self.log, **super().describe()}
+        return {"objective": "isolate", "log": self.log, **self._settings()}
 
 
-class Eliminate(_Measure):
+class Eliminate(_ModalMeasure):
     """Objective: eliminate mode k while keeping static tip stroke.
 
     With ``keep_stroke=None`` it maximises the stroke fraction f with the participation as a
@@ -277,10 +296,19 @@ class Eliminate(_Measure):
     ``p_k + penalty · max(0, f_min − f)²``.
     """
 
+    mode: int = eqx.field(static=True)
+    keep_stroke: float | None = eqx.field(static=True)
+    penalty: float = eqx.field(static=True)
+    band: tuple | None = eqx.field(static=True)
+    bump: Bump | None
+    inviscid: bool = eqx.field(static=True)
+    rule: tuple | None
+
     def __init__(
         self, mode: int, keep_stroke=None, penalty=1e4, band=None, bump=None, inviscid=True
     ):
-        super().__init__(mode, band, bump, inviscid)
+        self.band, self.bump = _measure_settings(band, bump)
+        self.mode, self.inviscid, self.rule = mode, bool(inviscid), None
         if keep_stroke is not None and not (0.0 < float(keep_stroke) <= 1.0):
             raise ValueError(
                 f"keep_stroke must be a fraction in (0, 1] of the uniform layout's stroke, got "
@@ -319,7 +347,7 @@ class Eliminate(_Measure):
             "objective": "eliminate",
             "keep_stroke": self.keep_stroke,
             "penalty": self.penalty,
-            **super().describe(),
+            **self._settings(),
         }
 
 
@@ -391,7 +419,7 @@ def verify_leakage(
     bump = Bump(jnp.asarray(1.0), jnp.asarray(0.1)) if bump is None else bump
     _check_mode(mode, model)
     if inviscid:
-        model = eqx.tree_at(lambda m: m.tau, model, jnp.asarray(1e-9))
+        model = model.replace(tau=1e-9)
     closed = leakage(model, mode, bump=bump, inviscid=False)
     omega_max = float(_resonances(model)[-1])  # the model's own ω_N (Timoshenko ω_N < α_N²)
     h = 2 * np.pi / omega_max / points_per_period
@@ -403,7 +431,7 @@ def verify_leakage(
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
     options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
-    if model.beam == "euler-bernoulli":
+    if isinstance(model.basis, EulerBernoulliBasis):
         r = response(model, bump, T, X, method=method, **options)
         psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
         amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)

@@ -12,29 +12,78 @@ them, in one step ``constrain(θ) -> Layout``, to a channel density Φ(X):
   ``c_s = c_max tanh θ_s`` (bounded, smooth), and a rounding penalty
   ``ρ(t) · mean_s sin²(π c_s)`` whose weight ρ is ramped linearly from 0 to ``rounding``
   over the run pushes them to integers; at the end they are rounded (:meth:`ChannelCounts.round`)
-  and the rounded design is evaluated and reported.
+  and the rounded design is evaluated and reported;
+- :class:`BoundedChebyshev` — ``Φ = Φ_max tanh(Σ_j θ_j T_j(2X − 1))`` (a :class:`TanhChebyshev`
+  layout): ``|Φ| < Φ_max`` by construction (the density bound of :mod:`efn_jax._design._stroke`).
 
-Each has ``init(start)`` (``"uniform"``, ``"mode:K"`` or an array), ``constrain(θ)``,
-``penalty(θ, weight)`` and ``describe(θ)`` (for summary.json).
+Each is an :class:`AbstractParametrisation`: ``init(start)`` (``"uniform"``, ``"mode:K"`` or an
+array), ``constrain(θ)``, ``describe(θ)`` (for summary.json), and ``penalty(θ, weight)`` and
+``rounded_layout(θ)`` where the family has them (:class:`ChannelCounts`).
 """
 
 from __future__ import annotations
+
+import abc
+import math
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._core._layouts import Chebyshev, Layout, Segments
+from .._core._layouts import Chebyshev, Layout, Segments, _float_array, chebyshev_series
 from .._core._modes import mode_shape
+from .._core._validate import check_final
 
-__all__ = ["ChannelCounts", "SmoothChebyshev"]
+__all__ = [
+    "AbstractParametrisation",
+    "BoundedChebyshev",
+    "ChannelCounts",
+    "SmoothChebyshev",
+    "TanhChebyshev",
+]
 
 # --------------------------------------------------------------------------------------------
 # parametrisations
 
 
-class SmoothChebyshev(eqx.Module):
+class AbstractParametrisation(eqx.Module):
+    """A layout family: unconstrained leaves θ mapped to a layout by one ``constrain`` step.
+
+    θ is what an optimiser moves (any real values); ``constrain(θ)`` is the one map from θ to a
+    :class:`~efn_jax.Layout` (normalisation, bounds, relaxation all happen there), so the
+    model a design evaluates is ``base.replace(layout=constrain(θ))``
+    (:func:`efn_jax.constrained_model`). Concrete parametrisations are final.
+    """
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        check_final(cls, AbstractParametrisation)
+
+    @abc.abstractmethod
+    def init(self, start="uniform") -> jax.Array:
+        """θ of a start: ``"uniform"``, ``"mode:K"`` or an array (each family says which)."""
+
+    @abc.abstractmethod
+    def constrain(self, theta) -> Layout:
+        """The layout of θ (traceable, differentiable in θ)."""
+
+    @abc.abstractmethod
+    def describe(self, theta) -> dict:
+        """θ's layout, JSON-ready (``summary.json``'s ``layout``)."""
+
+    def penalty(self, theta, weight) -> jax.Array:
+        """A penalty added to the objective, weighted by ``weight`` (default none: 0)."""
+        del weight
+        return jnp.zeros((), jnp.result_type(theta))
+
+    def rounded_layout(self, theta) -> Layout | None:
+        """The buildable layout of a relaxed design, or ``None`` when θ's layout is it."""
+        del theta
+        return None
+
+
+class SmoothChebyshev(AbstractParametrisation):
     """Smooth layouts ``Φ = s(θ) Σ_j θ_j T_j(2X − 1)`` (degree ``J − 1``; module docstring).
 
     Attributes:
@@ -96,11 +145,8 @@ class SmoothChebyshev(eqx.Module):
             "coefficients": np.asarray(layout.coefficients).tolist(),
         }
 
-    def penalty(self, theta, weight):
-        return jnp.zeros((), jnp.result_type(theta))
 
-
-class ChannelCounts(eqx.Module):
+class ChannelCounts(AbstractParametrisation):
     """Manufacturable layouts: S equal segments with whole channels ``c_s ∈ [−c_max, c_max]``.
 
     ``Φ_s = c_s / c_ref``; relaxation ``c_s = c_max tanh θ_s`` and rounding penalty
@@ -174,6 +220,90 @@ class ChannelCounts(eqx.Module):
 
     def penalty(self, theta, weight):
         return weight * jnp.mean(jnp.sin(jnp.pi * self.counts(theta)) ** 2)
+
+
+class TanhChebyshev(Layout):
+    """A bounded smooth layout ``Φ(X) = Φ_max tanh(Σ_j c_j T_j(2X − 1))``; ``|Φ| < Φ_max``.
+
+    Attributes:
+        coefficients: ``c_j``, shape ``(J,)``.
+        phi_max: the bound ``Φ_max > 0`` (static).
+    """
+
+    coefficients: jax.Array = eqx.field(converter=_float_array)
+    phi_max: float = eqx.field(static=True, default=1.0)
+
+    def __check_init__(self):
+        if self.coefficients.ndim != 1 or self.coefficients.shape[0] < 1:
+            raise ValueError(
+                "TanhChebyshev.coefficients must be a non-empty 1-D array, got shape "
+                f"{self.coefficients.shape}"
+            )
+        if not (math.isfinite(self.phi_max) and self.phi_max > 0):
+            raise ValueError(f"TanhChebyshev.phi_max must be finite and > 0, got {self.phi_max}")
+
+    def __call__(self, X):
+        return self.phi_max * jnp.tanh(chebyshev_series(self.coefficients, X))
+
+
+class BoundedChebyshev(AbstractParametrisation):
+    """Parametrisation for :func:`efn_jax.optimise` with ``|Φ| ≤ Φ_max`` by construction.
+
+    ``θ`` are the Chebyshev coefficients of ``artanh(Φ/Φ_max)`` (degree ``degree``).
+
+    Attributes:
+        degree: polynomial degree (static).
+        phi_max: the density bound (static; e.g. ``ChamberGeometry.phi_max``).
+        level: the ``"uniform"`` start ``Φ ≡ level`` (default 1; must be ``< phi_max``).
+    """
+
+    degree: int = eqx.field(static=True)
+    phi_max: float = eqx.field(static=True, default=2.0)
+    level: float = eqx.field(static=True, default=1.0)
+
+    def __check_init__(self):
+        if not (isinstance(self.degree, int) and 0 <= self.degree <= 200):
+            raise ValueError(
+                f"BoundedChebyshev.degree must be an int in [0, 200], got {self.degree}"
+            )
+        if not (math.isfinite(self.phi_max) and self.phi_max > 0):
+            raise ValueError(f"BoundedChebyshev.phi_max must be finite and > 0, got {self.phi_max}")
+        if not (0 < abs(self.level) < self.phi_max):
+            raise ValueError(
+                f"BoundedChebyshev.level must satisfy 0 < |level| < phi_max = {self.phi_max}, "
+                f"got {self.level}"
+            )
+
+    def init(self, start="uniform") -> jax.Array:
+        """θ for ``"uniform"`` (Φ ≡ level), ``"mode:K"`` (Ψ_K'' scaled to 0.9 Φ_max), a
+        :class:`~efn_jax.Layout` (fitted, clipped to ±0.95 Φ_max) or an array of coefficients."""
+        J = self.degree + 1
+        if isinstance(start, str) and start == "uniform":
+            return jnp.zeros(J).at[0].set(math.atanh(self.level / self.phi_max))
+        x = 0.5 * (np.cos(np.pi * (np.arange(4 * J) + 0.5) / (4 * J)) + 1.0)
+        if isinstance(start, str) and start.startswith("mode:"):
+            k = int(start.split(":", 1)[1])
+            y = np.asarray(mode_shape(jnp.asarray(x), k, derivative=2))[:, -1]
+            y = 0.9 * y / np.max(np.abs(y))
+        elif isinstance(start, Layout):
+            y = np.clip(np.asarray(start(jnp.asarray(x))) / self.phi_max, -0.95, 0.95)
+        else:
+            theta = jnp.asarray(start, dtype=float)
+            if theta.shape != (J,):
+                raise ValueError(f"start must have shape ({J},), got {theta.shape}")
+            return theta
+        return jnp.asarray(np.polynomial.chebyshev.chebfit(2 * x - 1, np.arctanh(y), self.degree))
+
+    def constrain(self, theta) -> TanhChebyshev:
+        return TanhChebyshev(theta, self.phi_max)
+
+    def describe(self, theta) -> dict:
+        return {
+            "parametrisation": "bounded_chebyshev",
+            "degree": self.degree,
+            "phi_max": self.phi_max,
+            "coefficients": np.asarray(theta).tolist(),
+        }
 
 
 def _gl(n):

@@ -1,8 +1,9 @@
 """Objectives on the frequency response: a peak where you want it, or a target curve.
 
-Both follow the convention of :class:`efn_jax.Isolate`: ``objective(model) -> scalar`` (traceable:
-``jax.grad`` flows through :func:`efn_jax.frf` into the layout), ``check(model)`` validates the
-set-up against the model before optimising, ``report(model) -> dict`` and ``describe()``. They
+Both are objectives (:class:`efn_jax._design._objective.AbstractObjective`):
+``objective(model) -> scalar`` (traceable: ``jax.grad`` flows through :func:`efn_jax.frf` into
+the layout), ``check(model)`` validates the set-up against the model and returns the objective
+prepared for it, ``report(model) -> dict`` and ``describe()``. They
 work with :func:`efn_jax.optimise` / :func:`efn_jax.design` and any parametrisation; maximising
 an amplitude needs a bounded one (:class:`efn_jax.SmoothChebyshev` with ``normalise="rms"``, or
 :class:`efn_jax.BoundedChebyshev`), since the FRF scales with Φ.
@@ -34,10 +35,12 @@ from __future__ import annotations
 
 import math
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from .._solvers._frf import frf
+from ._objective import AbstractObjective
 
 __all__ = ["MatchMagnitude", "PeakAt"]
 
@@ -67,7 +70,7 @@ def _magnitude(model, nu, X):
     return jnp.sqrt(jnp.real(H) ** 2 + jnp.imag(H) ** 2)
 
 
-class PeakAt:
+class PeakAt(AbstractObjective):
     """Maximise ``|H(ν*)|`` with the other resonances below ``bound · |H(ν*)|`` (module doc).
 
     Args:
@@ -77,7 +80,18 @@ class PeakAt:
             except the one nearest ``ν*``.
         X: the output point (default the tip).
         penalty: ``μ``, the weight of the bound (default 100).
+
+    ``check(model)`` returns the objective with ``modes`` (the bounded mode numbers) and ``nu``
+    (``ν*`` then their resonances) set for that model.
     """
+
+    nu_star: float = eqx.field(static=True)
+    bound: float = eqx.field(static=True)
+    penalty: float = eqx.field(static=True)
+    X: float = eqx.field(static=True)
+    others: tuple | None = eqx.field(static=True)
+    modes: tuple | None
+    nu: np.ndarray | None
 
     def __init__(self, nu_star, bound=0.1, others=None, X=1.0, penalty=100.0):
         self.nu_star = _finite("nu_star", nu_star)
@@ -87,7 +101,7 @@ class PeakAt:
         self.penalty = _finite("penalty", penalty, low=0.0)
         self.X = _check_point(X)
         self.others = None if others is None else tuple(int(n) for n in others)
-        self._nu = None
+        self.modes, self.nu = None, None
 
     def check(self, model):
         omega = _omega(model)
@@ -106,15 +120,15 @@ class PeakAt:
                 raise ValueError(f"others must be mode numbers in [1, {model.n_modes}], got {bad}")
         if not others:
             raise ValueError("others is empty: no resonance to keep below the bound")
-        self._modes = others
-        self._nu = np.concatenate([[self.nu_star], omega[np.asarray(others) - 1]])
-        return self
+        nu = np.concatenate([[self.nu_star], omega[np.asarray(others) - 1]])
+        none = lambda x: x is None
+        return eqx.tree_at(lambda p: (p.modes, p.nu), self, (others, nu), is_leaf=none)
 
     def amplitudes(self, model):
         """``|H|`` at ``ν*`` then at the bounded resonances, shape ``(1 + len(others),)``."""
-        if self._nu is None:
-            self.check(model)
-        return _magnitude(model, self._nu, self.X)
+        if self.nu is None:
+            return self.check(model).amplitudes(model)
+        return _magnitude(model, self.nu, self.X)
 
     def __call__(self, model):
         log_a = jnp.log10(self.amplitudes(model))
@@ -122,11 +136,13 @@ class PeakAt:
         return -log_a[0] + self.penalty * jnp.sum(excess**2)
 
     def report(self, model) -> dict:
+        if self.nu is None:
+            return self.check(model).report(model)
         a = np.asarray(self.amplitudes(model))
         ratios = a[1:] / a[0]
         return {
             "amplitude_at_target": float(a[0]),
-            "resonance_modes": list(self._modes),
+            "resonance_modes": list(self.modes),
             "resonance_amplitudes": a[1:].tolist(),
             "worst_ratio": float(ratios.max()),
             "bound_met": bool(ratios.max() <= self.bound * (1 + 1e-6)),
@@ -144,7 +160,7 @@ class PeakAt:
         }
 
 
-class MatchMagnitude:
+class MatchMagnitude(AbstractObjective):
     """Least-squares match of ``20 log10 |H(ν)|`` to a target in dB over a band (module doc).
 
     Args:
@@ -153,6 +169,11 @@ class MatchMagnitude:
         weights: ``w_f ≥ 0`` (default 1), ``(F,)``.
         X: the output point (default the tip).
     """
+
+    nu: np.ndarray
+    target_db: np.ndarray
+    weights: np.ndarray
+    X: float = eqx.field(static=True)
 
     def __init__(self, nu, target_db, weights=None, X=1.0):
         nu = np.asarray(nu, dtype=float).reshape(-1)
