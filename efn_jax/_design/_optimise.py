@@ -1,65 +1,66 @@
-"""Channel-layout design by gradient descent: the optimiser loop (paper §IV-C; docs/physics.md).
+"""Channel-layout design by gradient descent (paper §IV-C; docs/physics.md).
 
 Three pieces are kept apart (the dynamax style): a **parametrisation**
-(:mod:`efn_jax._parametrisations`) maps unconstrained leaves θ to a layout; an
-**objective** (:mod:`efn_jax._objectives`) is a function ``model -> scalar`` evaluated on
-``Model(layout=constrain(θ), τ=…)``; the **loop** here (:func:`optimise`, :func:`design`)
-is optax (Adam or L-BFGS) with one jitted step, a progress line, checkpoints, resume,
-tolerance and non-finite stops. Scene files and output folders are the application
-layer's (:func:`efn_jax._app.run_design_scene`).
+(:mod:`efn_jax._design._parametrisations`) maps unconstrained leaves θ to a layout; an
+**objective** (:mod:`efn_jax._design._objective`) is a function ``model -> scalar`` evaluated
+on ``base.replace(layout=constrain(θ))`` (:func:`constrained_model`); the **loop** is the
+design layer's one optax loop (:func:`efn_jax._design._loop.minimise`: L-BFGS, Adam or any
+optax transformation, one compiled step, tolerance, target and non-finite stops, Ctrl-C).
+:func:`optimise` adds the rounding ramp, the progress line and the checkpoints (callbacks of
+the loop, written by :mod:`efn_jax._io._checkpoints`) and resume; :func:`design` the report,
+the verification and the files (:mod:`efn_jax._io._design_files`). Scene files and output
+folders are the application layer's (:func:`efn_jax._app._runs.run_design_scene`).
 
 The channel budget (``budget="fixed"`` or ``"follow"``: whether τ follows the layout's channel
-length) and the stroke fraction are defined in :mod:`efn_jax._objectives`.
+length) and the stroke fraction are defined in :mod:`efn_jax._design._objectives`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optax
 
 from .._core._layouts import Layout
 from .._core._model import Model, describe_beam
-from .._io import _files
+from .._io import _checkpoints, _design_files
+from . import _loop
+from ._objective import AbstractModalMeasure, AbstractObjective, as_objective, prepared
 from ._objectives import Eliminate as Eliminate
 from ._objectives import Isolate as Isolate
-from ._objectives import _inviscid_g as _inviscid_g
 from ._objectives import frequency_rule as frequency_rule
 from ._objectives import leakage as leakage
-from ._objectives import modal_energies as modal_energies
 from ._objectives import verify_leakage as verify_leakage
+from ._parametrisations import AbstractParametrisation
 from ._parametrisations import ChannelCounts as ChannelCounts
 from ._parametrisations import SmoothChebyshev as SmoothChebyshev
 
 __all__ = [
     "ChannelCounts",
+    "DesignLoss",
     "DesignResult",
     "Eliminate",
     "Isolate",
     "SmoothChebyshev",
+    "budget_model",
     "constrained_model",
     "design",
-    "design_files",
     "frequency_rule",
     "leakage",
     "optimise",
     "verify_leakage",
 ]
 
-# --------------------------------------------------------------------------------------------
-# the loop
+#: The step's traces, shared with the loop (:data:`efn_jax._design._loop.TRACE_COUNT`).
+TRACE_COUNT = _loop.TRACE_COUNT
 
-TRACE_COUNT = {"step": 0}
+BUDGETS = ("fixed", "follow")
 
 
 @dataclasses.dataclass
@@ -89,14 +90,15 @@ class DesignResult:
     summary: dict = dataclasses.field(default_factory=dict)
 
 
-def _model_for(base, parametrisation, budget, theta, layout=None):
-    layout = parametrisation.constrain(theta) if layout is None else layout
-    tau = base.tau
+def budget_model(base: Model, layout: Layout, budget: str = "fixed") -> Model:
+    """``base`` with ``layout``, and τ per the channel budget (module docstring of
+    :mod:`efn_jax._design._objectives`): kept (``"fixed"``) or ``τ_ref (S(1)/S_ref)²``
+    (``"follow"``). Traceable in the layout."""
     if budget == "follow":
         rule = layout.rule(base.panels, base.order)
         S = rule.integrate(jnp.abs(layout(rule.nodes))) + base.length_ratio
-        tau = base.tau * (S / (1.0 + base.length_ratio)) ** 2
-    return eqx.tree_at(lambda m: (m.layout, m.tau), base, (layout, tau))
+        return base.replace(layout=layout, tau=base.tau * (S / (1.0 + base.length_ratio)) ** 2)
+    return base.replace(layout=layout)
 
 
 def constrained_model(base, parametrisation, theta, budget: str = "fixed"):
@@ -105,7 +107,7 @@ def constrained_model(base, parametrisation, theta, budget: str = "fixed"):
 
     ``layout = parametrisation.constrain(θ)``; the base model's τ is kept (``budget="fixed"``)
     or follows the layout's channel length, ``τ = τ_ref (S(1)/S_ref)²`` (``"follow"``; module
-    docstring of :mod:`efn_jax._objectives`). Differentiable in θ, so
+    docstring of :mod:`efn_jax._design._objectives`). Differentiable in θ, so
     ``jax.grad(lambda θ: objective(constrained_model(base, p, θ)))`` is what :func:`optimise`
     descends.
 
@@ -126,131 +128,27 @@ def constrained_model(base, parametrisation, theta, budget: str = "fixed"):
         >>> type(model.layout).__name__, float(model.tau)
         ('Chebyshev', 0.01)
     """
-    if budget not in ("fixed", "follow"):
+    if budget not in BUDGETS:
         raise ValueError(f"budget must be 'fixed' or 'follow', got {budget!r}")
-    return _model_for(base, parametrisation, budget, theta)
+    return budget_model(base, parametrisation.constrain(theta), budget)
 
 
-def _save_checkpoint(out_dir, theta, state, step, history, status, fingerprint=None, prefix=""):
-    import io
+class DesignLoss(eqx.Module):
+    """``J(θ, ρ) = objective(constrained_model(base, p, θ)) + p.penalty(θ, ρ)``: what
+    :func:`optimise` hands the loop (``ρ`` the rounding weight of the step)."""
 
-    target = _files.store(out_dir)
-    buffer = io.BytesIO()
-    eqx.tree_serialise_leaves(buffer, (theta, state, jnp.asarray(step)))
-    target.write_live(f"{prefix}checkpoint.eqx", buffer.getvalue())
-    record = {"step": step, "history": history, "status": status, "scene_hash": fingerprint}
-    target.write_live(f"{prefix}history.json", _files.json_text(record))
+    objective: AbstractObjective
+    base: Model
+    parametrisation: AbstractParametrisation
+    budget: str = eqx.field(static=True, default="fixed")
 
-
-#: Statuses of a run that is over: ``--resume`` returns it unchanged instead of stepping on.
-_FINISHED = ("converged", "target", "nonfinite", "stopped by callback")
-
-
-def _load_checkpoint(out_dir, theta, state, fingerprint=None, prefix=""):
-    """``(theta, state, step, history, status)`` from a checkpoint folder.
-
-    Raises:
-        CheckpointError: a missing or unreadable file (one line naming it), or a checkpoint
-            written for another scene (``fingerprint`` differs from the stored one).
-    """
-    folder = _files.store(out_dir).folder
-    checkpoint = folder / f"{prefix}checkpoint.eqx"
-    record_file = folder / f"{prefix}history.json"
-    redo = "delete it, or start again without --resume (with --force)"
-    for path in (checkpoint, record_file):
-        if not path.is_file():
-            raise _files.CheckpointError(f"{path}: not found, cannot resume; {redo}")
-    try:
-        record = json.loads(record_file.read_text("utf-8"))
-        history = [float(v) for v in record["history"]]
-        recorded_step = int(record["step"])
-        status = str(record.get("status", "running"))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        raise _files.CheckpointError(
-            f"{record_file}: unreadable (truncated, empty or not written by efn-jax); {redo}"
-        ) from None
-    stored = record.get("scene_hash")
-    if fingerprint is not None and stored is not None and stored != fingerprint:
-        raise _files.CheckpointError(
-            f"{checkpoint}: written for a different scene (scene hash {str(stored)[:12]}, "
-            f"now {fingerprint[:12]}); a changed [design] or model cannot continue this run: "
-            "start again without --resume (with --force), or restore the scene"
-        )
-    like = (theta, state, jnp.asarray(0))
-    try:
-        theta, state, step = eqx.tree_deserialise_leaves(checkpoint, like)
-    except Exception:
-        raise _files.CheckpointError(
-            f"{checkpoint}: unreadable (truncated, empty, corrupt or from another design); {redo}"
-        ) from None
-    if int(step) != recorded_step or len(history) != recorded_step:
-        raise _files.CheckpointError(
-            f"{checkpoint}: step {int(step)} disagrees with {record_file.name} (step "
-            f"{recorded_step}, {len(history)} values): the run was killed while saving; {redo}"
-        )
-    return theta, state, int(step), history, status
+    def __call__(self, theta, weight):
+        model = budget_model(self.base, self.parametrisation.constrain(theta), self.budget)
+        return self.objective(model) + self.parametrisation.penalty(theta, weight)
 
 
-class _StopOnSigint:
-    """Turn Ctrl-C into a request to stop after the current step (a second Ctrl-C aborts).
-
-    Only the main thread can own signal handlers; elsewhere Ctrl-C keeps its default effect.
-    """
-
-    def __init__(self):
-        self.requested = False
-        self._previous = None
-
-    def _handler(self, signum, frame):
-        if self.requested:
-            raise KeyboardInterrupt
-        self.requested = True
-
-    def __enter__(self):
-        import signal
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handler)
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-        return False
-
-
-class _ProgressLine:
-    """The design loop's one-line progress on stderr, redrawn at most every ``interval`` s.
-
-    Steps of a small design take microseconds: a line per step would write megabytes per
-    minute to the terminal (or fill a pipe that nobody reads, which blocks the run, Ctrl-C
-    included).
-    """
-
-    def __init__(self, steps, start, enabled, interval=0.1):
-        self.steps, self.start, self.enabled, self.interval = steps, start, enabled, interval
-        self._shown_at = -math.inf
-
-    def update(self, step, value, end=False):
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if not end and step != 1 and now - self._shown_at < self.interval:
-            return
-        self._shown_at = now
-        width = 24
-        done = int(width * step / max(self.steps, 1))
-        rate = step / max(now - self.start, 1e-9)
-        sys.stderr.write(
-            f"\r  design [{'#' * done}{'.' * (width - done)}] {step}/{self.steps} "
-            f"objective {value: .6e}  {rate:.1f} it/s"
-        )
-        if end:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+# --------------------------------------------------------------------------------------------
+# arguments
 
 
 def _check_number(name, value, low, high, low_open=False) -> None:
@@ -304,13 +202,64 @@ def _check_design_call(objective, start, options) -> None:
 _NOT_OPTIONS = ("objective", "base_model", "parametrisation", "start", "out_dir", "resume")
 
 
+def _check_loop_options(optimizer, learning_rate, steps, tol, target, budget, rounding, every):
+    """The numbers of :func:`optimise`, before anything is traced (one line each)."""
+    if isinstance(optimizer, str) and optimizer not in _loop.OPTIMIZERS:
+        raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {optimizer!r}")
+    if budget not in BUDGETS:
+        raise ValueError(f"budget must be 'fixed' or 'follow', got {budget!r}")
+    if not (isinstance(steps, int) and steps >= 1):
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"checkpoint_every must be an integer >= 1, got {every!r}")
+    _check_number("learning_rate", learning_rate, 0.0, 1e3, low_open=True)
+    _check_number("tol", tol, 0.0, math.inf)
+    _check_number("rounding", rounding, 0.0, math.inf)
+    if target is not None:
+        _check_number("target", target, -math.inf, math.inf)
+
+
+def _rounding_weight(rounding: float, steps: int):
+    """The rounding penalty's weight at each step: ramped linearly to ``rounding`` over the
+    first 80 % of the steps (a traced argument of the step: it compiles once)."""
+    return lambda done: jnp.asarray(
+        rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)), dtype=float
+    )
+
+
+def _saver(out_dir, fingerprint, prefix):
+    """``save(θ, state, step, history, status)`` into ``out_dir``'s checkpoint, or ``None``."""
+    if out_dir is None:
+        return None
+    return lambda theta, state, step, history, status: _checkpoints.save_checkpoint(
+        out_dir, theta, state, step, history, status, fingerprint, prefix
+    )
+
+
+def _callbacks(line, callback, save, every) -> list:
+    """The loop's callbacks, in order: the progress line, the user's ``callback(step,
+    value)``, a checkpoint every ``every`` steps."""
+    out = [lambda p: line.update(p.step, p.value)]
+    if callback is not None:
+        out.append(lambda p: callback(p.step, p.value))
+    if save is not None:
+        out.append(
+            lambda p: (
+                save(p.theta, p.state, p.step, p.history, "running")
+                if p.step % every == 0
+                else None
+            )
+        )
+    return out
+
+
 def optimise(
     objective: Callable,
     base_model: Model,
     parametrisation,
     start="uniform",
     *,
-    optimizer: str = "lbfgs",
+    optimizer="lbfgs",
     learning_rate: float = 0.05,
     steps: int = 200,
     tol: float = 1e-10,
@@ -328,24 +277,25 @@ def optimise(
     """Minimise ``objective(model(constrain(θ)))`` over θ with optax.
 
     Args:
-        objective: ``model -> scalar`` (traceable).
+        objective: an objective (:class:`Isolate`, ...) or a traceable ``model -> scalar``.
         base_model: supplies τ, ζ, K, mode counts (its layout is replaced).
-        parametrisation: :class:`SmoothChebyshev`, :class:`ChannelCounts` or any object with
-            ``init(start)``, ``constrain(θ) -> Layout`` and ``penalty(θ, weight)``.
+        parametrisation: an :class:`~efn_jax._design._parametrisations.AbstractParametrisation`
+            (:class:`SmoothChebyshev`, :class:`ChannelCounts`, ...).
         start: passed to ``parametrisation.init``.
-        optimizer: ``"lbfgs"`` (``optax.lbfgs`` with its zoom line search) or ``"adam"``.
+        optimizer: ``"lbfgs"`` (``optax.lbfgs`` with its zoom line search), ``"adam"``
+            (``optax.adam(learning_rate)``) or any ``optax.GradientTransformation``.
         steps: maximum number of steps (total, counting resumed ones).
-        tol: stop when the objective changes by less than ``tol · max(1, |J|)`` over a step.
-        target: stop when the objective falls below it.
+        tol, target: stop when the objective changes by less than ``tol · max(1, |J|)`` over a
+            step, or when it falls below ``target``.
         budget: ``"fixed"`` or ``"follow"`` (module docstring).
         rounding: final weight ρ of the rounding penalty (ramped linearly over the steps).
-        out_dir: checkpoint folder (``checkpoint.eqx`` + ``history.json``, written atomically
-            every ``checkpoint_every`` steps and at the end).
+        out_dir: checkpoint folder (``checkpoint.eqx``, ``history.json``: every
+            ``checkpoint_every`` steps and at the end; :mod:`efn_jax._io._checkpoints`).
         resume: continue from the checkpoint in ``out_dir``.
         progress: write a one-line progress bar to stderr.
         callback: ``callback(step, value)`` after each step; raise StopIteration to stop.
         fingerprint: a hash of the problem (the scene) stored in the checkpoint; a resume
-            with another fingerprint is refused (:class:`efn_jax._files.CheckpointError`).
+            with another fingerprint is refused (:class:`efn_jax._io._files.CheckpointError`).
         checkpoint_prefix: prepended to the checkpoint's file names (several designs in one
             folder, e.g. ``"network1_"``: ``network1_checkpoint.eqx``).
 
@@ -356,160 +306,75 @@ def optimise(
     Returns:
         A :class:`DesignResult` (the last finite iterate; ``status`` says why it stopped).
     """
-    if optimizer not in ("lbfgs", "adam"):
-        raise ValueError(f"optimizer must be 'lbfgs' or 'adam', got {optimizer!r}")
-    if budget not in ("fixed", "follow"):
-        raise ValueError(f"budget must be 'fixed' or 'follow', got {budget!r}")
-    if not (isinstance(steps, int) and steps >= 1):
-        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
-    if not (isinstance(checkpoint_every, int) and checkpoint_every >= 1):
-        raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
-    _check_number("learning_rate", learning_rate, 0.0, 1e3, low_open=True)
-    _check_number("tol", tol, 0.0, math.inf)
-    _check_number("rounding", rounding, 0.0, math.inf)
-    if target is not None:
-        _check_number("target", target, -math.inf, math.inf)
+    _check_loop_options(
+        optimizer, learning_rate, steps, tol, target, budget, rounding, checkpoint_every
+    )
     if resume and out_dir is None:
         raise ValueError("resume=True needs out_dir (where the checkpoint is)")
+    tx = _loop.optimizer_from_name(optimizer, learning_rate)
     theta = parametrisation.init(start)
-    model0 = _model_for(base_model, parametrisation, budget, theta)
-    if hasattr(objective, "check"):
-        objective.check(model0)
+    model0 = constrained_model(base_model, parametrisation, theta, budget)
+    objective = prepared(as_objective(objective), model0)
     value0 = float(objective(model0))
     if not np.isfinite(value0):
         raise ValueError(f"the objective is not finite at the start ({value0!r})")
-
-    tx = optax.lbfgs() if optimizer == "lbfgs" else optax.adam(learning_rate)
-    # Strong-typed leaves: optax's initial state has weak-typed scalars that its update returns
-    # strong, which would make the jitted step compile twice.
-    state = jax.tree.map(
-        lambda x: jnp.asarray(x, dtype=x.dtype) + jnp.zeros((), x.dtype), tx.init(theta)
-    )
-
-    def loss(theta, weight):
-        model = _model_for(base_model, parametrisation, budget, theta)
-        return objective(model) + parametrisation.penalty(theta, weight)
-
-    @eqx.filter_jit
-    def step_fn(theta, state, weight):
-        TRACE_COUNT["step"] += 1  # Python side effect: runs once per trace
-        if optimizer == "lbfgs":
-            value_fn = lambda p: loss(p, weight)
-            value, grad = optax.value_and_grad_from_state(value_fn)(theta, state=state)
-            updates, state = tx.update(
-                grad, state, theta, value=value, grad=grad, value_fn=value_fn
-            )
-        else:
-            value, grad = jax.value_and_grad(loss)(theta, weight)
-            updates, state = tx.update(grad, state, theta)
-        return optax.apply_updates(theta, updates), state, value
-
-    history: list[float] = []
-    done = 0
-    status = "max_steps"
+    step = _loop.CompiledStep(DesignLoss(objective, base_model, parametrisation, budget), tx)
+    state, history, done, status = step.init(theta), [], 0, "max_steps"
     if out_dir is not None and resume:
-        theta, state, done, history, stored = _load_checkpoint(
+        theta, state, done, history, stored = _checkpoints.load_checkpoint(
             out_dir, theta, state, fingerprint, checkpoint_prefix
         )
-        if stored.startswith(_FINISHED):
+        if stored.startswith(_loop.FINISHED):
             status = stored
-
     start_time = time.perf_counter()
+    line = _checkpoints.ProgressLine(steps, start_time, progress)
+    save = _saver(out_dir, fingerprint, checkpoint_prefix)
+    callbacks = _callbacks(line, callback, save, checkpoint_every)
+    ready = lambda w: rounding == 0.0 or w >= rounding
+    stop = ([_loop.reached(target)] if target is not None else []) + [_loop.converged(tol, ready)]
     compile_time = 0.0
-    good = (theta, state)
-    sigint = _StopOnSigint()
-    progress_line = _ProgressLine(steps, start_time, progress)
-    try:
-        with sigint:
-            while done < steps and not status.startswith(_FINISHED):
-                if sigint.requested:
-                    break
-                weight = jnp.asarray(
-                    rounding * min(1.0, (done + 1) / max(0.8 * steps, 1)), dtype=float
-                )
-                t0 = time.perf_counter()
-                new_theta, new_state, value = step_fn(theta, state, weight)
-                value = float(value)
-                if done == 0 or compile_time == 0.0:
-                    compile_time = time.perf_counter() - t0
-                finite = np.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))
-                if not finite:
-                    # The objective is evaluated at the incoming iterate, so the iterate that made
-                    # it non-finite is the current θ: fall back to the one before it.
-                    theta, state = good
-                    done = max(done - 1, 0)
-                    history = history[:done]
-                    status = (
-                        f"nonfinite: step {done + 2} gave objective {value!r} (or non-finite "
-                        f"parameters); kept the last good iterate (step {done})"
-                    )
-                    break
-                good = (theta, state)
-                theta, state = new_theta, new_state
-                history.append(value)
-                done += 1
-                progress_line.update(done, value)
-                if callback is not None:
-                    callback(done, value)
-                if out_dir is not None and done % checkpoint_every == 0:
-                    _save_checkpoint(
-                        out_dir,
-                        theta,
-                        state,
-                        done,
-                        history,
-                        "running",
-                        fingerprint,
-                        checkpoint_prefix,
-                    )
-                if target is not None and value <= target:
-                    status = "target"
-                    break
-                if len(history) >= 2 and abs(history[-1] - history[-2]) <= tol * max(
-                    1.0, abs(value)
-                ):
-                    if rounding == 0.0 or weight >= rounding:
-                        status = "converged"
-                        break
-    except KeyboardInterrupt:
-        status = "interrupted"
-    except StopIteration:
-        status = "stopped by callback"
-    if sigint.requested:
-        status = "interrupted"
-    progress_line.update(done, history[-1] if history else value0, end=True)
-    if status.startswith("nonfinite"):
-        # The iterate of the failed step is discarded; the checkpoint on disk stays the last good.
-        if out_dir is not None:
-            _save_checkpoint(
-                out_dir, theta, state, done, history, status, fingerprint, checkpoint_prefix
-            )
-    elif out_dir is not None:
-        _save_checkpoint(
-            out_dir, theta, state, done, history, status, fingerprint, checkpoint_prefix
-        )
+    if not status.startswith(_loop.FINISHED):  # a finished run is resumed unchanged
+        run = _loop.minimise(
+            step, theta, steps=steps, args=_rounding_weight(rounding, steps), state=state,
+            done=done, history=history,
+            stop=stop, callbacks=callbacks, interruptible=True,
+        )  # fmt: skip
+        theta, state, done, history = run.theta, run.state, run.steps, run.history
+        status, compile_time = run.status, run.compile_time
+    line.update(done, history[-1] if history else value0, end=True)
+    if save is not None:  # the last good iterate (a non-finite step's is discarded)
+        save(theta, state, done, history, status)
+    model = constrained_model(base_model, parametrisation, theta, budget)
     wall = time.perf_counter() - start_time
     layout = parametrisation.constrain(theta)
-    return DesignResult(
-        params=theta,
-        layout=layout,
-        model=_model_for(base_model, parametrisation, budget, theta),
-        history=history,
-        status=status,
-        steps=done,
-        wall_time=wall,
-        compile_time=compile_time,
-    )
+    return DesignResult(theta, layout, model, history, status, done, wall, compile_time)
 
 
 # --------------------------------------------------------------------------------------------
 # the documented entry point
 
 
-def _report(objective, model):
-    if hasattr(objective, "report"):
-        return objective.report(model)
-    return {"objective": float(objective(model))}
+def _summary(objective, model, result, model0, before, budget, parametrisation) -> dict:
+    return {
+        "status": result.status,
+        "steps": result.steps,
+        "wall_time_s": result.wall_time,
+        "compile_time_s": result.compile_time,
+        "objective_initial": float(objective(model0)),
+        "objective_final": result.history[-1] if result.history else None,
+        "objective": objective.describe(),
+        "budget": budget,
+        "tau": float(result.model.tau),
+        "zeta": float(model.zeta),
+        "n_modes": model.n_modes,
+        "n_pressure_modes": model.n_pressure_modes,
+        **describe_beam(model),
+        "initial": before,
+        "final": objective.report(result.model),
+        "layout": parametrisation.describe(result.params),
+        "jax_version": jax.__version__,
+        "device": str(jax.devices()[0]),
+    }
 
 
 def design(
@@ -528,7 +393,8 @@ def design(
     """Design a channel layout: optimise, evaluate (rounded, if discrete), verify, write.
 
     Args:
-        objective: an :class:`Isolate`, :class:`Eliminate` or a callable ``model -> scalar``.
+        objective: an :class:`Isolate`, :class:`Eliminate` (any objective) or a callable
+            ``model -> scalar``.
         model: the base :class:`Model` (τ, ζ, K, N, M; its layout is replaced).
         parametrisation: default ``SmoothChebyshev(12)``.
         start: initial design (``"uniform"``, ``"mode:K"`` or θ).
@@ -551,13 +417,11 @@ def design(
         ...            steps=150, progress=False, verify=False)  # doctest: +SKIP
     """
     _check_design_call(objective, start, options)
+    objective = prepared(as_objective(objective), model)
     parametrisation = parametrisation or SmoothChebyshev(12)
     budget = options.get("budget", "fixed")
-    if hasattr(objective, "check"):
-        objective.check(model)
-    theta0 = parametrisation.init(start)
-    model0 = _model_for(model, parametrisation, budget, theta0)
-    before = _report(objective, model0)
+    model0 = constrained_model(model, parametrisation, parametrisation.init(start), budget)
+    before = objective.report(model0)
     result = optimise(
         objective, model, parametrisation, start, out_dir=out_dir, resume=resume, **options
     )
@@ -565,94 +429,47 @@ def design(
         # Ctrl-C: the checkpoint is saved; a report now would look like a finished result.
         result.summary = {"status": result.status, "steps": result.steps}
         return result
-    summary = {
-        "status": result.status,
-        "steps": result.steps,
-        "wall_time_s": result.wall_time,
-        "compile_time_s": result.compile_time,
-        "objective_initial": float(objective(model0)),
-        "objective_final": result.history[-1] if result.history else None,
-        "objective": objective.describe() if hasattr(objective, "describe") else "callable",
-        "budget": budget,
-        "tau": float(result.model.tau),
-        "zeta": float(model.zeta),
-        "n_modes": model.n_modes,
-        "n_pressure_modes": model.n_pressure_modes,
-        **describe_beam(model),
-        "initial": before,
-        "final": _report(objective, result.model),
-        "layout": parametrisation.describe(result.params),
-        "jax_version": jax.__version__,
-        "device": str(jax.devices()[0]),
-    }
+    summary = _summary(objective, model, result, model0, before, budget, parametrisation)
     evaluated = result.model
-    if isinstance(parametrisation, ChannelCounts):
-        rounded = _model_for(
-            model,
-            parametrisation,
-            budget,
-            result.params,
-            layout=parametrisation.rounded_layout(result.params),
-        )
-        summary["rounded"] = _report(objective, rounded)
+    rounded_layout = parametrisation.rounded_layout(result.params)
+    if rounded_layout is not None:
+        rounded = budget_model(model, rounded_layout, budget)
+        summary["rounded"] = objective.report(rounded)
         summary["rounded"]["tau"] = float(rounded.tau)
         evaluated = rounded
     if isinstance(objective, Isolate):
         from .._core._layouts import ModeIsolating
 
-        reference = eqx.tree_at(lambda m: m.layout, model, ModeIsolating(objective.mode))
-        summary["mode_isolating_reference"] = _report(objective, reference)
+        reference = model.replace(layout=ModeIsolating(objective.mode))
+        summary["mode_isolating_reference"] = objective.report(reference)
     if verify and isinstance(objective, Isolate):
         summary["verification"] = verify_leakage(
             evaluated, objective.mode, inviscid=objective.inviscid, **(verify_options or {})
         )
     result.summary = summary
     if out_dir is not None:
-        files = design_files(result, parametrisation, model0, evaluated, objective, figures)
-        if isinstance(out_dir, _files.RunFolder):
-            for name, data in files.items():
-                out_dir.write(name, data)
-        else:
-            write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures)
+        shown = _figure_data(model0, evaluated, objective) if figures else None
+        _design_files.write_files(out_dir, design_files(result, parametrisation, evaluated, shown))
     return result
 
 
-def design_files(result, parametrisation, model0, evaluated, objective, figures=True):
+def design_files(result, parametrisation, evaluated, figure_data=None) -> dict:
     """The files of a design run, ``{name: bytes or text}``: layout.csv/json, summary.json
-    and (optionally) the figures (:func:`design_figures`)."""
+    and, given :func:`_figure_data`'s numbers, the figures
+    (:func:`efn_jax._io._design_files.design_figures`)."""
     X = np.linspace(0.0, 1.0, 501)
     phi = np.asarray(evaluated.layout(jnp.asarray(X)))
-    files = {
-        "layout.csv": "X,Phi\n" + "".join(f"{x:.6f},{p:.12g}\n" for x, p in zip(X, phi)),
-        "layout.json": _files.json_text(parametrisation.describe(result.params)),
-        "summary.json": _files.json_text(result.summary),
-    }
-    if figures:
-        files.update(design_figures(model0, evaluated, objective))
-    return files
+    shown = None if figure_data is None else _design_files.design_figures(**figure_data)
+    return _design_files.design_files(
+        X, phi, parametrisation.describe(result.params), result.summary, shown
+    )
 
 
-def write_outputs(out_dir, result, parametrisation, model0, evaluated, objective, figures=True):
-    """Write :func:`design_files` into ``out_dir`` (each file atomically)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for name, data in design_files(
-        result, parametrisation, model0, evaluated, objective, figures
-    ).items():
-        _files.write_atomic(out / name, data)
-
-
-def design_figures(model0, model1, objective) -> dict[str, bytes]:
-    """Φ and the channel sketch, FRF before/after, modal participation bars (PNG bytes)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from .._io import _plot
+def _figure_data(model0, model1, objective) -> dict:
+    """What the design figures show: the layout, the tip FRF before and after (at the model's
+    own resonances), and for a modal measure the participations ``E_n`` before and after."""
     from .._solvers._frf import frf
 
-    files = {}
-    fig = _plot.plot_layout(model1.layout, title="optimised layout")
-    files["layout.png"] = _plot.png_bytes(fig)
     resonances = np.asarray(model1.basis.frequencies(), float)  # the model's own ω_n
     top = float(resonances[-1])
     nu = np.geomspace(0.3, min(300.0, 0.9 * top), 400)
@@ -660,18 +477,14 @@ def design_figures(model0, model1, objective) -> dict[str, bytes]:
         "initial": np.asarray(frf(model0, nu).tip),
         "optimised": np.asarray(frf(model1, nu).tip),
     }
-    fig = _plot.plot_frf(nu, curves, title="tip FRF before/after", resonances=resonances)
-    files["frf.png"] = _plot.png_bytes(fig)
-    if hasattr(objective, "energies"):
-        fig, axes = _plot.figure(1, 1)
-        ax = axes[0, 0]
-        n = np.arange(1, model1.n_modes + 1)
-        for shift, (label, m) in zip((-0.2, 0.2), (("initial", model0), ("optimised", model1))):
-            E = np.asarray(objective.energies(m))
-            ax.bar(n + shift, np.maximum(E / E.sum(), 1e-18), width=0.4, label=label)
-        ax.set_yscale("log")
-        ax.set_xlabel("mode n")
-        ax.set_ylabel("participation $E_n/\\Sigma E$")
-        ax.legend()
-        files["participation.png"] = _plot.png_bytes(fig)
-    return files
+    participation = None
+    if isinstance(objective, AbstractModalMeasure):
+        energies = {"initial": objective.energies(model0), "optimised": objective.energies(model1)}
+        participation = (np.arange(1, model1.n_modes + 1), energies)
+    return {
+        "layout": model1.layout,
+        "nu": nu,
+        "curves": curves,
+        "resonances": resonances,
+        "participation": participation,
+    }

@@ -10,7 +10,8 @@ layout's stroke). Here a design must keep
 * a **density bound** ``|Φ| ≤ Φ_max``, the most chambers per unit length the walls allow
   (:attr:`efn_jax.ChamberGeometry.phi_max`).
 
-The bound holds by construction (:class:`BoundedChebyshev`: ``Φ = Φ_max tanh(Σ θ_j T_j(2X−1))``);
+The bound holds by construction (:class:`efn_jax.BoundedChebyshev`, in
+:mod:`efn_jax._design._parametrisations`: ``Φ = Φ_max tanh(Σ θ_j T_j(2X−1))``);
 the floor by an augmented Lagrangian on ``c = (f_min − f)/f_min ≤ 0`` (Rockafellar's form for
 an inequality):
 
@@ -19,7 +20,8 @@ an inequality):
 where ``J_0`` is the isolation objective (``log10 L_k`` by default). :class:`StrokeFloor` wraps
 any objective with it for :func:`efn_jax.optimise`; :func:`trace_front` follows the Pareto
 front leakage vs stroke by **continuation** over ``f_min`` (each point warm-started from the
-last, one compiled L-BFGS step for the whole front; by default the stroke is held *at* the
+last, one compiled L-BFGS step of the design loop (:mod:`efn_jax._design._loop`) for the whole
+front; by default the stroke is held *at* the
 floor, ``λc + ρc²/2``, which traces the front and cannot stall where the floor is slack;
 each point returns its best feasible iterate, its start and the start rescaled to the floor
 counted, so the leakage cannot rise as the floor falls) and :func:`mode_isolating_reference` gives
@@ -37,123 +39,37 @@ Example:
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import math
 import time
-from pathlib import Path
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optax
 
-from .._core._layouts import Layout, ModeIsolating, _float_array, chebyshev_series
+from .._core._layouts import Layout, ModeIsolating
 from .._core._model import Model
 from .._core._modes import mode_shape
+from .._io import _fronts
+from . import _loop
+from ._objective import AbstractObjective, as_objective, prepared
+from ._parametrisations import AbstractParametrisation
+from ._parametrisations import BoundedChebyshev as BoundedChebyshev
+from ._parametrisations import TanhChebyshev as TanhChebyshev
 
 __all__ = [
     "BoundedChebyshev",
+    "FrontLoss",
     "FrontPoint",
     "StrokeFloor",
     "TanhChebyshev",
     "front_envelope",
-    "front_figure",
     "front_table",
     "mode_isolating_reference",
     "stroke_fraction",
     "trace_front",
-    "write_front",
 ]
-
-
-class TanhChebyshev(Layout):
-    """A bounded smooth layout ``Φ(X) = Φ_max tanh(Σ_j c_j T_j(2X − 1))``; ``|Φ| < Φ_max``.
-
-    Attributes:
-        coefficients: ``c_j``, shape ``(J,)``.
-        phi_max: the bound ``Φ_max > 0`` (static).
-    """
-
-    coefficients: jax.Array = eqx.field(converter=_float_array)
-    phi_max: float = eqx.field(static=True, default=1.0)
-
-    def __check_init__(self):
-        if self.coefficients.ndim != 1 or self.coefficients.shape[0] < 1:
-            raise ValueError(
-                "TanhChebyshev.coefficients must be a non-empty 1-D array, got shape "
-                f"{self.coefficients.shape}"
-            )
-        if not (math.isfinite(self.phi_max) and self.phi_max > 0):
-            raise ValueError(f"TanhChebyshev.phi_max must be finite and > 0, got {self.phi_max}")
-
-    def __call__(self, X):
-        return self.phi_max * jnp.tanh(chebyshev_series(self.coefficients, X))
-
-
-class BoundedChebyshev(eqx.Module):
-    """Parametrisation for :func:`efn_jax.optimise` with ``|Φ| ≤ Φ_max`` by construction.
-
-    ``θ`` are the Chebyshev coefficients of ``artanh(Φ/Φ_max)`` (degree ``degree``).
-
-    Attributes:
-        degree: polynomial degree (static).
-        phi_max: the density bound (static; e.g. ``ChamberGeometry.phi_max``).
-        level: the ``"uniform"`` start ``Φ ≡ level`` (default 1; must be ``< phi_max``).
-    """
-
-    degree: int = eqx.field(static=True)
-    phi_max: float = eqx.field(static=True, default=2.0)
-    level: float = eqx.field(static=True, default=1.0)
-
-    def __check_init__(self):
-        if not (isinstance(self.degree, int) and 0 <= self.degree <= 200):
-            raise ValueError(
-                f"BoundedChebyshev.degree must be an int in [0, 200], got {self.degree}"
-            )
-        if not (math.isfinite(self.phi_max) and self.phi_max > 0):
-            raise ValueError(f"BoundedChebyshev.phi_max must be finite and > 0, got {self.phi_max}")
-        if not (0 < abs(self.level) < self.phi_max):
-            raise ValueError(
-                f"BoundedChebyshev.level must satisfy 0 < |level| < phi_max = {self.phi_max}, "
-                f"got {self.level}"
-            )
-
-    def init(self, start="uniform") -> jax.Array:
-        """θ for ``"uniform"`` (Φ ≡ level), ``"mode:K"`` (Ψ_K'' scaled to 0.9 Φ_max), a
-        :class:`~efn_jax.Layout` (fitted, clipped to ±0.95 Φ_max) or an array of coefficients."""
-        J = self.degree + 1
-        if isinstance(start, str) and start == "uniform":
-            return jnp.zeros(J).at[0].set(math.atanh(self.level / self.phi_max))
-        x = 0.5 * (np.cos(np.pi * (np.arange(4 * J) + 0.5) / (4 * J)) + 1.0)
-        if isinstance(start, str) and start.startswith("mode:"):
-            k = int(start.split(":", 1)[1])
-            y = np.asarray(mode_shape(jnp.asarray(x), k, derivative=2))[:, -1]
-            y = 0.9 * y / np.max(np.abs(y))
-        elif isinstance(start, Layout):
-            y = np.clip(np.asarray(start(jnp.asarray(x))) / self.phi_max, -0.95, 0.95)
-        else:
-            theta = jnp.asarray(start, dtype=float)
-            if theta.shape != (J,):
-                raise ValueError(f"start must have shape ({J},), got {theta.shape}")
-            return theta
-        return jnp.asarray(np.polynomial.chebyshev.chebfit(2 * x - 1, np.arctanh(y), self.degree))
-
-    def constrain(self, theta) -> TanhChebyshev:
-        return TanhChebyshev(theta, self.phi_max)
-
-    def penalty(self, theta, weight):
-        return jnp.zeros((), jnp.result_type(theta))
-
-    def describe(self, theta) -> dict:
-        return {
-            "parametrisation": "bounded_chebyshev",
-            "degree": self.degree,
-            "phi_max": self.phi_max,
-            "coefficients": np.asarray(theta).tolist(),
-        }
 
 
 def stroke_fraction(model: Model, reference=1.0) -> jax.Array:
@@ -169,7 +85,7 @@ def _augmented_equality(c, lam, rho):
     return lam * c + 0.5 * rho * c**2
 
 
-class StrokeFloor:
+class StrokeFloor(AbstractObjective):
     """An objective with a stroke floor ``f ≥ floor`` by an augmented Lagrangian (module doc).
 
     Args:
@@ -179,6 +95,12 @@ class StrokeFloor:
         rho: the penalty parameter ``ρ > 0``.
         multiplier: the current ``λ ≥ 0`` (:meth:`update` returns the next one).
     """
+
+    objective: AbstractObjective
+    floor: float = eqx.field(static=True)
+    reference: float = eqx.field(static=True)
+    rho: float = eqx.field(static=True)
+    multiplier: float = eqx.field(static=True)
 
     def __init__(self, objective, floor, reference=1.0, rho=100.0, multiplier=0.0):
         floor = float(floor)
@@ -190,13 +112,12 @@ class StrokeFloor:
             raise ValueError(f"multiplier must be >= 0, got {multiplier!r}")
         if not (math.isfinite(float(reference)) and float(reference) != 0):
             raise ValueError(f"reference must be a non-zero density, got {reference!r}")
-        self.objective, self.floor = objective, floor
+        self.objective, self.floor = as_objective(objective), floor
         self.reference, self.rho, self.multiplier = float(reference), float(rho), float(multiplier)
 
     def check(self, model):
-        if hasattr(self.objective, "check"):
-            self.objective.check(model)
-        return self
+        inner = prepared(self.objective, model)
+        return eqx.tree_at(lambda s: s.objective, self, inner)
 
     def violation(self, model):
         return (self.floor - stroke_fraction(model, self.reference)) / self.floor
@@ -210,17 +131,40 @@ class StrokeFloor:
         return StrokeFloor(self.objective, self.floor, self.reference, self.rho, lam)
 
     def report(self, model) -> dict:
-        base = self.objective.report(model) if hasattr(self.objective, "report") else {}
         return {
-            **base,
+            **self.objective.report(model),
             "stroke_fraction": float(stroke_fraction(model, self.reference)),
             "floor": self.floor,
             "multiplier": self.multiplier,
         }
 
     def describe(self) -> dict:
-        inner = self.objective.describe() if hasattr(self.objective, "describe") else "callable"
+        inner = self.objective.describe()
         return {"objective": "stroke_floor", "floor": self.floor, "rho": self.rho, "inner": inner}
+
+
+class FrontLoss(eqx.Module):
+    """A front point's loss ``J_0(θ) + (augmented term of c = (f_min − f)/f_min)`` with
+    ``args = (f_min, λ)`` (traced: one compiled step for every floor and round)."""
+
+    measure: AbstractObjective
+    base: Model
+    parametrisation: AbstractParametrisation
+    reference: float = eqx.field(static=True)
+    rho: float = eqx.field(static=True)
+    equality: bool = eqx.field(static=True)
+
+    def model(self, theta) -> Model:
+        return self.base.replace(layout=self.parametrisation.constrain(theta))
+
+    def __call__(self, theta, args):
+        floor, lam = args
+        model = self.model(theta)
+        c = (floor - stroke_fraction(model, self.reference)) / floor
+        term = (
+            _augmented_equality(c, lam, self.rho) if self.equality else _augmented(c, lam, self.rho)
+        )
+        return self.measure(model) + term
 
 
 @dataclasses.dataclass
@@ -259,8 +203,99 @@ class _Rescaled(Layout):
         return self.factor * self.base(X)
 
 
-def _model_with(base, layout):
-    return eqx.tree_at(lambda m: m.layout, base, layout)
+class _Tracer:
+    """One front's compiled pieces (the loss, its L-BFGS step, the evaluation of a design)
+    and the continuation from one floor to the next (:func:`trace_front`)."""
+
+    def __init__(self, loss: FrontLoss, rounds, steps, tol, feasibility):
+        self.loss, self.rounds, self.steps, self.tol = loss, rounds, steps, tol
+        self.feasibility = feasibility
+        self.step = _loop.CompiledStep(loss, _loop.optimizer_from_name("lbfgs"))
+        self.value = eqx.filter_jit(lambda theta, args: loss(theta, args))  # numbers compiled in
+        measure, reference = loss.measure, loss.reference
+
+        @eqx.filter_jit
+        def evaluate(theta):
+            model = loss.model(theta)
+            return measure.leakage(model), stroke_fraction(model, reference)
+
+        self._evaluate = evaluate
+
+    def evaluate(self, theta) -> tuple[float, float]:
+        L, f = self._evaluate(theta)
+        return float(L), float(f)
+
+    def feasible(self, f, floor) -> bool:
+        return math.isfinite(f) and f >= floor * (1.0 - self.feasibility)
+
+    def candidates(self, theta, floor) -> list:
+        """The start and the start rescaled to the floor (τ fixed: the same leakage, the
+        stroke times the factor; refitted to the family within |Φ| < Φ_max)."""
+        p = self.loss.parametrisation
+        out = [theta]
+        _, f0 = self.evaluate(theta)
+        if math.isfinite(f0) and f0 > 0 and abs(floor / f0 - 1.0) > 1e-12:
+            rescaled = p.init(_Rescaled(p.constrain(theta), floor / f0))
+            if bool(jnp.all(jnp.isfinite(rescaled))):
+                out.append(rescaled)
+        return out
+
+    def point(self, theta, floor, earlier) -> FrontPoint:
+        """The design at ``floor`` from θ: the best feasible iterate of ``rounds`` rounds of
+        L-BFGS (each with the multiplier of the last), its start and the rescaled start
+        counted (module docstring); the last iterate when none is feasible."""
+        f_arr = jnp.asarray(floor)
+        candidates = self.candidates(theta, floor)
+        values = [float(self.value(c, (f_arr, jnp.asarray(0.0)))) for c in candidates]
+        best = {"theta": None, "L": math.inf, "f": math.nan}
+
+        def consider(theta):
+            L, f = self.evaluate(theta)
+            if self.feasible(f, floor) and L < best["L"]:
+                best.update(theta=theta, L=L, f=f)
+
+        for c in candidates:
+            consider(c)
+        # Optimise from the candidate of least augmented objective (the rescaled start, when
+        # the floor moved: it holds the stroke at the floor with the previous leakage).
+        theta = candidates[int(np.nanargmin(values))] if np.any(np.isfinite(values)) else theta
+        lam, spent = 0.0, 0
+        for _ in range(self.rounds):
+            run = _loop.minimise(
+                self.step,
+                theta,
+                steps=self.steps,
+                args=(f_arr, jnp.asarray(lam)),
+                stop=[_loop.quiet(self.tol)],
+                callbacks=[lambda p: consider(p.theta)],
+                nonfinite="keep",
+            )
+            theta, spent = run.theta, spent + run.steps
+            _, f = self.evaluate(theta)
+            lam = lam + self.loss.rho * (floor - f) / floor
+            if not self.loss.equality:
+                lam = max(0.0, lam)
+        if best["theta"] is None:  # nothing feasible (a floor above what the bound allows)
+            L, f = self.evaluate(theta)
+        else:  # the best feasible iterate, at least as good as the (feasible) start
+            theta, L, f = best["theta"], best["L"], best["f"]
+        dominated = any(q.stroke >= f and q.leakage <= L for q in earlier)
+        layout = self.loss.parametrisation.constrain(theta)
+        return FrontPoint(floor, f, L, theta, layout, spent, lam, dominated)
+
+
+def _check_front_options(constraint, floors, rounds, steps, feasibility) -> list[float]:
+    if constraint not in ("equality", "inequality"):
+        raise ValueError(f"constraint must be 'equality' or 'inequality', got {constraint!r}")
+    floors = [float(f) for f in floors]
+    if not floors or any(not (math.isfinite(f) and f > 0) for f in floors):
+        raise ValueError(f"floors must be stroke fractions > 0, got {floors!r}")
+    for name, count in (("rounds", rounds), ("steps", steps)):
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {count!r}")
+    if not (math.isfinite(float(feasibility)) and 0 <= float(feasibility) < 1):
+        raise ValueError(f"feasibility must be in [0, 1), got {feasibility!r}")
+    return floors
 
 
 def trace_front(
@@ -287,7 +322,7 @@ def trace_front(
         measure: an :class:`efn_jax.Isolate` (``leakage(model)`` and ``__call__``; its
             ``log10 L`` is the objective) — viscous or inviscid.
         base: the model (τ, ζ, K, N, M; its layout is replaced; τ held).
-        parametrisation: a :class:`BoundedChebyshev` (or anything with ``init``/``constrain``).
+        parametrisation: a :class:`~efn_jax.BoundedChebyshev` (any parametrisation).
         floors: the stroke floors, in the order of continuation (e.g. decreasing from 1).
         reference: ``Φ_ref`` (the actuator's ``Φ̄``; 1 for a nondimensional model).
         start: the first point's start (later points start from the previous optimum).
@@ -316,109 +351,27 @@ def trace_front(
     Returns:
         One :class:`FrontPoint` per floor.
     """
-    if constraint not in ("equality", "inequality"):
-        raise ValueError(f"constraint must be 'equality' or 'inequality', got {constraint!r}")
-    equality = constraint == "equality"
-    floors = [float(f) for f in floors]
-    if not floors or any(not (math.isfinite(f) and f > 0) for f in floors):
-        raise ValueError(f"floors must be stroke fractions > 0, got {floors!r}")
-    for name, count in (("rounds", rounds), ("steps", steps)):
-        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {count!r}")
-    if not (math.isfinite(float(feasibility)) and 0 <= float(feasibility) < 1):
-        raise ValueError(f"feasibility must be in [0, 1), got {feasibility!r}")
-    if hasattr(measure, "check"):
-        measure.check(_model_with(base, parametrisation.constrain(parametrisation.init(start))))
-    tx = optax.lbfgs()
-
-    def loss(theta, floor, lam):
-        model = _model_with(base, parametrisation.constrain(theta))
-        c = (floor - stroke_fraction(model, reference)) / floor
-        term = _augmented_equality(c, lam, rho) if equality else _augmented(c, lam, rho)
-        return measure(model) + term
-
-    loss_jit = eqx.filter_jit(loss)
-
-    @eqx.filter_jit
-    def step(theta, state, floor, lam):
-        value_fn = lambda p: loss(p, floor, lam)
-        value, grad = optax.value_and_grad_from_state(value_fn)(theta, state=state)
-        updates, state = tx.update(grad, state, theta, value=value, grad=grad, value_fn=value_fn)
-        return optax.apply_updates(theta, updates), state, value
-
-    @eqx.filter_jit
-    def evaluate(theta):
-        model = _model_with(base, parametrisation.constrain(theta))
-        return measure.leakage(model), stroke_fraction(model, reference)
-
-    def fresh_state(theta):
-        return jax.tree.map(
-            lambda x: jnp.asarray(x, dtype=x.dtype) + jnp.zeros((), x.dtype), tx.init(theta)
-        )
-
-    def feasible(f, floor):
-        return math.isfinite(f) and f >= floor * (1.0 - feasibility)
-
-    theta = parametrisation.init(start)
+    floors = _check_front_options(constraint, floors, rounds, steps, feasibility)
+    measure = as_objective(measure, "measure")
+    first = parametrisation.init(start)
+    measure = prepared(measure, base.replace(layout=parametrisation.constrain(first)))
+    loss = FrontLoss(
+        measure, base, parametrisation, float(reference), rho, constraint == "equality"
+    )
+    tracer = _Tracer(loss, rounds, steps, tol, feasibility)
+    theta = first
     points: list[FrontPoint] = []
     t0 = time.perf_counter()
     for index, floor in enumerate(floors):
         if index > 0 and not warm_start:
             theta = parametrisation.init(start)
-        lam, spent = 0.0, 0
-        f_arr = jnp.asarray(floor)
-        # The candidates this point must not be worse than: its start (the previous design,
-        # feasible at a lower floor) and that start rescaled to the floor (τ fixed: the same
-        # leakage, the stroke times the factor; refitted to the family within |Φ| < Φ_max).
-        candidates = [theta]
-        L0, f0 = (float(v) for v in evaluate(theta))
-        if math.isfinite(f0) and f0 > 0 and abs(floor / f0 - 1.0) > 1e-12:
-            rescaled = parametrisation.init(_Rescaled(parametrisation.constrain(theta), floor / f0))
-            if bool(jnp.all(jnp.isfinite(rescaled))):
-                candidates.append(rescaled)
-        values = [float(loss_jit(c, f_arr, jnp.asarray(0.0))) for c in candidates]
-        best, best_L, best_f = None, math.inf, math.nan
-        for c in candidates:
-            L_c, f_c = (float(v) for v in evaluate(c))
-            if feasible(f_c, floor) and L_c < best_L:
-                best, best_L, best_f = c, L_c, f_c
-        # Optimise from the candidate of least augmented objective (the rescaled start, when
-        # the floor moved: it holds the stroke at the floor with the previous leakage).
-        theta = candidates[int(np.nanargmin(values))] if np.any(np.isfinite(values)) else theta
-        for _ in range(rounds):
-            state = fresh_state(theta)
-            previous, quiet = math.inf, 0
-            for k in range(steps):
-                new_theta, state, value = step(theta, state, f_arr, jnp.asarray(lam))
-                value = float(value)
-                if not (math.isfinite(value) and bool(jnp.all(jnp.isfinite(new_theta)))):
-                    break
-                theta = new_theta
-                spent += 1
-                L_k, f_k = (float(v) for v in evaluate(theta))
-                if feasible(f_k, floor) and L_k < best_L:
-                    best, best_L, best_f = theta, L_k, f_k
-                # A fresh L-BFGS state can creep for a few steps (short first line searches):
-                # stop only after three quiet steps in a row, and never in the first five.
-                quiet = quiet + 1 if abs(previous - value) <= tol * max(1.0, abs(value)) else 0
-                if k >= 5 and quiet >= 3:
-                    break
-                previous = value
-            _, f = evaluate(theta)
-            lam = lam + rho * (floor - float(f)) / floor
-            if not equality:
-                lam = max(0.0, lam)
-        if best is None:  # nothing feasible (a floor above what the bound allows): the last
-            L, f = (float(v) for v in evaluate(theta))
-        else:  # the best feasible iterate, at least as good as the (feasible) start
-            theta, L, f = best, best_L, best_f
-        dominated = any(q.stroke >= f and q.leakage <= L for q in points)
-        layout = parametrisation.constrain(theta)
-        points.append(FrontPoint(floor, f, L, theta, layout, spent, lam, dominated))
+        point = tracer.point(theta, floor, points)
+        theta = point.params
+        points.append(point)
         if progress:
             print(
-                f"  floor {floor:.3f}: stroke {f:.4f}, leakage {L:.4e} ({spent} steps, "
-                f"{'dominated, ' if dominated else ''}"
+                f"  floor {floor:.3f}: stroke {point.stroke:.4f}, leakage {point.leakage:.4e} "
+                f"({point.steps} steps, {'dominated, ' if point.dominated else ''}"
                 f"{time.perf_counter() - t0:.1f} s)",
                 flush=True,
             )
@@ -439,11 +392,10 @@ def mode_isolating_reference(measure, base: Model, mode: int, phi_max, reference
     tip = float(np.asarray(mode_shape(jnp.asarray(1.0), mode))[..., -1])  # Ψ_k(1) = ±2
     # I₂[s Ψ_k''](1) = s Ψ_k(1): choose the sign of s for a stroke in the uniform layout's sense.
     scale = math.copysign(float(phi_max) / peak, tip * reference)
-    model = _model_with(base, ModeIsolating(mode, scale))
+    model = base.replace(layout=ModeIsolating(mode, scale))
     # One compiled evaluation instead of an op-by-op dispatch of the viscous energies (the
     # measure's frequency rule is set up outside the trace).
-    if hasattr(measure, "check"):
-        measure.check(model)
+    measure = prepared(measure, model)
     leakage = eqx.filter_jit(lambda m: measure.leakage(m))(model)
     return {
         "leakage": float(leakage),
@@ -477,80 +429,7 @@ def front_table(fronts: dict, feasibility: float = 1e-2) -> str:
     ``leakage`` and ``stroke_fraction`` are the point's own design; ``envelope_leakage`` the
     non-dominated envelope at its floor (:func:`front_envelope`: the least leakage of any
     design of the front with at least that stroke) and ``envelope_floor`` the floor of the
-    design that gives it.
+    design that gives it (:func:`efn_jax._io._fronts.front_csv` formats it).
     """
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(
-        [
-            "label",
-            "floor",
-            "stroke_fraction",
-            "leakage",
-            "steps",
-            "multiplier",
-            "dominated",
-            "envelope_leakage",
-            "envelope_floor",
-        ]
-    )
-    for label, points in fronts.items():
-        for p, (L_env, j) in zip(points, front_envelope(points, feasibility)):
-            writer.writerow(
-                [
-                    label,
-                    repr(float(p.floor)),
-                    repr(float(p.stroke)),
-                    repr(float(p.leakage)),
-                    p.steps,
-                    repr(float(p.multiplier)),
-                    int(p.dominated),
-                    repr(float(L_env)),
-                    repr(float(points[j].floor)) if j >= 0 else "nan",
-                ]
-            )
-    return buffer.getvalue()
-
-
-def write_front(path, fronts: dict) -> Path:
-    """Write fronts ``{label: [FrontPoint, ...]}`` as CSV (:func:`front_table`)."""
-    path = Path(path)
-    path.write_text(front_table(fronts), encoding="utf-8")
-    return path
-
-
-def plot_front(path, fronts: dict, references: dict | None = None) -> Path:
-    """Write :func:`front_figure` as a PNG (150 dpi)."""
-    import matplotlib.pyplot as plt
-
-    fig = front_figure(fronts, references)
-    path = Path(path)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
-
-
-def front_figure(fronts: dict, references: dict | None = None, mode: int = 2):
-    """Leakage vs stroke (log y), one curve per label; ``references``: {label: (f_max, L)}
-    (``Ψ_k''`` at the density bound: dashed up to its largest stroke). Returns the figure."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-    for i, (label, points) in enumerate(fronts.items()):
-        f = [p.stroke for p in points]
-        L = [p.leakage for p in points]
-        (line,) = ax.plot(f, L, "o-", ms=3, label=label)
-        if references and label in references:
-            f_max, L_ref = references[label]
-            ax.plot([0, f_max], [L_ref, L_ref], "--", color=line.get_color(), lw=1)
-            ax.plot([f_max], [L_ref], "x", color=line.get_color())
-        del i
-    ax.set_yscale("log")
-    ax.set_xlabel("stroke fraction $f$ (uniform layout = 1)")
-    ax.set_ylabel(f"leakage $L_{mode}$")
-    ax.set_title(f"leakage–stroke fronts (dashed: $\\Psi_{mode}''$ at the density bound)")
-    ax.legend(fontsize=8)
-    return fig
+    envelopes = {label: front_envelope(points, feasibility) for label, points in fronts.items()}
+    return _fronts.front_csv(fronts, envelopes)
