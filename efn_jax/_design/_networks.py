@@ -26,7 +26,6 @@ Example:
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import equinox as eqx
@@ -123,7 +122,7 @@ class Networks(eqx.Module):
         gains = per("gains", gains, base.gain)
         ratios = per("length_ratios", length_ratios, base.length_ratio)
         models = [
-            dataclasses.replace(base, layout=lay, tau=t, gain=k, length_ratio=r)
+            base.replace(layout=lay, tau=t, gain=k, length_ratio=r)
             for lay, t, k, r in zip(layouts, taus, gains, ratios)
         ]
         return cls(models)
@@ -248,8 +247,9 @@ def network_energies(networks: Networks, measures) -> np.ndarray:
 
     Args:
         networks: the :class:`Networks`.
-        measures: one objective per network with an ``energies(model)`` method
-            (:class:`efn_jax.Isolate`, :class:`efn_jax.Eliminate`), or one for all.
+        measures: one modal measure per network
+            (:class:`~efn_jax._design._objective.AbstractModalMeasure`: :class:`efn_jax.Isolate`,
+            :class:`efn_jax.Eliminate`), or one for all.
 
     Returns:
         ``(I, N)`` float64: row i is network i's ``E_n`` (per unit inlet, its frequency weight).
