@@ -3,7 +3,8 @@
 Files are CSV with a ``# units: si`` or ``# units: nondimensional`` line, a header row and
 numeric rows (``docs/fit.md``); :func:`read_data` converts SI files with the actuator
 (``T = Ωt``, ``D = d/h``, ``P = p/E``, ``ν = 2πf/Ω``) and :func:`write_data` writes the same
-layout. Every problem is a :class:`DataError` naming the file, the line or the column.
+layout (:mod:`efn_jax._io._data_files`, from each object's :meth:`TimeSeries.columns`). Every
+problem is a :class:`DataError` naming the file, the line or the column.
 """
 
 from __future__ import annotations
@@ -16,21 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from .._core._validate import suggest
-from .._io import _files
+from .._io._data_files import FRF_COLUMNS, TIME_COLUMNS, UNITS
+from .._io._data_files import write_data as write_data
 
 __all__ = ["DataError", "FrequencyData", "TimeSeries", "read_data", "write_data"]
-
-UNITS = ("si", "nondimensional")
-TIME_COLUMNS = {"si": ("t", "d", "p_in"), "nondimensional": ("T", "D", "P_in")}
-FRF_COLUMNS = {"si": ("f", "magnitude", "phase"), "nondimensional": ("nu", "magnitude", "phase")}
 
 
 class DataError(ValueError):
     """A measured-data file or array that cannot be fitted; the message names file, row, column."""
-
-
-# ---------------------------------------------------------------------------------------------
-# a smoothed release inlet
 
 
 # ---------------------------------------------------------------------------------------------
@@ -72,6 +66,17 @@ class TimeSeries:
     def n(self) -> int:
         return int(self.T.size)
 
+    def columns(self, units: str = "nondimensional", actuator=None):
+        """``(names, columns)`` of a data file in ``units`` (SI: ``t = T/Ω``, ``d = D h``,
+        ``p = P E``, with the actuator's Ω, h, E)."""
+        T, D, P = self.T, self.D, self.P_in
+        if units == "si":
+            omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
+            T, D = T / omega, D * h
+            P = None if P is None else P * E
+        names = TIME_COLUMNS[units][: 2 if P is None else 3]
+        return names, [T, D] + ([] if P is None else [P])
+
 
 @dataclasses.dataclass(frozen=True)
 class FrequencyData:
@@ -105,6 +110,15 @@ class FrequencyData:
     @property
     def n(self) -> int:
         return int(self.nu.size)
+
+    def columns(self, units: str = "nondimensional", actuator=None):
+        """``(names, columns)`` of a data file in ``units`` (SI: ``f = νΩ/2π`` in Hz,
+        ``|d/p| = |D/P̄| h/E``, with the actuator's Ω, h, E)."""
+        x, mag = self.nu, self.magnitude
+        if units == "si":
+            omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
+            x, mag = x * omega / (2 * np.pi), mag * h / E
+        return FRF_COLUMNS[units], [x, mag, self.phase]
 
     @property
     def response(self) -> np.ndarray:
@@ -143,6 +157,112 @@ def _check_columns(source, names, cols, time_like, lines=None):
             )
 
 
+def _read_text(path: Path, source: str) -> str:
+    try:
+        return path.read_text("utf-8")
+    except UnicodeDecodeError as err:
+        raise DataError(
+            f"{source}: not a UTF-8 text file (byte 0x{err.object[err.start]:02x} at offset "
+            f"{err.start}); save the data as UTF-8 CSV"
+        ) from None
+    except OSError as err:
+        raise DataError(f"{source}: cannot read data file ({err.strerror})") from None
+
+
+def _split(text: str):
+    """``(meta, header, header_line, rows, lines)``: the ``# key: value`` comments, the first
+    other row (the header) and its line number, and the data rows with their line numbers."""
+    meta: dict[str, str] = {}
+    header, header_line = None, 0
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+        if not row or all(not c.strip() for c in row):
+            continue
+        first = row[0].strip()
+        if first.startswith("#"):
+            comment = ",".join(row).lstrip("#").strip()
+            if ":" in comment:
+                key, value = comment.split(":", 1)
+                meta[key.strip().lower()] = value.strip()
+            continue
+        if header is None:
+            header = [c.strip() for c in row]
+            header_line = number
+            continue
+        rows.append(row)
+        lines.append(number)
+    return meta, header, header_line, rows, lines
+
+
+def _units(source, meta) -> str:
+    units = meta.get("units")
+    if units is None:
+        raise DataError(
+            f"{source}: missing the units line: start the file with '# units: si' or "
+            "'# units: nondimensional'"
+        )
+    units = units.lower()
+    if units not in UNITS:
+        raise DataError(
+            f"{source}: units {units!r} unknown; use one of {UNITS}{suggest(units, UNITS, cutoff=0.5)}"
+        )
+    return units
+
+
+def _columns(source, units, header, header_line):
+    """``(is_frf, required columns)`` of a header: every name known, none twice, one kind."""
+    time_cols, frf_cols = TIME_COLUMNS[units], FRF_COLUMNS[units]
+    allowed = time_cols + frf_cols
+    for name in header:
+        if name not in allowed:
+            other = "nondimensional" if units == "si" else "si"
+            hint = suggest(name, allowed, cutoff=0.5)
+            if name in TIME_COLUMNS[other] + FRF_COLUMNS[other]:
+                near = hint.replace(" (did you mean ", "; did you mean ")[:-1]
+                hint = f" ({name!r} is a column of '# units: {other}' files{near})"
+            raise DataError(
+                f"{source}: line {header_line}: unknown column {name!r}{hint}; columns for "
+                f"'# units: {units}' are {list(time_cols)} (time series) or {list(frf_cols)} "
+                "(frequency response)"
+            )
+    if len(set(header)) != len(header):
+        dup = next(c for c in header if header.count(c) > 1)
+        raise DataError(f"{source}: line {header_line}: column {dup!r} appears twice")
+    is_frf = any(c in frf_cols for c in header)
+    need = frf_cols if is_frf else time_cols[:2]
+    if is_frf and any(c in time_cols for c in header):
+        raise DataError(
+            f"{source}: line {header_line}: mixes time-series columns {list(time_cols)} with "
+            f"frequency-response columns {list(frf_cols)}; a file holds one kind"
+        )
+    missing = [c for c in need if c not in header]
+    if missing:
+        raise DataError(f"{source}: line {header_line}: missing column(s) {missing}")
+    return is_frf, need
+
+
+def _values(source, header, rows, lines) -> dict:
+    """``{column: values}`` of the data rows (every field a number; one line named else)."""
+    values = np.full((len(rows), len(header)), np.nan)
+    for i, (row, number) in enumerate(zip(rows, lines)):
+        if len(row) != len(header):
+            raise DataError(
+                f"{source}: line {number}: {len(row)} fields, the header has {len(header)}"
+            )
+        for k, cell in enumerate(row):
+            try:
+                values[i, k] = float(cell)
+            except ValueError:
+                raise DataError(
+                    f"{source}: line {number}: column {header[k]!r}: {cell.strip()!r} is not a "
+                    "number"
+                ) from None
+    if not rows:
+        raise DataError(f"{source}: no data rows")
+    return {name: values[:, k] for k, name in enumerate(header)}
+
+
 def read_data(path, actuator=None, X: float = 1.0):
     """Read a measured-response CSV (layout in ``docs/fit.md``) into nondimensional data.
 
@@ -172,92 +292,14 @@ def read_data(path, actuator=None, X: float = 1.0):
     """
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text("utf-8")
-    except UnicodeDecodeError as err:
-        raise DataError(
-            f"{source}: not a UTF-8 text file (byte 0x{err.object[err.start]:02x} at offset "
-            f"{err.start}); save the data as UTF-8 CSV"
-        ) from None
-    except OSError as err:
-        raise DataError(f"{source}: cannot read data file ({err.strerror})") from None
-    meta: dict[str, str] = {}
-    header = None
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
-        if not row or all(not c.strip() for c in row):
-            continue
-        first = row[0].strip()
-        if first.startswith("#"):
-            comment = ",".join(row).lstrip("#").strip()
-            if ":" in comment:
-                key, value = comment.split(":", 1)
-                meta[key.strip().lower()] = value.strip()
-            continue
-        if header is None:
-            header = [c.strip() for c in row]
-            header_line = number
-            continue
-        rows.append(row)
-        lines.append(number)
-    units = meta.get("units")
-    if units is None:
-        raise DataError(
-            f"{source}: missing the units line: start the file with '# units: si' or "
-            "'# units: nondimensional'"
-        )
-    units = units.lower()
-    if units not in UNITS:
-        raise DataError(
-            f"{source}: units {units!r} unknown; use one of {UNITS}{suggest(units, UNITS, cutoff=0.5)}"
-        )
+    text = _read_text(path, source)
+    meta, header, header_line, rows, lines = _split(text)
+    units = _units(source, meta)
     if header is None:
         raise DataError(f"{source}: no header row (column names) after the comment lines")
-    time_cols, frf_cols = TIME_COLUMNS[units], FRF_COLUMNS[units]
-    allowed = time_cols + frf_cols
-    for name in header:
-        if name not in allowed:
-            other = "nondimensional" if units == "si" else "si"
-            hint = suggest(name, allowed, cutoff=0.5)
-            if name in TIME_COLUMNS[other] + FRF_COLUMNS[other]:
-                near = hint.replace(" (did you mean ", "; did you mean ")[:-1]
-                hint = f" ({name!r} is a column of '# units: {other}' files{near})"
-            raise DataError(
-                f"{source}: line {header_line}: unknown column {name!r}{hint}; columns for "
-                f"'# units: {units}' are {list(time_cols)} (time series) or {list(frf_cols)} "
-                "(frequency response)"
-            )
-    if len(set(header)) != len(header):
-        dup = next(c for c in header if header.count(c) > 1)
-        raise DataError(f"{source}: line {header_line}: column {dup!r} appears twice")
-    is_frf = any(c in frf_cols for c in header)
-    need = frf_cols if is_frf else time_cols[:2]
-    if is_frf and any(c in time_cols for c in header):
-        raise DataError(
-            f"{source}: line {header_line}: mixes time-series columns {list(time_cols)} with "
-            f"frequency-response columns {list(frf_cols)}; a file holds one kind"
-        )
-    missing = [c for c in need if c not in header]
-    if missing:
-        raise DataError(f"{source}: line {header_line}: missing column(s) {missing}")
-    values = np.full((len(rows), len(header)), np.nan)
-    for i, (row, number) in enumerate(zip(rows, lines)):
-        if len(row) != len(header):
-            raise DataError(
-                f"{source}: line {number}: {len(row)} fields, the header has {len(header)}"
-            )
-        for k, cell in enumerate(row):
-            try:
-                values[i, k] = float(cell)
-            except ValueError:
-                raise DataError(
-                    f"{source}: line {number}: column {header[k]!r}: {cell.strip()!r} is not a "
-                    "number"
-                ) from None
-    if not rows:
-        raise DataError(f"{source}: no data rows")
-    cols = {name: values[:, k] for k, name in enumerate(header)}
+    is_frf, need = _columns(source, units, header, header_line)
+    cols = _values(source, header, rows, lines)
+    time_cols = TIME_COLUMNS[units]
     names = list(need) + ([time_cols[2]] if time_cols[2] in cols and not is_frf else [])
     _check_columns(source, names, [cols[c] for c in names], time_like=True, lines=lines)
     if units == "si" and actuator is None:
@@ -266,7 +308,7 @@ def read_data(path, actuator=None, X: float = 1.0):
             "nondimensional variables; pass actuator= or give the scene an [actuator] table"
         )
     if is_frf:
-        x, mag, ph = (cols[c] for c in frf_cols)
+        x, mag, ph = (cols[c] for c in FRF_COLUMNS[units])
         bad = np.flatnonzero(mag <= 0)
         if bad.size:
             raise DataError(
@@ -283,30 +325,3 @@ def read_data(path, actuator=None, X: float = 1.0):
         T, D = T * omega, D / h
         P = None if P is None else P / E
     return TimeSeries(T, D, P, X=X, source=source, units=units)
-
-
-def write_data(path, data, actuator=None, units="nondimensional", comments=()):
-    """Write data in the layout :func:`read_data` reads (SI needs the actuator)."""
-    if units not in UNITS:
-        raise ValueError(f"units must be one of {UNITS}, got {units!r}")
-    lines = [f"# units: {units}", *(f"# {c}" for c in comments)]
-    if units == "si":
-        if actuator is None:
-            raise ValueError("units='si' needs the actuator")
-        omega, E, h = (float(v) for v in (actuator.omega, actuator.E, actuator.h))
-    if isinstance(data, FrequencyData):
-        x, mag = data.nu, data.magnitude
-        if units == "si":
-            x, mag = x * omega / (2 * np.pi), mag * h / E
-        lines.append(",".join(FRF_COLUMNS[units]))
-        cols = [x, mag, data.phase]
-    else:
-        T, D, P = data.T, data.D, data.P_in
-        if units == "si":
-            T, D = T / omega, D * h
-            P = None if P is None else P * E
-        names = TIME_COLUMNS[units][: 2 if P is None else 3]
-        lines.append(",".join(names))
-        cols = [T, D] + ([] if P is None else [P])
-    lines += [",".join(f"{v:.10g}" for v in row) for row in zip(*cols)]
-    _files.write_atomic(Path(path), "\n".join(lines) + "\n")

@@ -33,10 +33,8 @@ Data files: see :func:`efn_jax._data.read_data` and ``docs/fit.md``.
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import time
-from pathlib import Path
 from typing import Any
 
 import equinox as eqx
@@ -47,7 +45,6 @@ import numpy as np
 from .._core._inlets import Inlet, Samples, SmoothedRelease, SmoothedStep
 from .._core._model import Model, describe_beam
 from .._core._validate import suggest
-from .._io import _files
 from .._solvers._frf import _frf
 from .._solvers._response import _closed, _hold_grid, _lti
 from ._data import DataError as DataError
@@ -115,10 +112,8 @@ class _Problem(eqx.Module):
         return {n: _forward(PARAMETERS[n], u[i]) for i, n in enumerate(self.names)}
 
     def build(self, theta):
-        model = self.model
-        for name in ("tau", "zeta", "gain"):
-            if name in theta:
-                model = eqx.tree_at(lambda m, n=name: getattr(m, n), model, theta[name])
+        changes = {n: theta[n] for n in ("tau", "zeta", "gain") if n in theta}
+        model = self.model.replace(**changes) if changes else self.model
         inlet = self.inlet
         if "delta" in theta:
             inlet = eqx.tree_at(lambda i: i.delta, inlet, theta["delta"])
@@ -198,9 +193,14 @@ class FitResult:
     physical: dict[str, dict[str, Any]]
     initial: dict[str, float]
 
+    @property
+    def kind(self) -> str:
+        """``"frequency_response"`` (stepped-sine data) or ``"time_series"``."""
+        return "frequency_response" if isinstance(self.data, FrequencyData) else "time_series"
+
     def summary(self) -> dict[str, Any]:
         """A JSON-ready dictionary of the fit."""
-        kind = "frequency_response" if isinstance(self.data, FrequencyData) else "time_series"
+        kind = self.kind
         return {
             "data": {
                 "source": self.data.source,
@@ -238,88 +238,12 @@ class FitResult:
             },
         }
 
-    def files(self) -> dict[str, bytes | str]:
-        """``{"summary.json": text, "fit.png": bytes, "residuals.png": bytes}``."""
-        import matplotlib.pyplot as plt
-
-        out: dict[str, bytes | str] = {}
-        fig_fit, fig_res = self.figures()
-        for name, fig in (("fit.png", fig_fit), ("residuals.png", fig_res)):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format="png", dpi=110)
-            out[name] = buffer.getvalue()
-            plt.close(fig)
-        out["summary.json"] = _files.json_text(self.summary())
-        return out
-
-    def write(self, out_dir) -> dict[str, str]:
-        """Write ``summary.json``, ``fit.png`` (fitted vs measured) and ``residuals.png``.
-
-        Every file is written atomically (:func:`efn_jax._files.write_atomic`).
-
-        Returns:
-            ``{"summary": path, "fit": path, "residuals": path}``.
-        """
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        paths = {}
-        for name, data in self.files().items():
-            paths[name.split(".")[0]] = str(_files.write_atomic(out / name, data))
-        return paths
-
     def figures(self):
-        """``(fit_figure, residual_figure)`` (matplotlib, Agg-safe)."""
-        import matplotlib
+        """``(fit_figure, residual_figure)`` (matplotlib, Agg-safe; drawn by
+        :func:`efn_jax.fit_figures`)."""
+        from .._io._fit_files import fit_figures
 
-        if matplotlib.get_backend().lower() not in (
-            "agg",
-            "module://matplotlib_inline.backend_inline",
-        ):
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        label = ", ".join(
-            f"{n} = {self.estimates[n]:.4g} ± {self.stderr[n]:.2g}" for n in self.names
-        )
-        if isinstance(self.data, FrequencyData):
-            nu, H, Hm = self.data.nu, self.data.response, self.fitted
-            fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.6))
-            a1.loglog(nu, np.abs(H), "o", ms=3, label="measured")
-            a1.loglog(nu, np.abs(Hm), "-", label="fit")
-            a1.set_ylabel("|D/P̄|")
-            a1.legend()
-            a1.set_title(label, fontsize=8)
-            a2.semilogx(nu, np.unwrap(np.angle(H)), "o", ms=3)
-            a2.semilogx(nu, np.unwrap(np.angle(Hm)), "-")
-            a2.set_ylabel("phase (rad)")
-            a2.set_xlabel("ν = ω/Ω")
-            n = nu.size
-            fig2, (b1, b2) = plt.subplots(2, 1, sharex=True, figsize=(6.4, 4.8))
-            b1.semilogx(nu, self.residuals[:n], ".")
-            b1.set_ylabel("log-magnitude residual")
-            b2.semilogx(nu, self.residuals[n:], ".")
-            b2.set_ylabel("phase residual (rad)")
-            b2.set_xlabel("ν = ω/Ω")
-            for b in (b1, b2):
-                b.axhline(0.0, color="k", lw=0.5)
-        else:
-            T = self.data.T
-            fig, a1 = plt.subplots(figsize=(6.4, 4.0))
-            a1.plot(T, self.data.D, ".", ms=2, label="measured")
-            a1.plot(T, self.fitted, "-", lw=1.2, label="fit")
-            a1.set_xlabel("T = Ωt")
-            a1.set_ylabel("D = d/h")
-            a1.legend()
-            a1.set_title(label, fontsize=8)
-            fig2, b1 = plt.subplots(figsize=(6.4, 3.0))
-            b1.plot(T, self.residuals, ".", ms=2)
-            b1.axhline(0.0, color="k", lw=0.5)
-            b1.set_xlabel("T = Ωt")
-            b1.set_ylabel("residual D")
-            b1.set_title(f"σ = {self.sigma:.3g}", fontsize=8)
-        fig.tight_layout()
-        fig2.tight_layout()
-        return fig, fig2
+        return fit_figures(self)
 
 
 #: A parameter this close to the edge of its range is "on a bound" (:func:`diagnose`).
@@ -463,6 +387,103 @@ def implied_physical(estimates, stderr, actuator, fluid=None) -> dict[str, dict[
 # fit
 
 
+def _check_fit_call(data, model, params, initial, rtol, atol, max_steps):
+    """``(names, initial)`` of a :func:`fit` call, checked before anything is traced."""
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    if not isinstance(data, TimeSeries | FrequencyData):
+        raise TypeError(
+            "fit: data must be a TimeSeries or FrequencyData (e.g. from efn_jax.read_data), got "
+            f"{type(data).__name__}"
+        )
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"fit: max_steps must be an integer >= 1, got {max_steps!r}")
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not (math.isfinite(value) and value > 0)
+        ):
+            raise ValueError(f"fit: {name} must be finite and > 0, got {value!r}")
+    names = tuple(params)
+    if not names:
+        raise ValueError("params is empty: name at least one of " + str(tuple(PARAMETERS)))
+    for name in names:
+        if name not in PARAMETERS:
+            raise ValueError(
+                f"unknown fit parameter {name!r}{suggest(name, PARAMETERS, cutoff=0.5)}; valid: "
+                f"{tuple(PARAMETERS)}"
+            )
+    if len(set(names)) != len(names):
+        raise ValueError(f"params lists a parameter twice: {names}")
+    initial = dict(initial or {})
+    for key in initial:
+        if key not in names:
+            raise ValueError(f"initial value for {key!r}, which is not fitted (params={names})")
+    return names, initial
+
+
+def _time_series_inlet(data, inlet, names, max_step, dtype):
+    """``(inlet, kind, grid, keep)`` of a time-series fit: the data's own samples when no
+    inlet is given; a closed form, or the exact hold on the data's grid."""
+    if inlet is None:
+        if data.P_in is None:
+            raise ValueError(
+                f"{data.source}: no inlet given and the data have no P_in column: pass "
+                "inlet=Step(...)/SmoothedStep(...)/Release(...)/SmoothedRelease(...)"
+            )
+        inlet = Samples(jnp.asarray(data.T), jnp.asarray(data.P_in))
+    if not isinstance(inlet, Inlet):
+        raise TypeError(f"inlet must be an efn_jax inlet, got {inlet!r}")
+    grid = keep = None
+    if inlet.is_exponential:
+        kind = "closed"
+    else:
+        kind = "lti"
+        if "t0" in names:
+            raise ValueError(
+                "'t0' needs a closed-form inlet (Step, SmoothedStep, Release, "
+                f"SmoothedRelease); {type(inlet).__name__} is given on the data's own clock"
+            )
+        g, k = _hold_grid(inlet, data.T, max_step)
+        grid, keep = jnp.asarray(g, dtype), jnp.asarray(k)
+    if "delta" in names and not isinstance(inlet, SmoothedStep | SmoothedRelease):
+        raise ValueError(
+            f"'delta' needs a SmoothedStep or SmoothedRelease inlet, got {type(inlet).__name__}"
+        )
+    return inlet, kind, grid, keep
+
+
+def _problem(data, model, inlet, names, max_step):
+    """The least-squares problem of the data and its residual count."""
+    dtype = jnp.result_type(float)
+    X = jnp.asarray([float(data.X)], dtype)
+    if isinstance(data, FrequencyData):
+        bad = [n for n in names if n in ("delta", "t0")]
+        if bad:
+            raise ValueError(f"{bad[0]!r} cannot be fitted to frequency-response data")
+        x, y = jnp.asarray(data.nu, dtype), jnp.asarray(data.response)
+        return _Problem(model, None, x, y, X, None, None, names, "frf"), 2 * data.n
+    inlet, kind, grid, keep = _time_series_inlet(data, inlet, names, max_step, dtype)
+    x, y = jnp.asarray(data.T, dtype), jnp.asarray(data.D, dtype)
+    return _Problem(model, inlet, x, y, X, grid, keep, names, kind), data.n
+
+
+def _uncertainties(names, theta, r, J, n_res):
+    """Gauss–Newton ``σ²``, covariance, standard errors and correlation (module docstring)."""
+    p = len(names)
+    rss = float(r @ r)
+    dof = n_res - p
+    sigma2 = rss / dof
+    cov_u = sigma2 * np.linalg.pinv(J.T @ J)
+    G = np.array([_derivative(PARAMETERS[n], theta[n]) for n in names])
+    cov = G[:, None] * cov_u * G[None, :]
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    scale = np.where(se > 0, se, 1.0)
+    corr = cov / (scale[:, None] * scale[None, :])
+    return rss, dof, sigma2, cov, se, corr
+
+
 def fit(
     data,
     model: Model,
@@ -500,92 +521,20 @@ def fit(
         actuator: to report the implied physical parameters (λ, A_P or μ, c, seconds).
         fluid: the fluid of ``actuator`` for those physical parameters.
         max_step: ``lti`` only: the largest hold interval (default: the data's own times).
-        rtol: Levenberg–Marquardt relative tolerance.
-        atol: Levenberg–Marquardt absolute tolerance.
-        max_steps: Levenberg–Marquardt step limit.
+        rtol, atol, max_steps: Levenberg–Marquardt's relative and absolute tolerances and
+            its step limit.
 
     Returns:
-        A :class:`FitResult` (``.write(out_dir)`` for ``summary.json`` and figures).
+        A :class:`FitResult` (:func:`efn_jax.write_fit` writes its files).
 
     Raises:
         DataError: too few points (fewer than parameters + 2).
         ValueError: unknown parameter names (with the nearest valid name), a parameter the
             inlet does not have, initial values outside their range.
     """
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
-    if not isinstance(data, TimeSeries | FrequencyData):
-        raise TypeError(
-            "fit: data must be a TimeSeries or FrequencyData (e.g. from efn_jax.read_data), got "
-            f"{type(data).__name__}"
-        )
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise ValueError(f"fit: max_steps must be an integer >= 1, got {max_steps!r}")
-    for name, value in (("rtol", rtol), ("atol", atol)):
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not (math.isfinite(value) and value > 0)
-        ):
-            raise ValueError(f"fit: {name} must be finite and > 0, got {value!r}")
-    names = tuple(params)
-    if not names:
-        raise ValueError("params is empty: name at least one of " + str(tuple(PARAMETERS)))
-    for name in names:
-        if name not in PARAMETERS:
-            raise ValueError(
-                f"unknown fit parameter {name!r}{suggest(name, PARAMETERS, cutoff=0.5)}; valid: "
-                f"{tuple(PARAMETERS)}"
-            )
-    if len(set(names)) != len(names):
-        raise ValueError(f"params lists a parameter twice: {names}")
-    initial = dict(initial or {})
-    for key in initial:
-        if key not in names:
-            raise ValueError(f"initial value for {key!r}, which is not fitted (params={names})")
-    dtype = jnp.result_type(float)
-    X = jnp.asarray([float(data.X)], dtype)
-    grid = keep = None
-    if isinstance(data, FrequencyData):
-        kind = "frf"
-        bad = [n for n in names if n in ("delta", "t0")]
-        if bad:
-            raise ValueError(f"{bad[0]!r} cannot be fitted to frequency-response data")
-        inlet = None
-        x = jnp.asarray(data.nu, dtype)
-        y = jnp.asarray(data.response)
-        n_res = 2 * data.n
-    elif isinstance(data, TimeSeries):
-        if inlet is None:
-            if data.P_in is None:
-                raise ValueError(
-                    f"{data.source}: no inlet given and the data have no P_in column: pass "
-                    "inlet=Step(...)/SmoothedStep(...)/Release(...)/SmoothedRelease(...)"
-                )
-            inlet = Samples(jnp.asarray(data.T), jnp.asarray(data.P_in))
-        if not isinstance(inlet, Inlet):
-            raise TypeError(f"inlet must be an efn_jax inlet, got {inlet!r}")
-        if inlet.is_exponential:
-            kind = "closed"
-        else:
-            kind = "lti"
-            if "t0" in names:
-                raise ValueError(
-                    "'t0' needs a closed-form inlet (Step, SmoothedStep, Release, "
-                    f"SmoothedRelease); {type(inlet).__name__} is given on the data's own clock"
-                )
-            g, k = _hold_grid(inlet, data.T, max_step)
-            grid, keep = jnp.asarray(g, dtype), jnp.asarray(k)
-        if "delta" in names and not isinstance(inlet, SmoothedStep | SmoothedRelease):
-            raise ValueError(
-                f"'delta' needs a SmoothedStep or SmoothedRelease inlet, got {type(inlet).__name__}"
-            )
-        x = jnp.asarray(data.T, dtype)
-        y = jnp.asarray(data.D, dtype)
-        n_res = data.n
-    else:
-        raise TypeError(f"data must be TimeSeries or FrequencyData, got {type(data).__name__}")
-    p = len(names)
+    names, initial = _check_fit_call(data, model, params, initial, rtol, atol, max_steps)
+    problem, n_res = _problem(data, model, inlet, names, max_step)
+    inlet, dtype, p = problem.inlet, jnp.result_type(float), len(names)
     if data.n < p + 2:
         raise DataError(
             f"{data.source}: {data.n} data points are too few to fit {p} parameters {names} "
@@ -600,22 +549,17 @@ def fit(
     }
     start.update({k: float(v) for k, v in initial.items()})
     u0 = jnp.asarray([_inverse(PARAMETERS[n], n, start[n]) for n in names], dtype)
-    problem = _Problem(model, inlet, x, y, X, grid, keep, names, kind)
     tic = time.perf_counter()
     u, r, J, steps, ok = _solve(problem, u0, rtol, atol, max_steps)
-    r = np.asarray(r)
-    J = np.asarray(J)
-    seconds = time.perf_counter() - tic
+    r, J, seconds = np.asarray(r), np.asarray(J), time.perf_counter() - tic
     theta = {n: float(v) for n, v in problem.theta(u).items()}
-    rss = float(r @ r)
-    dof = n_res - p
-    sigma2 = rss / dof
-    cov_u = sigma2 * np.linalg.pinv(J.T @ J)
-    G = np.array([_derivative(PARAMETERS[n], theta[n]) for n in names])
-    cov = G[:, None] * cov_u * G[None, :]
-    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    scale = np.where(se > 0, se, 1.0)
-    corr = cov / (scale[:, None] * scale[None, :])
+    bad = [n for n, v in theta.items() if not math.isfinite(v)]
+    if bad:  # no model has them: the fitted one could not be built
+        raise ValueError(
+            f"fit: the estimates of {', '.join(bad)} are not finite (the data cannot be fitted "
+            "by this model from these initial values)"
+        )
+    rss, dof, sigma2, cov, se, corr = _uncertainties(names, theta, r, J, n_res)
     fitted_model, fitted_inlet = problem.build({n: jnp.asarray(v, dtype) for n, v in theta.items()})
     fitted = np.asarray(problem.predict(problem.theta(u)))
     stderr = {n: float(s) for n, s in zip(names, se)}
