@@ -11,7 +11,6 @@ files, moved into place when the run is complete, listed in the folder's manifes
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import json
 import time
@@ -25,7 +24,7 @@ import numpy as np
 from .._core._inlets import Release, SmoothedRelease, SmoothedStep
 from .._fit._data import DataError, TimeSeries, read_data
 from .._fit._fit import data_warnings, diagnose, fit
-from .._io import _files
+from .._io import _files, _fit_files
 from .._io._provenance import package_version
 from . import _scene, _studies
 from ._schema import SCHEMA, SceneError
@@ -480,6 +479,80 @@ def run_design_scene(
 # fit scenes
 
 
+def _fit_data_path(source, spec, data_path):
+    """The data file of a fit (``--data``, else ``[fit] data``), checked before any work."""
+    if data_path is None:
+        data_path = spec.get("data")
+    if data_path is None:
+        raise SceneError(
+            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
+        )
+    if Path(data_path).is_dir():
+        raise SceneError(f"{source}: --data {data_path}: is a folder, not a data file")
+    if not Path(data_path).is_file():
+        raise SceneError(f"{source}: data file not found: {data_path}")
+    return data_path
+
+
+def _fit_inlet(source, spec, inlet):
+    """The scene's inlet with the fitted rise time: ``[fit] release = "smoothed"`` makes a
+    release a :class:`SmoothedRelease`, ``[fit] delta`` a smoothed step's δ."""
+    if spec["release"] == "smoothed":
+        if not isinstance(inlet, Release):
+            raise SceneError(
+                f"{source}: [fit] release: 'smoothed' needs [inlet] kind = "
+                f"'release', not {type(inlet).__name__}"
+            )
+        return SmoothedRelease(inlet.amplitude, spec.get("delta", 0.1))
+    if "delta" in spec:
+        if not isinstance(inlet, SmoothedStep):
+            raise SceneError(
+                f"{source}: [fit] delta: needs [inlet] kind = 'smoothed_step' or "
+                "[fit] release = 'smoothed'"
+            )
+        return SmoothedStep(inlet.amplitude, spec["delta"])
+    return inlet
+
+
+def _fit_measured(source, spec, plan, model, inlet, data_path, strict):
+    """Read the data and fit them: the :class:`FitResult`, every fault one scene error."""
+    suspicious: list[str] = []
+    try:
+        measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
+        if isinstance(measured, TimeSeries) and measured.P_in is not None:
+            inlet = None  # the file's own inlet samples
+        suspicious = data_warnings(measured, plan.actuator)
+        if strict and suspicious:
+            raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(suspicious)}")
+        return fit(
+            measured,
+            model,
+            inlet,
+            tuple(spec["params"]),
+            initial=spec["initial"],
+            actuator=plan.actuator,
+            fluid=plan.fluid,
+            max_step=spec.get("max_step"),
+            rtol=spec["rtol"],
+            atol=spec["atol"],
+            max_steps=spec["max_steps"],
+        )
+    except DataError as error:
+        raise SceneError(str(error).splitlines()[0]) from None
+    except SceneError:
+        raise
+    except ValueError as error:
+        raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
+    except eqx.EquinoxRuntimeError as error:
+        # A run-time parameter check (equinox.error_if) fired: the solver stepped outside the
+        # model's valid range, which the data, not the code, caused.
+        reason = _runtime_reason(error)
+        hint = f" ({'; '.join(suspicious)})" if suspicious else ""
+        raise SceneError(
+            f"{source}: the fit left the model's valid range: {reason}{hint}; nothing was written"
+        ) from None
+
+
 def run_fit_scene(
     path, data_path=None, out_dir=None, overrides=(), force: bool = False, strict: bool = False
 ) -> dict[str, Any]:
@@ -514,74 +587,14 @@ def run_fit_scene(
     name = tables.get("scene", {}).get("name") or Path(source).stem
     out = Path(out_dir) if out_dir is not None else Path("efn_out") / f"{name}_fit"
     _files.check_out(out, force=force)
-    if data_path is None:
-        data_path = spec.get("data")
-    if data_path is None:
-        raise SceneError(
-            f'{source}: [fit] data: no data file: give --data FILE.csv or [fit] data = "FILE.csv"'
-        )
-    if Path(data_path).is_dir():
-        raise SceneError(f"{source}: --data {data_path}: is a folder, not a data file")
-    if not Path(data_path).is_file():
-        raise SceneError(f"{source}: data file not found: {data_path}")
+    data_path = _fit_data_path(source, spec, data_path)
     # The fitted model has its own N and M: give them to the scene so that it is not planned.
     tables["solver"]["n_modes"] = spec["n_modes"]
     tables["solver"]["n_pressure_modes"] = spec["n_pressure_modes"]
     plan = _scene.build(tables, source, name=name)
-    model = dataclasses.replace(
-        plan.model, n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"]
-    )
-    inlet = plan.inlet
-    params = tuple(spec["params"])
-    if spec["release"] == "smoothed":
-        if not isinstance(inlet, Release):
-            raise SceneError(
-                f"{source}: [fit] release: 'smoothed' needs [inlet] kind = "
-                f"'release', not {type(inlet).__name__}"
-            )
-        inlet = SmoothedRelease(inlet.amplitude, spec.get("delta", 0.1))
-    elif "delta" in spec:
-        if not isinstance(inlet, SmoothedStep):
-            raise SceneError(
-                f"{source}: [fit] delta: needs [inlet] kind = 'smoothed_step' or "
-                "[fit] release = 'smoothed'"
-            )
-        inlet = SmoothedStep(inlet.amplitude, spec["delta"])
-    suspicious: list[str] = []
-    try:
-        measured = read_data(data_path, actuator=plan.actuator, X=spec["X"])
-        if isinstance(measured, TimeSeries) and measured.P_in is not None:
-            inlet = None  # the file's own inlet samples
-        suspicious = data_warnings(measured, plan.actuator)
-        if strict and suspicious:
-            raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(suspicious)}")
-        result = fit(
-            measured,
-            model,
-            inlet,
-            params,
-            initial=spec["initial"],
-            actuator=plan.actuator,
-            fluid=plan.fluid,
-            max_step=spec.get("max_step"),
-            rtol=spec["rtol"],
-            atol=spec["atol"],
-            max_steps=spec["max_steps"],
-        )
-    except DataError as error:
-        raise SceneError(str(error).splitlines()[0]) from None
-    except SceneError:
-        raise
-    except ValueError as error:
-        raise SceneError(f"{source}: [fit]: {str(error).splitlines()[0]}") from None
-    except eqx.EquinoxRuntimeError as error:
-        # A run-time parameter check (equinox.error_if) fired: the solver stepped outside the
-        # model's valid range, which the data, not the code, caused.
-        reason = _runtime_reason(error)
-        hint = f" ({'; '.join(suspicious)})" if suspicious else ""
-        raise SceneError(
-            f"{source}: the fit left the model's valid range: {reason}{hint}; nothing was written"
-        ) from None
+    model = plan.model.replace(n_modes=spec["n_modes"], n_pressure_modes=spec["n_pressure_modes"])
+    inlet = _fit_inlet(source, spec, plan.inlet)
+    result = _fit_measured(source, spec, plan, model, inlet, data_path, strict)
     summary = result.summary()
     summary["scene"] = {"source": source, "name": plan.name}
     bad = [n for n, v in result.estimates.items() if not np.isfinite(v)]
@@ -594,8 +607,7 @@ def run_fit_scene(
     summary["linearity"] = _fit_linearity(plan, result)
     if strict and summary["warnings"]:
         raise SceneError(f"{source}: fit rejected (--strict): {'; '.join(summary['warnings'])}")
-    contents = result.files()
-    contents["summary.json"] = _files.json_text(summary)
+    contents = _fit_files.fit_files(result, summary)
     with _files.RunFolder(out, command="fit", force=force, inputs=[path, data_path]) as run:
         files = {name.split(".")[0]: str(run.write(name, data)) for name, data in contents.items()}
     return {"summary": summary, "files": files, "result": result, "out": str(out)}
