@@ -57,15 +57,11 @@ from ._core._timoshenko import cowper_shear_coefficient as cowper_shear_coeffici
 from ._core._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
 from ._core._timoshenko import timoshenko_frequencies as timoshenko_frequencies
 from ._core._validate import error_line as error_line
-from ._design._fabrication import ChamberGeometry as ChamberGeometry
-from ._design._fabrication import ChamberLayout as ChamberLayout
-from ._design._fabrication import ChamberPattern as ChamberPattern
-from ._design._fabrication import chamber_pattern as chamber_pattern
+from ._design._chamber_layouts import ChamberLayout as ChamberLayout
+from ._design._chambers import ChamberGeometry as ChamberGeometry
+from ._design._chambers import ChamberPattern as ChamberPattern
 from ._design._fabrication import fabrication_loss as fabrication_loss
-from ._design._fabrication import joint_budget as joint_budget
-from ._design._fabrication import joint_chamber_pattern as joint_chamber_pattern
 from ._design._fabrication import read_chamber_table as read_chamber_table
-from ._design._fabrication import refine_pattern as refine_pattern
 from ._design._networks import NetworkFrequencyResponse as NetworkFrequencyResponse
 from ._design._networks import NetworkResponse as NetworkResponse
 from ._design._networks import Networks as Networks
@@ -73,19 +69,26 @@ from ._design._networks import network_energies as network_energies
 from ._design._networks import network_frf as network_frf
 from ._design._networks import network_modal_excitation as network_modal_excitation
 from ._design._networks import network_response as network_response
+from ._design._objective import AbstractModalMeasure as AbstractModalMeasure
+from ._design._objective import AbstractObjective as AbstractObjective
 from ._design._objectives import Eliminate as Eliminate
 from ._design._objectives import Isolate as Isolate
 from ._design._objectives import leakage as leakage
 from ._design._objectives import verify_leakage as verify_leakage
+from ._design._parametrisations import AbstractParametrisation as AbstractParametrisation
 from ._design._parametrisations import ChannelCounts as ChannelCounts
 from ._design._parametrisations import SmoothChebyshev as SmoothChebyshev
+from ._design._placement import chamber_pattern as chamber_pattern
+from ._design._placement import joint_budget as joint_budget
+from ._design._placement import joint_chamber_pattern as joint_chamber_pattern
 from ._design._shaping import MatchMagnitude as MatchMagnitude
 from ._design._shaping import PeakAt as PeakAt
 from ._fit._data import DataError as DataError
 from ._fit._data import FrequencyData as FrequencyData
 from ._fit._data import TimeSeries as TimeSeries
 from ._fit._data import read_data as read_data
-from ._fit._data import write_data as write_data
+from ._io._chamber_files import write_chamber_pattern as write_chamber_pattern
+from ._io._data_files import write_data as write_data
 from ._io._files import write_atomic as write_atomic
 from ._solvers._frf import frf as frf
 from ._solvers._frf import modal_excitation as modal_excitation
@@ -113,20 +116,23 @@ if TYPE_CHECKING:
     from ._app._runs import run_scene as run_scene
     from ._app._scene import load_scene as load_scene
     from ._app._schema import SceneError as SceneError
+    from ._app._study_files import write_front as write_front
     from ._design._optimise import constrained_model as constrained_model
     from ._design._optimise import design as design
     from ._design._optimise import optimise as optimise
-    from ._design._stroke import BoundedChebyshev as BoundedChebyshev
+    from ._design._parametrisations import BoundedChebyshev as BoundedChebyshev
+    from ._design._parametrisations import TanhChebyshev as TanhChebyshev
+    from ._design._refine import refine_pattern as refine_pattern
     from ._design._stroke import FrontPoint as FrontPoint
     from ._design._stroke import StrokeFloor as StrokeFloor
-    from ._design._stroke import TanhChebyshev as TanhChebyshev
-    from ._design._stroke import front_figure as front_figure
     from ._design._stroke import mode_isolating_reference as mode_isolating_reference
     from ._design._stroke import stroke_fraction as stroke_fraction
     from ._design._stroke import trace_front as trace_front
-    from ._design._stroke import write_front as write_front
     from ._fit._fit import FitResult as FitResult
     from ._fit._fit import fit as fit
+    from ._io._fit_files import fit_figures as fit_figures
+    from ._io._fit_files import write_fit as write_fit
+    from ._io._fronts import front_figure as front_figure
     from ._io._plot import plot_frf as plot_frf
     from ._io._plot import plot_layout as plot_layout
     from ._io._plot import plot_pressure as plot_pressure
@@ -147,7 +153,7 @@ _LAZY = {
     "run_fit_scene": "._app._runs",
     "run_scene": "._app._runs",
     "SceneError": "._app._schema",
-    "front_figure": "._design._stroke",
+    "front_figure": "._io._fronts",
     "paper_figure_2": "._app._paper_figures",
     "paper_figure_3": "._app._paper_figures",
     "paper_figure_4_layout": "._app._paper_figures",
@@ -166,14 +172,17 @@ _LAZY = {
     "optimise": "._design._optimise",
     "FitResult": "._fit._fit",
     "fit": "._fit._fit",
-    "BoundedChebyshev": "._design._stroke",
+    "fit_figures": "._io._fit_files",
+    "write_fit": "._io._fit_files",
+    "BoundedChebyshev": "._design._parametrisations",
     "FrontPoint": "._design._stroke",
     "StrokeFloor": "._design._stroke",
-    "TanhChebyshev": "._design._stroke",
+    "TanhChebyshev": "._design._parametrisations",
     "mode_isolating_reference": "._design._stroke",
+    "refine_pattern": "._design._refine",
     "stroke_fraction": "._design._stroke",
     "trace_front": "._design._stroke",
-    "write_front": "._design._stroke",
+    "write_front": "._app._study_files",
 }
 
 

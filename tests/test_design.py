@@ -13,7 +13,7 @@ import pytest
 
 import efn_jax as ej
 from efn_jax._app import _runs
-from efn_jax._design import _objectives, _optimise
+from efn_jax._design import _loop, _objective, _objectives
 
 ROOT = Path(__file__).resolve().parents[1]
 BAND = (0.0, 91.0)  # holds ω_1..ω_3 = 3.5, 22.0, 61.7; below ω_4 = 120.9
@@ -90,10 +90,10 @@ def test_verify_leakage_time_domain_agrees_with_closed_form(tau):
 
 
 def _fd_check(objective, base, parametrisation, theta, weight=0.0, budget="fixed", h=1e-5):
-    objective.check(base)
+    objective = objective.check(base)
 
     def f(t):
-        model = _optimise._model_for(base, parametrisation, budget, t)
+        model = ej.constrained_model(base, parametrisation, t, budget)
         return objective(model) + parametrisation.penalty(t, weight)
 
     grad = jax.jit(jax.grad(f))(theta)
@@ -136,7 +136,7 @@ def test_gradients_match_central_differences():
 @pytest.mark.slow
 def test_inviscid_isolation_from_uniform_without_recompiling():
     """Study 1 (N = 10, degree 9): leakage <= 1e-6 and Φ ∝ Ψ_2''; one trace only."""
-    before = _optimise.TRACE_COUNT["step"]
+    before = _loop.TRACE_COUNT["step"]
     objective = ej.Isolate(2, band=BAND, inviscid=True)
     result = ej.optimise(
         objective,
@@ -146,7 +146,7 @@ def test_inviscid_isolation_from_uniform_without_recompiling():
         target=-8.0,
         progress=False,
     )
-    assert _optimise.TRACE_COUNT["step"] - before == 1  # compiled once for all steps
+    assert _loop.TRACE_COUNT["step"] - before == 1  # compiled once for all steps
     assert result.steps >= 5
     assert objective.report(result.model)["leakage"] <= 1e-6
     assert _corr(result.layout) >= 0.999
@@ -261,6 +261,153 @@ def test_keyboard_interrupt_saves(tmp_path):
     )
     assert result.status == "interrupted" and result.steps == 3
     assert (tmp_path / "checkpoint.eqx").exists()
+
+
+# -- the objects and the one loop (quick: objectives of the layout's coefficients) --------
+
+
+def test_objectives_and_parametrisations_are_abstract_and_their_subclasses_final():
+    with pytest.raises(TypeError, match="abstract"):
+        ej.AbstractObjective()
+    with pytest.raises(TypeError, match="abstract"):
+        ej.AbstractParametrisation()
+    with pytest.raises(TypeError, match="Isolate is final"):
+
+        class _MyIsolate(ej.Isolate):
+            pass
+
+    with pytest.raises(TypeError, match="SmoothChebyshev is final"):
+
+        class _MyChebyshev(ej.SmoothChebyshev):
+            pass
+
+    for objective in (
+        ej.Isolate(2),
+        ej.Eliminate(1),
+        ej.PeakAt(22.0),
+        ej.StrokeFloor(ej.Isolate(2), 0.5),
+    ):
+        assert isinstance(objective, ej.AbstractObjective)
+    assert isinstance(ej.Isolate(2), ej.AbstractModalMeasure)
+    for family in (ej.SmoothChebyshev(3), ej.ChannelCounts(4, 2), ej.BoundedChebyshev(3)):
+        assert isinstance(family, ej.AbstractParametrisation)
+    # the honest defaults: nothing to prepare, the value as the report, no penalty or rounding
+    objective = _objective.as_objective(lambda m: jnp.sum(m.layout.coefficients))
+    model = _model(layout=ej.Chebyshev([1.0, 0.5]))
+    assert objective.check(model) is objective and objective.describe() == "callable"
+    assert objective.report(model) == {"objective": 1.5}
+    assert ej.SmoothChebyshev(2).rounded_layout(jnp.ones(3)) is None
+    assert float(ej.SmoothChebyshev(2).penalty(jnp.ones(3), 1.0)) == 0.0
+    with pytest.raises(TypeError, match="objective must be an objective or a callable"):
+        _objective.as_objective(1.0)
+
+
+def test_check_returns_the_prepared_objective_and_leaves_the_original_alone():
+    # objects are immutable: check() returns the measure with its frequency rule; the original
+    # still works (it builds the rule from the model it is given), with the same energies.
+    model = _model(n_modes=4, n_pressure_modes=8)
+    measure = ej.Isolate(2, band=BAND, inviscid=True)
+    ready = measure.check(model)
+    assert measure.rule is None and ready.rule is not None
+    nu, w = _objectives.frequency_rule(np.asarray(model.basis.frequencies()), 0.11, band=BAND)
+    np.testing.assert_array_equal(ready.rule[0], nu)
+    np.testing.assert_array_equal(
+        np.asarray(measure.energies(model)), np.asarray(ready.energies(model))
+    )
+
+
+def _coefficient_objective(model):
+    # J = Σ (c_j − 0.3 j)²: its minimum is c = 0.3 j (no model solve: compiles in a moment)
+    c = model.layout.coefficients
+    return jnp.sum((c - 0.3 * jnp.arange(c.shape[0])) ** 2)
+
+
+def test_any_optax_transformation_is_an_optimizer():
+    import optax
+
+    base, family = _model(), ej.SmoothChebyshev(3, normalise="none")
+    named = ej.optimise(
+        _coefficient_objective, base, family, optimizer="adam", steps=30, tol=0.0, progress=False
+    )
+    given = ej.optimise(
+        _coefficient_objective,
+        base,
+        family,
+        optimizer=optax.adam(0.05),
+        steps=30,
+        tol=0.0,
+        progress=False,
+    )
+    # the name is parsed to the same transformation: the same iterates, bit for bit
+    assert named.steps == given.steps == 30
+    np.testing.assert_array_equal(np.asarray(named.params), np.asarray(given.params))
+    lbfgs = ej.optimise(_coefficient_objective, base, family, steps=30, progress=False)
+    assert lbfgs.status == "converged"
+    np.testing.assert_allclose(lbfgs.params, 0.3 * np.arange(4), atol=1e-8)
+    with pytest.raises(TypeError, match="optax.GradientTransformation"):
+        _loop.optimizer_from_name(3)
+
+
+def test_cached_step_compiles_once_for_every_problem_of_one_structure():
+    import equinox as eqx
+
+    class Shifted(eqx.Module):
+        centre: jax.Array
+
+        def __call__(self, x, args):
+            return jnp.sum((x - self.centre) ** 2)
+
+    optimizer = _loop.optimizer_from_name("lbfgs")
+    before = _loop.TRACE_COUNT["step"]
+    for centre in (1.0, 2.0, -3.0):
+        step = _loop.CompiledStep(Shifted(jnp.full(3, centre)), optimizer, cache=True)
+        run = _loop.minimise(step, jnp.zeros(3), steps=20, stop=[_loop.converged(1e-14)])
+        np.testing.assert_allclose(run.theta, centre, rtol=1e-10)
+    assert _loop.TRACE_COUNT["step"] - before == 1  # the centre is traced, not compiled in
+
+
+def test_loop_stops_and_reports():
+    loss = lambda x, args: jnp.sum((x - args) ** 2)
+    seen = []
+    run = _loop.minimise(
+        loss,
+        jnp.zeros(2),
+        optimizer=_loop.optimizer_from_name("adam", 0.1),
+        steps=50,
+        args=1.0,
+        stop=[_loop.reached(1.5)],
+        callbacks=[lambda p: seen.append((p.step, p.value))],
+    )
+    # J(0) = 2 > 1.5, the first Adam step moves each coordinate by 0.1: J = 1.62, then 1.45
+    assert run.status == "target" and run.steps == len(seen) == len(run.history)
+    assert [k for k, _ in seen] == list(range(1, run.steps + 1))
+    assert seen[0][1] == pytest.approx(2.0) and run.history[-1] <= 1.5
+
+    def stop_at_three(progress):
+        if progress.step == 3:
+            raise StopIteration
+
+    run = _loop.minimise(
+        loss, jnp.zeros(2), optimizer=_loop.optimizer_from_name("adam"), steps=9, args=1.0,
+        callbacks=[stop_at_three],
+    )  # fmt: skip
+    assert run.status == "stopped by callback" and run.steps == 3
+
+
+def test_projected_descent_stops_on_the_feasible_optimum():
+    # minimise |x − (2, −1)|² over the box [0, 1]²: the projection of the optimum, (1, 0); at
+    # it no projected step descends (stalled), and every iterate is feasible
+    loss = lambda x, args: jnp.sum((x - jnp.asarray([2.0, -1.0])) ** 2)
+    box = lambda x: jnp.clip(x, 0.0, 1.0)
+    run = _loop.minimise(
+        loss,
+        jnp.asarray([0.5, 0.5]),
+        optimizer=_loop.projected_descent(box, 0.25),
+        steps=100,
+        callbacks=[lambda p: np.testing.assert_array_equal(box(p.theta), p.theta)],
+    )
+    assert run.status == "stalled" and run.steps < 100
+    np.testing.assert_allclose(run.theta, [1.0, 0.0], atol=1e-12)
 
 
 # -- bad input -----------------------------------------------------------------------------

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import efn_jax as ej
-from efn_jax._design._fabrication import _isotonic
+from efn_jax._design._placement import _isotonic, project_centres, project_centres_jax
 
 # A small beam: 60 mm, 2 mm chambers, 2 mm walls (pitch 4 mm): at most 14 chambers.
 GEOM = ej.ChamberGeometry(
@@ -107,6 +107,11 @@ def test_wall_projection_is_the_least_squares_one():
     assert np.max(np.abs(pattern.displacement_mm)) > 1.0  # the walls really moved chambers
 
 
+def _written(pattern, folder, kind):
+    """The one file of ``kind`` that :func:`efn_jax.write_chamber_pattern` writes."""
+    return ej.write_chamber_pattern(pattern, folder, kinds=(kind,))[kind]
+
+
 def test_isotonic_regression_against_brute_force():
     y = np.array([3.0, 1.0, 2.0, 0.5, 4.0, 3.5])
     fit = _isotonic(y)
@@ -115,10 +120,29 @@ def test_isotonic_regression_against_brute_force():
     np.testing.assert_allclose(fit, [1.625] * 4 + [3.75] * 2, rtol=1e-15)
 
 
+def test_traced_projection_is_the_placement_projection():
+    # Refinement projects inside the compiled step (project_centres_jax); the placement
+    # projects in numpy. Same blocks merged in the same order by the same formula, on random
+    # crowded targets (every pass of the pool-adjacent-violators runs, and the end walls
+    # clip): the same centres to 1e-13 mm (XLA may fuse the pooled mean's product and sum
+    # into one rounding: a few ulp of 60 mm, ~1e-14), and the walls hold exactly.
+    import jax
+
+    rng = np.random.default_rng(3)
+    traced = jax.jit(lambda t: project_centres_jax(t, GEOM))
+    for n in (1, 2, 5, 14):
+        for _ in range(5):
+            target = np.sort(rng.uniform(-5.0, GEOM.L_mm + 5.0, n)) + rng.normal(0, 3.0, n)
+            expected = project_centres(target, GEOM)
+            got = np.asarray(traced(jnp.asarray(target)))
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-13)
+            assert np.all(got[1:] >= got[:-1] + GEOM.pitch_mm) and got[0] >= GEOM.bounds_mm[0]
+
+
 @pytest.mark.slow
 def test_round_trip_gives_the_reported_leakage_and_stroke(tmp_path, built):
     pattern, loss = built
-    back = ej.read_chamber_table(pattern.to_csv(tmp_path / "chambers.csv"))
+    back = ej.read_chamber_table(_written(pattern, tmp_path, "csv"))
     np.testing.assert_array_equal(back.x_mm, pattern.x_mm)
     np.testing.assert_array_equal(back.side, pattern.side)
     assert back.geometry == pattern.geometry
@@ -152,7 +176,7 @@ def test_built_design_settles_at_the_reported_stroke_in_time(built):
 @pytest.mark.slow
 def test_svg_drawing_is_dimensioned_xml(tmp_path, built):
     pattern, _ = built
-    root = ET.parse(pattern.to_svg(tmp_path / "c.svg")).getroot()
+    root = ET.parse(_written(pattern, tmp_path, "svg")).getroot()
     ns = {"s": "http://www.w3.org/2000/svg"}
     rects = root.findall(".//s:g[@id='chambers']/s:rect", ns)
     assert len(rects) == 10
@@ -170,7 +194,7 @@ def test_svg_drawing_is_dimensioned_xml(tmp_path, built):
 def test_dxf_drawing_reads_back(tmp_path, built):
     ezdxf = pytest.importorskip("ezdxf")
     pattern, _ = built
-    doc = ezdxf.readfile(pattern.to_dxf(tmp_path / "c.dxf"))
+    doc = ezdxf.readfile(_written(pattern, tmp_path, "dxf"))
     msp = doc.modelspace()
     near = msp.query("LWPOLYLINE[layer=='CHAMBERS_NEAR']")
     far = msp.query("LWPOLYLINE[layer=='CHAMBERS_FAR']")
@@ -203,13 +227,13 @@ def test_write_without_ezdxf_refuses_dxf_before_writing(tmp_path, monkeypatch):
     # a hand-made pattern (no layout to place: quick), 4 mm pitch within the 2 mm end walls
     pattern = ej.ChamberPattern(GEOM, np.array([5.0, 9.0, 30.0, 50.0]), np.array([1, 1, -1, 1]))
     with pytest.raises(ImportError, match="writing DXF needs the 'ezdxf' package"):
-        pattern.write(tmp_path / "all")
+        ej.write_chamber_pattern(pattern, tmp_path / "all")
     assert not (tmp_path / "all").exists()  # nothing half written
-    paths = pattern.write(tmp_path / "two", kinds=("csv", "svg"))
+    paths = ej.write_chamber_pattern(pattern, tmp_path / "two", kinds=("csv", "svg"))
     assert sorted(p.name for p in paths.values()) == ["chambers.csv", "chambers.svg"]
     assert sorted(p.name for p in (tmp_path / "two").iterdir()) == ["chambers.csv", "chambers.svg"]
     with pytest.raises(ValueError, match="kinds must be among"):
-        pattern.write(tmp_path / "x", kinds=("pdf",))
+        ej.write_chamber_pattern(pattern, tmp_path / "x", kinds=("pdf",))
 
 
 def test_scene_writing_dxf_without_ezdxf_is_a_scene_error(tmp_path, monkeypatch):
@@ -320,7 +344,7 @@ def dataclasses_replace_wall(geometry):
 
 def test_joint_table_has_a_network_column_and_reads_back(tmp_path):
     pattern = HAND
-    path = pattern.to_csv(tmp_path / "chambers.csv")
+    path = _written(pattern, tmp_path, "csv")
     text = path.read_text()
     assert "index,x_mm,x_start_mm,x_end_mm,side,network" in text
     back = ej.read_chamber_table(path)
@@ -346,12 +370,12 @@ def test_joint_table_has_a_network_column_and_reads_back(tmp_path):
 def test_joint_drawings_label_every_network(tmp_path):
     ezdxf = pytest.importorskip("ezdxf")
     pattern = HAND
-    root = ET.parse(pattern.to_svg(tmp_path / "c.svg")).getroot()
+    root = ET.parse(_written(pattern, tmp_path, "svg")).getroot()
     ns = {"s": "http://www.w3.org/2000/svg"}
     rects = root.findall(".//s:g[@id='chambers']/s:rect", ns)
     assert [int(r.get("data-network")) for r in rects] == pattern.network.tolist()
     assert root.find(".//s:path[@id='channel-2']", ns) is not None
-    msp = ezdxf.readfile(pattern.to_dxf(tmp_path / "c.dxf")).modelspace()
+    msp = ezdxf.readfile(_written(pattern, tmp_path, "dxf")).modelspace()
     for k in (1, 2):
         rows = [
             e
@@ -385,7 +409,7 @@ VISCOUS = ej.Model(tau=1e-2, zeta=0.11, gain=1.0, length_ratio=0.05, n_modes=4, 
 
 @pytest.mark.slow
 def test_refined_chambers_keep_a_peak_bound_by_exact_gradients():
-    from efn_jax._design._fabrication import ChamberLayout
+    from efn_jax._design._chamber_layouts import ChamberLayout
 
     # 12 chambers of a smooth two-signed layout on the small beam, the FRF objective of study
     # 8a (|H(ω₂)| up, the other resonances below 0.3 of it) on a τ = 1e-2 model.
