@@ -129,6 +129,7 @@ def _built_in_time(study, rebuilt, built) -> dict:
     measure = study.measure
     if isinstance(measure, PeakAt):
         ratios = np.asarray(built["resonance_amplitudes"]) / built["amplitude_at_target"]
+        assert measure.nu is not None  # the study's measure is checked (prepared)
         worst = measure.nu[1 + int(np.argmax(ratios))]
         points = []
         for nu in (measure.nu_star, float(worst)):

@@ -208,7 +208,10 @@ def run_front(run, study, resume: bool) -> dict:
     summary = base_summary(study, "front")
     summary["floors"], summary["taus"], summary["report_at"] = floors, taus, report_at
     summary["front"] = {k: v for k, v in front.items()}
-    references, per_tau, key_numbers, builds = {}, {}, {}, []
+    references: dict = {}
+    per_tau: dict = {}
+    key_numbers: dict = {}
+    builds: list = []
     fab_floors = None
     if study.fabrication is not None:
         fab_floors = study.fabrication.get("floors") or report_at

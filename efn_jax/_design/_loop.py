@@ -152,6 +152,7 @@ class CompiledStep:
 
     def __init__(self, loss, optimizer, cache: bool = False):
         self.loss, self.optimizer = loss, optimizer
+        self._step: Callable
         if cache:
             self._step = functools.partial(_cached_step, loss, optimizer)
         else:

@@ -19,13 +19,17 @@ Concrete objectives are final (equinox's abstract/final pattern): a new objectiv
 A plain function ``model -> scalar`` is still accepted wherever an objective is: it is wrapped
 once, at the entry point, by :func:`as_objective` (a :class:`FunctionObjective`).
 
-Example:
-    >>> import jax.numpy as jnp, efn_jax as ej
-    >>> from efn_jax._design._objective import as_objective
-    >>> tip = as_objective(lambda m: -m.static_deflection(1.0))
+Example: a new objective is one subclass (here the static tip stroke, to maximise).
+
+    >>> import efn_jax as ej
+    >>> class TipStroke(ej.AbstractObjective):
+    ...     def __call__(self, model):
+    ...         return model.static_deflection(1.0)  # D_s(1) = −K I₂[Φ](1) < 0: minimise it
     >>> base = ej.Model(tau=1e-2, zeta=0.11)
-    >>> float(tip(base)), tip.describe(), tip.check(base) is tip
-    (0.5, 'callable', True)
+    >>> round(float(TipStroke()(base)), 12), TipStroke().describe()
+    (-0.5, {'objective': 'TipStroke'})
+    >>> TipStroke().check(base).report(base)["objective"] == float(TipStroke()(base))
+    True
 """
 
 from __future__ import annotations

@@ -66,12 +66,12 @@ def chamber_loss(objective, model, pattern: ChamberPattern) -> ChamberLoss:
         ValueError: not one objective and one model per network.
     """
     k = pattern.n_networks
-    objectives = list(objective) if k > 1 else [objective]
+    given = list(objective) if k > 1 else [objective]
     models = list(model) if k > 1 else [model]
-    if len(objectives) != k or len(models) != k:
+    if len(given) != k or len(models) != k:
         raise ValueError(
             f"the pattern holds {k} networks: give one objective and one model per network, "
-            f"got {len(objectives)} and {len(models)}"
+            f"got {len(given)} and {len(models)}"
         )
     assert pattern.network is not None
     rows = tuple(
@@ -81,7 +81,7 @@ def chamber_loss(objective, model, pattern: ChamberPattern) -> ChamberLoss:
         m.replace(layout=ChamberLayout.of(pattern.of_network(i)))
         for i, m in enumerate(models, start=1)
     )
-    objectives = tuple(as_objective(q) for q in objectives)
+    objectives = tuple(as_objective(q) for q in given)
     return ChamberLoss(objectives, bases, rows, pattern.geometry.L_mm)
 
 

@@ -142,7 +142,7 @@ class PeakAt(AbstractObjective):
         ratios = a[1:] / a[0]
         return {
             "amplitude_at_target": float(a[0]),
-            "resonance_modes": list(self.modes),
+            "resonance_modes": list(self.modes or ()),
             "resonance_amplitudes": a[1:].tolist(),
             "worst_ratio": float(ratios.max()),
             "bound_met": bool(ratios.max() <= self.bound * (1 + 1e-6)),

@@ -42,6 +42,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Any
 
 import equinox as eqx
 import jax
@@ -247,7 +248,7 @@ class _Tracer:
         f_arr = jnp.asarray(floor)
         candidates = self.candidates(theta, floor)
         values = [float(self.value(c, (f_arr, jnp.asarray(0.0)))) for c in candidates]
-        best = {"theta": None, "L": math.inf, "f": math.nan}
+        best: dict[str, Any] = {"theta": None, "L": math.inf, "f": math.nan}
 
         def consider(theta):
             L, f = self.evaluate(theta)
