@@ -175,7 +175,7 @@ def test_sampled_inlet_from_file_si(tmp_path):
     assert abs(result.physical["A_P"]["value"] / float(act.A_P) - 1) < 0.02
     assert abs(result.physical["mu"]["value"] / 1e-3 - 1) < 0.02
 
-    paths = result.write(tmp_path / "out")
+    paths = ej.write_fit(result, tmp_path / "out")
     summary = json.loads(open(paths["summary"]).read())
     assert summary["estimates"]["tau"] == pytest.approx(result.estimates["tau"])
     assert summary["physical"]["lam"]["unit"] == "1"

@@ -208,7 +208,7 @@ def fabricate_networks(run, study, models, measures) -> dict:
     modes), the table is read back, and the built networks are re-simulated in time.
 
     Args:
-        run: the :class:`efn_jax._files.RunFolder`.
+        run: the :class:`efn_jax._io._files.RunFolder`.
         study: the :class:`Study`; models, measures: one per network (layouts as designed, with
             the sign of their side).
 

@@ -27,7 +27,7 @@ Residuals:
   error) and imaginary part (the phase error, wrapped into (−π, π]), one common σ: a relative
   magnitude error ε and a phase error of ε rad weigh the same.
 
-Data files: see :func:`efn_jax._data.read_data` and ``docs/fit.md``.
+Data files: see :func:`efn_jax.read_data` and ``docs/fit.md``.
 """
 
 from __future__ import annotations
