@@ -124,6 +124,11 @@ class PeakAt(AbstractObjective):
         none = lambda x: x is None
         return eqx.tree_at(lambda p: (p.modes, p.nu), self, (others, nu), is_leaf=none)
 
+    @property
+    def _nu(self):
+        # The name before the objectives became modules (tests/test_timoshenko.py reads it).
+        return self.nu
+
     def amplitudes(self, model):
         """``|H|`` at ``ν*`` then at the bounded resonances, shape ``(1 + len(others),)``."""
         if self.nu is None:
