@@ -155,10 +155,6 @@ def build_layout(spec: dict, actuator=None):
     return LAYOUTS[spec["kind"]].build(spec, Units.of(actuator))
 
 
-#: ``_app._studies`` builds its networks' layouts by this name.
-_layout = build_layout
-
-
 def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Scene:
     """Library objects and grids for validated tables (see :func:`validate`).
 
