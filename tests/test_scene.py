@@ -183,16 +183,7 @@ def test_derived_natural_frequencies_are_the_models_own(beam):
 @pytest.mark.parametrize(
     "table",
     ["scene", "actuator", "fluid", "model", "layout", "inlet", "solver"]
-    + ["design", "front", "fabrication", "network"]
-    + [
-        pytest.param(
-            "output",
-            marks=pytest.mark.xfail(
-                reason="docs/scenes.md's [output] table has no row for `linearity` yet",
-                strict=True,
-            ),
-        )
-    ],
+    + ["design", "front", "fabrication", "network", "output"],
 )
 def test_scenes_md_documents_exactly_the_schema_keys(table):
     # The reference is efn_jax._app._schema.SCHEMA itself: docs/scenes.md's key table of the section
