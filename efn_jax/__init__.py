@@ -31,6 +31,8 @@ from ._core._layouts import Uniform as Uniform
 from ._core._model import Coupling as Coupling
 from ._core._model import Model as Model
 from ._core._modes import BeamBasis as BeamBasis
+from ._core._modes import BeamTheory as BeamTheory
+from ._core._modes import EulerBernoulli as EulerBernoulli
 from ._core._modes import EulerBernoulliBasis as EulerBernoulliBasis
 from ._core._modes import cantilever_eigenvalues as cantilever_eigenvalues
 from ._core._modes import mode_shape as mode_shape
@@ -52,6 +54,7 @@ from ._core._resources import ResourceError as ResourceError
 from ._core._solution import FrequencyResponse as FrequencyResponse
 from ._core._solution import Response as Response
 from ._core._solution import TimeGrid as TimeGrid
+from ._core._timoshenko import Timoshenko as Timoshenko
 from ._core._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._core._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._core._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency

@@ -402,7 +402,8 @@ def _water(actuator):
 
 def test_beam_choice_slender_is_euler_bernoulli():
     p = plan(_water(SLENDER), ej.Step(1.0), T_STEP, tolerance=1e-3, **SLENDER.beam_parameters())
-    assert p.beam == "euler-bernoulli" and p.apply(_water(SLENDER)).beam == "euler-bernoulli"
+    assert isinstance(p.beam, ej.EulerBernoulli)
+    assert isinstance(p.apply(_water(SLENDER)).beam, ej.EulerBernoulli)
     assert 0 < p.beam_error < 1e-3 and "≤ target" in p.beam_reason
 
 
@@ -412,9 +413,9 @@ def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_o
     groups = TABLE_I.beam_parameters()
     model = _water(TABLE_I)
     p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, **groups)
-    assert p.beam == "timoshenko" and p.beam_error > 1e-3
+    assert isinstance(p.beam, ej.Timoshenko) and p.beam_error > 1e-3
     thick = p.apply(model)
-    assert thick.beam == "timoshenko"
+    assert isinstance(thick.beam, ej.Timoshenko)
     assert (thick.rotary_inertia, thick.shear_flexibility) == pytest.approx(
         (groups["rotary_inertia"], groups["shear_flexibility"]), rel=1e-12
     )
@@ -426,22 +427,24 @@ def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_o
     assert p.beam_error == pytest.approx(ref["estimate"], rel=1e-9)
     assert est["highest_mode"] == ref["highest_mode"] == 2
     # a Timoshenko model of the scene gives its own r², s² to "auto"
-    assert plan(thick, ej.Step(1.0), T_STEP, tolerance=1e-3).beam == "timoshenko"
+    assert isinstance(plan(thick, ej.Step(1.0), T_STEP, tolerance=1e-3).beam, ej.Timoshenko)
 
 
 def test_beam_choice_forced_and_refused():
     groups = TABLE_I.beam_parameters()
     model = _water(TABLE_I)
     p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, beam="euler-bernoulli", **groups)
-    assert p.beam == "euler-bernoulli" and p.beam_error > 1e-3 and "forced" in p.beam_reason
+    assert isinstance(p.beam, ej.EulerBernoulli)
+    assert p.beam_error > 1e-3 and "forced" in p.beam_reason
     q = plan(_water(SLENDER), ej.Step(1.0), T_STEP, beam="timoshenko", **SLENDER.beam_parameters())
-    assert q.beam == "timoshenko" and q.apply(_water(SLENDER)).beam == "timoshenko"
+    assert isinstance(q.beam, ej.Timoshenko)
+    assert isinstance(q.apply(_water(SLENDER)).beam, ej.Timoshenko)
     # a Timoshenko model forced back to Euler–Bernoulli
     back = p.apply(ej.Model.from_actuator(TABLE_I, "water", beam="timoshenko"))
-    assert back.beam == "euler-bernoulli" and back.rotary_inertia == 0.0
+    assert isinstance(back.beam, ej.EulerBernoulli) and back.rotary_inertia == 0.0
     # without r², s² there is nothing to estimate: auto keeps Euler–Bernoulli
     plain = plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP)
-    assert plain.beam == "euler-bernoulli" and plain.beam_error is None
+    assert isinstance(plain.beam, ej.EulerBernoulli) and plain.beam_error is None
     with pytest.raises(ValueError, match="rotary_inertia r² and shear_flexibility"):
         plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP, beam="timoshenko")
     with pytest.raises(ValueError, match="did you mean 'timoshenko'"):
@@ -462,7 +465,7 @@ def test_beam_choice_binds_no_jax_primitive(monkeypatch):
     # r², s² not seen before: the Timoshenko spectrum is computed here, in numpy
     plan(model, step, T_SHORT, rotary_inertia=2.5e-4, shear_flexibility=9e-4)
     p = plan(model, nu=NU, tolerance=1e-3, **groups)
-    assert p.beam == "timoshenko" and p.beam_estimate["horizon"] is None
+    assert isinstance(p.beam, ej.Timoshenko) and p.beam_estimate["horizon"] is None
 
 
 @pytest.mark.slow

@@ -169,7 +169,7 @@ def test_derived_natural_frequencies_are_the_models_own(beam):
     from efn_jax._core._timoshenko import timoshenko_frequencies
 
     plan = load_scene(overrides=[f"solver.beam={beam}", "output.n_times=11", "output.frf=false"])
-    assert plan.model.beam == beam
+    assert plan.model.beam.name == beam
     derived = plan.derived()
     if beam == "timoshenko":
         omega = timoshenko_frequencies(2, *plan.actuator.beam_parameters().values())

@@ -498,7 +498,7 @@ def test_peak_at_default_target_is_the_models_own_resonance(tmp_path):
         "zeta = 0.11\n", "zeta = 0.11\nrotary_inertia = 3.0e-4\nshear_flexibility = 1.05e-3\n"
     ).replace("[solver]\n", '[solver]\nbeam = "timoshenko"\n')
     study = load_study(_write(tmp_path, text))
-    assert study.model.beam == "timoshenko"
+    assert isinstance(study.model.beam, ej.Timoshenko)
     omega2 = timoshenko_frequencies(2, 3.0e-4, 1.05e-3)[1]
     assert study.measure.nu_star == pytest.approx(omega2, rel=1e-14)
     assert study.measure.nu_star == pytest.approx(21.56844, rel=1e-6)

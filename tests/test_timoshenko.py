@@ -395,7 +395,7 @@ def test_from_actuator_and_isolation_leakage_of_psi2():
     """Φ = Ψ₂'' no longer isolates mode 2 on the Timoshenko beam (inviscid forcing K g_n)."""
     act = ej.Actuator.gamus2018()
     model = ej.Model.from_actuator(act, "water", beam="timoshenko", n_modes=10, n_pressure_modes=8)
-    assert model.beam == "timoshenko"
+    assert isinstance(model.beam, ej.Timoshenko)
     assert model.rotary_inertia == pytest.approx(3e-4, rel=1e-6)
     assert model.shear_flexibility == pytest.approx(1.05e-3, rel=1e-6)
     ratio = (
@@ -658,7 +658,7 @@ def test_design_study_9_isolates_mode_2_on_the_timoshenko_beam():
     np.testing.assert_allclose(np.abs(coefficients), np.abs(mine), rtol=1e-8, atol=1e-12)
     N, band, zeta = 20, study.BAND, 0.11
     model = study.model_for(ej.Chebyshev(jnp.asarray(coefficients)), N)
-    assert model.beam == "timoshenko" and model.rotary_inertia == TABLE_I[0]
+    assert isinstance(model.beam, ej.Timoshenko) and model.rotary_inertia == TABLE_I[0]
     library = ej.leakage(model, 2, band=band, inviscid=True)
     x, w = gauss()
     phi = np.polynomial.chebyshev.chebval(2 * x - 1, coefficients)

@@ -60,6 +60,8 @@ from .._core._modes import _eigenvalues_float64, _shape_from_alpha
 from .._core._quadrature import _antiderivative_basis, _gauss_legendre
 from .._core._validate import suggest
 from .._solvers._response import METHODS
+from ._beam_choice import beam_request, check_request, choose_beam, reference_beam
+from ._plan import Plan
 
 __all__ = ["Plan", "cost_model", "plan"]
 
@@ -73,88 +75,11 @@ TRANSCENDENTAL = 8.0  # flop-equivalents of one exp/sin/cos call in the cost mod
 # M ≤ 2, where the pressure modes' share in the beam is only approximated).
 MARGIN = 0.8
 REGIMES = ("inviscid", "coupled", "quasi-static")
-#: The ``beam`` choices of :func:`plan`.
-BEAM_CHOICES = ("auto", "euler-bernoulli", "timoshenko")
 # Candidate pressure-mode counts within the exactly computed ones: every M up to 64, then
 # steps of ~6 %, finer than the factor 2 of cost the plan is allowed to lose.
 M_CANDIDATES = np.unique(
     np.concatenate([np.arange(1, 65), np.geomspace(64, M_C, 36).round().astype(int)])
 )
-
-
-@dataclasses.dataclass(frozen=True)
-class Plan:
-    """The planner's choice for a scene.
-
-    Attributes:
-        method: ``"closed"``, ``"lti"`` (time responses) or ``"frf"``.
-        regime: ``"inviscid"``, ``"coupled"`` or ``"quasi-static"``.
-        n_modes: beam modes N.
-        n_pressure_modes: pressure modes M.
-        estimated_error: a-priori estimate of ``max |D − D_∞|`` over the scene, relative to the
-            static scale ``S₀`` (``beam_tail + pressure_tail``).
-        reason: a human-readable account of the choice.
-        options: method options (``lti``: ``max_step``).
-        cost: the cost model of the choice (:func:`cost_model`).
-        verified_error: with ``verify=True``, ``max |D(N, M) − D(2N, 2M)| / S₀``; else None.
-        n_panels: quadrature panels that resolve ``sin(β_M X_f)``.
-        beam_tail: the beam-tail part of the estimate (relative to ``S₀``).
-        pressure_tail: the pressure-tail part of the estimate (relative to ``S₀``).
-        scale: the static scale ``S₀`` itself (units of D).
-        beam: the beam theory, ``"euler-bernoulli"`` or ``"timoshenko"`` (:func:`plan`).
-        beam_error: the estimated error of an Euler–Bernoulli model of the real beam over
-            the scene (:func:`efn_jax.beam_theory_error_estimate`, relative to the static
-            tip), or ``None`` when the beam's ``r²``, ``s²`` are not known.
-        beam_reason: why that beam theory.
-        beam_estimate: the whole estimate (highest counted mode, its frequency shift,
-            per-mode errors, the horizon and ``nu_max`` it was evaluated at), or ``None``.
-        rotary_inertia, shear_flexibility: ``r²``, ``s²`` given to a Timoshenko model.
-    """
-
-    method: str
-    regime: str
-    n_modes: int
-    n_pressure_modes: int
-    estimated_error: float
-    reason: str
-    options: dict = dataclasses.field(default_factory=dict)
-    cost: float = 0.0
-    verified_error: float | None = None
-    n_panels: int = 64
-    beam_tail: float = 0.0
-    pressure_tail: float = 0.0
-    scale: float = 1.0
-    beam: str = "euler-bernoulli"
-    beam_error: float | None = None
-    beam_reason: str = ""
-    beam_estimate: dict | None = None
-    rotary_inertia: float = 0.0
-    shear_flexibility: float = 0.0
-
-    def apply(self, model: Model) -> Model:
-        """``model`` with this plan's N, M (its quadrature follows M) and beam theory."""
-        model = model.with_truncation(self.n_modes, self.n_pressure_modes)
-        if self.beam == model.beam and (
-            self.beam == "euler-bernoulli"
-            or (model.rotary_inertia, model.shear_flexibility)
-            == (self.rotary_inertia, self.shear_flexibility)
-        ):
-            return model
-        groups = (
-            (self.rotary_inertia, self.shear_flexibility)
-            if self.beam == "timoshenko"
-            else (0.0, 0.0)
-        )
-        return dataclasses.replace(
-            model, beam=self.beam, rotary_inertia=groups[0], shear_flexibility=groups[1]
-        )
-
-    def __str__(self):
-        return (
-            f"method={self.method} regime={self.regime} N={self.n_modes} "
-            f"M={self.n_pressure_modes} beam={self.beam} "
-            f"estimated_error={self.estimated_error:.2e}\n{self.reason}\nbeam: {self.beam_reason}"
-        )
 
 
 def panels_for(n_pressure_modes: int) -> int:
@@ -632,10 +557,7 @@ def plan(
         raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
     if inlet is not None and not isinstance(inlet, Inlet):
         raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
-    if beam not in BEAM_CHOICES:
-        raise ValueError(
-            f"beam must be one of {BEAM_CHOICES}, got {beam!r}{suggest(beam, BEAM_CHOICES)}"
-        )
+    request = beam_request(beam)
     if method is not None and method not in METHODS:
         raise ValueError(
             f"method must be one of {METHODS}, got {method!r}{suggest(method, METHODS)}"
@@ -650,12 +572,8 @@ def plan(
             raise TypeError(f"{name} must be an integer or None, got {value!r}")
         if not 1 <= int(value) <= high:
             raise ValueError(f"{name} must be in [1, {high}], got {int(value)}")
-    groups = _beam_groups(model, rotary_inertia, shear_flexibility)
-    if beam == "timoshenko" and groups is None:
-        raise ValueError(
-            "beam='timoshenko' needs the beam's rotary_inertia r² and shear_flexibility s² "
-            "(give them, or a Timoshenko model, or an actuator scene)"
-        )
+    reference = reference_beam(model, rotary_inertia, shear_flexibility)
+    check_request(request, reference)
     X = np.atleast_1d(np.asarray(X, float))
     if X.ndim != 1 or X.size == 0 or not np.all((X >= 0) & (X <= 1)):
         raise ValueError(f"X must be points in [0, 1], got {X.tolist()!r}")
@@ -849,8 +767,8 @@ def plan(
         M = int(n_pressure_modes)
     est = float(total[i, k])
     horizon = math.inf if frequency else float(T[-1])
-    beam_fields = _choose_beam(
-        beam, groups, data, N, K, zeta, horizon, nu_max, frequency, tolerance
+    beam_fields = choose_beam(
+        request, reference, data, N, K, zeta, horizon, nu_max, frequency, tolerance
     )
     options = {}
     if chosen_method == "lti" and isinstance(inlet, Bump):
@@ -880,83 +798,6 @@ def plan(
     if verify:
         result = _verify(result, model, inlet, T, nu, X, scale)
     return result
-
-
-def _beam_groups(model, rotary_inertia, shear_flexibility):
-    """``(r², s²)`` of the real beam: the arguments, else a Timoshenko model's; or None."""
-    if rotary_inertia is None and shear_flexibility is None:
-        if model.beam == "timoshenko":
-            return float(model.rotary_inertia), float(model.shear_flexibility)
-        return None
-    if rotary_inertia is None or shear_flexibility is None:
-        raise ValueError(
-            "give both rotary_inertia (r²) and shear_flexibility (s²), got "
-            f"rotary_inertia={rotary_inertia!r}, shear_flexibility={shear_flexibility!r}"
-        )
-    out = []
-    for name, value in (
-        ("rotary_inertia", rotary_inertia),
-        ("shear_flexibility", shear_flexibility),
-    ):
-        v = float(value)
-        if not (math.isfinite(v) and 0.0 <= v <= 1.0):
-            raise ValueError(f"{name} must be finite and in [0, 1], got {value!r}")
-        out.append(v)
-    return out[0], out[1]
-
-
-def _choose_beam(beam, groups, data, N, K, zeta, horizon, nu_max, frequency, tolerance):
-    """The beam theory and the Euler–Bernoulli error estimate (numpy; :func:`plan`).
-
-    The estimate is :func:`efn_jax._validity.beam_error_terms` of the Euler–Bernoulli model
-    with the planned N (at most ``N_MAX`` modes are examined): the same formula as
-    :func:`efn_jax.beam_theory_error_estimate`, with the planner's numpy layout integrals.
-    """
-    from .._core._timoshenko import timoshenko_frequencies
-    from ._validity import beam_error_terms
-
-    if groups is None:
-        return {
-            "beam": "euler-bernoulli",
-            "beam_reason": "euler-bernoulli ("
-            + ("forced" if beam == "euler-bernoulli" else "auto")
-            + "; the beam's r², s² are not known, so its Euler–Bernoulli error is not estimated)",
-        }
-    n = min(int(N), N_MAX)
-    r2, s2 = groups
-    est = beam_error_terms(
-        data.omega[:n],
-        timoshenko_frequencies(n, r2, s2),
-        np.abs(K * data.g[:n] * data.psi_tip[:n]),
-        abs(K * data.i2_tip),
-        zeta,
-        horizon,
-        nu_max if nu_max > 0 else None,
-        frequency,
-    )
-    est.update(horizon=None if frequency else horizon, nu_max=nu_max, n_modes=n)
-    error = est["estimate"]
-    where = "over the band" if frequency else f"over T ≤ {horizon:.3g}"
-    detail = (
-        f"estimated Euler–Bernoulli error {error:.2e} {where} (modes up to "
-        f"{est['highest_mode']}, whose frequency is {100 * est['frequency_shift']:.2g} % lower "
-        f"on the Timoshenko beam; r²={r2:.3g}, s²={s2:.3g})"
-    )
-    if beam == "auto":
-        chosen = "timoshenko" if error > tolerance else "euler-bernoulli"
-        why = f"{'>' if error > tolerance else '≤'} target {tolerance:.1e}"
-        reason = f"{chosen} (auto: {detail} {why})"
-    else:
-        chosen = beam
-        reason = f"{chosen} (forced; {detail}, target {tolerance:.1e})"
-    return {
-        "beam": chosen,
-        "beam_error": error,
-        "beam_reason": reason,
-        "beam_estimate": est,
-        "rotary_inertia": r2 if chosen == "timoshenko" else 0.0,
-        "shear_flexibility": s2 if chosen == "timoshenko" else 0.0,
-    }
 
 
 def _verify(result, model, inlet, T, nu, X, scale):

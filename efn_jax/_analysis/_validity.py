@@ -30,8 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core._model import Model
-from .._core._modes import cantilever_eigenvalues
-from .._core._timoshenko import timoshenko_frequencies
+from .._core._modes import BeamTheory
+from .._core._theories import theory_with
 from .._core._validate import check_positive, check_range
 from .._solvers._response import inlet_values, prepare_points, response
 
@@ -464,14 +464,17 @@ def beam_theory_error_estimate(
     model: Model,
     horizon: float,
     *,
-    rotary_inertia: float,
-    shear_flexibility: float,
+    rotary_inertia: float | None = None,
+    shear_flexibility: float | None = None,
     nu_max: float | None = None,
     frequency_response: bool = False,
+    reference: BeamTheory | None = None,
+    theory: BeamTheory | None = None,
 ) -> dict:
-    """Estimated error of the Euler–Bernoulli tip against the Timoshenko one over a horizon.
+    """Estimated error of a simpler beam theory's tip against the real beam's over a horizon.
 
-    Mode n rings with amplitude ``|c_n|`` (its share of the tip, ``c_n = q_n W_n(1)`` with the
+    By default the Euler–Bernoulli tip against the Timoshenko one of ``r²``, ``s²``. Mode n
+    rings with amplitude ``|c_n|`` (its share of the tip, ``c_n = q_n W_n(1)`` with the
     inviscid step forcing ``q_n = K g_n``) at ``ω_n`` decaying as ``e^{−ζT}``; a frequency
     error ``Δω_n`` turns it into a phase error ``Δω_n t``, so the difference of the two
     theories is at most
@@ -493,6 +496,9 @@ def beam_theory_error_estimate(
         nu_max: the scene's highest frequency (beam time); modes above it count only if
             none is below.
         frequency_response: estimate the error of an FRF on ``ν ≤ nu_max``.
+        reference: the real beam as a :class:`~efn_jax.BeamTheory`, instead of ``r²``, ``s²``.
+        theory: the theory whose error is estimated (default the reference's simplest
+            approximation, Euler–Bernoulli).
 
     Returns:
         ``{"estimate", "highest_mode", "frequency_shift", "per_mode"}``: the relative tip
@@ -500,13 +506,17 @@ def beam_theory_error_estimate(
         ``1 − ω_T/ω_EB`` and the per-mode list ``e_n/|D_static(1)|``.
     """
     check_range("horizon", horizon, 0.0)
+    if reference is None:
+        reference = theory_with(rotary_inertia=rotary_inertia, shear_flexibility=shear_flexibility)
+    if reference is None:
+        raise TypeError("beam_theory_error_estimate needs rotary_inertia and shear_flexibility")
+    if theory is None:
+        theory = (*reference.simpler(), reference)[0]
     N = model.n_modes
-    omega_eb = np.asarray(cantilever_eigenvalues(N), np.float64) ** 2
-    omega_t = timoshenko_frequencies(N, rotary_inertia, shear_flexibility)
     shares, static_tip = _tip_shares(model)
     return beam_error_terms(
-        omega_eb,
-        omega_t,
+        theory.frequencies(N),
+        reference.frequencies(N),
         np.abs(np.asarray(shares, np.float64)),
         abs(float(static_tip)),
         float(model.zeta),

@@ -516,8 +516,6 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         except (ValueError, TypeError) as e:
             # The planner could not meet the accuracy within the limits of N and M.
             raise _prefix(source, "[solver]", e) from None
-    elif beam_request == "timoshenko":  # pragma: no cover - validate() requires r², s²
-        raise SceneError(f"{source}: [solver] beam: 'timoshenko' needs the beam's r² and s²")
     choices["beam"] = beam["reason"] if note is None else f"{note}; {beam['reason']}"
     if note is not None:
         beam["request"] = "auto"
@@ -590,8 +588,7 @@ def _planned_model(
     n_modes = max(p.n_modes for p in plans)
     n_pm = max(p.n_pressure_modes for p in plans)
     estimate = max(p.estimated_error for p in plans)
-    thick = [p for p in plans if p.beam == "timoshenko"]
-    chosen = thick[0] if thick else plans[0]
+    chosen = max(plans, key=lambda p: p.beam.fidelity)  # the first of the most detailed
     errors = [p.beam_error for p in plans if p.beam_error is not None]
     beam_info = {
         "beam": chosen.beam,

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._core._theories import BEAM_THEORIES
 from .._core._validate import suggest as suggest
 
 __all__ = [
@@ -243,7 +244,7 @@ LAYOUT_KINDS = ("uniform", "segments", "mode_isolating", "chebyshev", "sampled")
 SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
 DESIGN_OBJECTIVES = ("isolate", "eliminate", "peak_at", "match_magnitude")
 PARAMETRISATIONS = ("chebyshev", "segments", "bounded_chebyshev", "fixed")
-BEAM_CHOICES = ("auto", "euler-bernoulli", "timoshenko")
+BEAM_CHOICES = ("auto", *BEAM_THEORIES)
 FLUID_NAMES = ("air", "water", "glycerol", "air_paper", "water_paper", "glycerol_paper")
 
 #: The scene schema: table → key → spec. Unknown tables and keys are errors.

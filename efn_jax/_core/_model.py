@@ -24,8 +24,10 @@ with the boundary conditions, ``⟨Ψ_n, I₂[f]⟩ = α_n⁻⁴ ∫₀¹ f Ψ_n
 Outputs use the mode-acceleration split ``D = D_p + Σ_n (a_n + q_n) Ψ_n``: the quasi-static part
 ``D_p`` is kept whole and only the dynamic remainder is truncated at N modes.
 
-Thick beams: ``Model(..., beam="timoshenko", rotary_inertia=r², shear_flexibility=s²)`` uses the
-Timoshenko basis (:mod:`efn_jax._timoshenko`, docs/timoshenko.md). The pressure is then an
+Thick beams: ``Model(..., beam=Timoshenko(r², s²))`` (or ``beam="timoshenko",
+rotary_inertia=r², shear_flexibility=s²``) uses the Timoshenko basis (:mod:`efn_jax._timoshenko`,
+docs/timoshenko.md). A model holds its beam theory (:class:`~efn_jax.BeamTheory`) as a static
+field and reaches the beam only through the theory's basis at N modes (:attr:`Model.basis`). The pressure is then an
 eigen-curvature ``κ = −KΦP`` in the bending moment ``M ∝ Θ' − κ``; the static shape is the same
 ``D_p = I₂[κ]``, the total coordinates ``a_n = ⟨(W_n, Θ_n), (D, Θ)⟩`` under the mass inner product
 ``∫(W W + r² Θ Θ)`` obey the same equation with ``ω_n`` the Timoshenko frequencies, and
@@ -56,29 +58,16 @@ from ._layouts import (
 )
 from ._modes import (
     BeamBasis,
-    EulerBernoulliBasis,
+    BeamTheory,
     _check_count,
     pressure_mode_block,
     pressure_mode_projection,
     pressure_wavenumbers,
 )
-from ._timoshenko import MAX_MODES as _TIMOSHENKO_MAX_MODES
-from ._timoshenko import TimoshenkoBasis
+from ._theories import BEAM_THEORIES, beam_theory
 from ._validate import check_range, inputs_checked, is_concrete, real_array
 
-__all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels"]
-
-#: The beam theories a :class:`Model` can use.
-BEAM_THEORIES = ("euler-bernoulli", "timoshenko")
-
-
-def _static_float(value):
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        # Static configuration must be a concrete, hashable number.
-        if isinstance(value, jax.Array | np.ndarray) and np.ndim(value) == 0 and is_concrete(value):
-            return float(value)
-        raise TypeError(f"expected a real number (static configuration), got {value!r}")
-    return float(value)
+__all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels", "describe_beam"]
 
 
 def default_panels(n_pressure_modes: int) -> int:
@@ -121,6 +110,8 @@ class Coupling(eqx.Module):
 #: Largest beam-mode count N and pressure-mode count M a :class:`Model` accepts.
 MAX_MODES = 5000
 MAX_PRESSURE_MODES = 100_000
+# Keywords of Model(...) that are not fields: the parameters of a theory given by name.
+_LEGACY_BEAM_KEYWORDS = ("rotary_inertia", "shear_flexibility")
 
 
 class Model(eqx.Module):
@@ -138,11 +129,12 @@ class Model(eqx.Module):
             ``max(64, ⌈πM/12⌉)``: a sub-panel then spans at most ~1 period of
             ``sin(β_M X_f)``, which 12 Gauss nodes integrate to ~1e-13).
         order: Gauss–Legendre nodes per sub-panel (static).
-        beam: ``"euler-bernoulli"`` (default) or ``"timoshenko"`` (static): the beam theory,
-            i.e. the modal basis (module docstring).
-        rotary_inertia: ``r² = I/(AL²)`` (static, Timoshenko only; ``h²/(12L²)`` for a
-            rectangle; Table I: 3.0e-4).
-        shear_flexibility: ``s² = EI/(kGAL²)`` (static, Timoshenko only; Table I: 1.05e-3).
+        beam: the beam theory (static): :class:`~efn_jax.EulerBernoulli` (default) or
+            :class:`~efn_jax.Timoshenko`, or its name (``"euler-bernoulli"``,
+            ``"timoshenko"``), parsed once here (module docstring).
+        rotary_inertia: ``r² = I/(AL²)`` of a theory given by name (Timoshenko only;
+            ``h²/(12L²)`` for a rectangle; Table I: 3.0e-4); read back from ``beam``.
+        shear_flexibility: ``s² = EI/(kGAL²)``, likewise (Table I: 1.05e-3).
 
     Example:
         >>> import efn_jax
@@ -153,36 +145,50 @@ class Model(eqx.Module):
 
     tau: jax.Array = eqx.field(converter=real_array("Model.tau"))
     zeta: jax.Array = eqx.field(converter=real_array("Model.zeta"))
-    gain: jax.Array = eqx.field(default=1.0, converter=real_array("Model.gain"))
-    layout: Layout = eqx.field(default_factory=Uniform)
-    length_ratio: jax.Array = eqx.field(default=0.0, converter=real_array("Model.length_ratio"))
-    n_modes: int = eqx.field(static=True, default=20)
-    n_pressure_modes: int = eqx.field(static=True, default=200)
-    n_panels: int | None = eqx.field(static=True, default=None)
-    order: int = eqx.field(static=True, default=DEFAULT_ORDER)
-    beam: str = eqx.field(static=True, default="euler-bernoulli")
-    rotary_inertia: float = eqx.field(static=True, default=0.0, converter=_static_float)
-    shear_flexibility: float = eqx.field(static=True, default=0.0, converter=_static_float)
+    gain: jax.Array = eqx.field(converter=real_array("Model.gain"))
+    layout: Layout
+    length_ratio: jax.Array = eqx.field(converter=real_array("Model.length_ratio"))
+    n_modes: int = eqx.field(static=True)
+    n_pressure_modes: int = eqx.field(static=True)
+    n_panels: int | None = eqx.field(static=True)
+    order: int = eqx.field(static=True)
+    beam: BeamTheory = eqx.field(static=True)
+
+    def __init__(
+        self,
+        tau,
+        zeta,
+        gain=1.0,
+        layout: Layout | None = None,
+        length_ratio=0.0,
+        n_modes: int = 20,
+        n_pressure_modes: int = 200,
+        n_panels: int | None = None,
+        order: int = DEFAULT_ORDER,
+        beam: BeamTheory | str = "euler-bernoulli",
+        rotary_inertia: float | None = None,
+        shear_flexibility: float | None = None,
+    ):
+        self.tau = tau
+        self.zeta = zeta
+        self.gain = gain
+        self.layout = Uniform() if layout is None else layout
+        self.length_ratio = length_ratio
+        self.n_modes = n_modes
+        self.n_pressure_modes = n_pressure_modes
+        self.n_panels = n_panels
+        self.order = order
+        # The edge: a theory's name (and the legacy r², s² keywords) become the object here.
+        self.beam = beam_theory(
+            beam, rotary_inertia=rotary_inertia, shear_flexibility=shear_flexibility
+        )
 
     def __check_init__(self):
-        if self.beam not in BEAM_THEORIES:
-            raise ValueError(f"Model.beam must be one of {BEAM_THEORIES}, got {self.beam!r}")
-        for name in ("rotary_inertia", "shear_flexibility"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and 0.0 <= value <= 1.0):
-                raise ValueError(f"Model.{name} must be finite and in [0, 1], got {value!r}")
-            if self.beam == "euler-bernoulli" and value != 0.0:
-                raise ValueError(
-                    f"Model.{name} = {value!r} needs beam='timoshenko' (the Euler–Bernoulli "
-                    "beam has no rotary inertia or shear flexibility)"
-                )
-        if self.beam == "timoshenko":
-            _check_count("Model.n_modes", self.n_modes, maximum=_TIMOSHENKO_MAX_MODES)
         check_range("Model.tau", self.tau, 0.0, np.inf, closed_low=False, closed_high=False)
         check_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
         check_range("Model.gain", self.gain)
         check_range("Model.length_ratio", self.length_ratio, 0.0, np.inf, closed_high=False)
-        _check_count("Model.n_modes", self.n_modes, maximum=MAX_MODES)
+        _check_count("Model.n_modes", self.n_modes, maximum=min(MAX_MODES, self.beam.max_modes))
         _check_count("Model.n_pressure_modes", self.n_pressure_modes, maximum=MAX_PRESSURE_MODES)
         if self.n_panels is not None:
             _check_count("Model.n_panels", self.n_panels, maximum=100_000)
@@ -242,7 +248,7 @@ class Model(eqx.Module):
         *,
         tau_source: str = "table",
         layout=None,
-        beam: str = "euler-bernoulli",
+        beam: BeamTheory | str = "euler-bernoulli",
         **config,
     ):
         """Build the model of a physical actuator filled with a fluid.
@@ -253,24 +259,22 @@ class Model(eqx.Module):
             tau_source: ``"table"`` (τ from Table I through the definitions of §II-B) or
                 ``"paper"`` (the τ quoted in §IV-A, which reproduces the paper's figures).
             layout: a layout; default the actuator's uniform density ``Φ̄``.
-            beam: ``"euler-bernoulli"`` or ``"timoshenko"``; the latter takes ``r²`` and ``s²``
-                from :meth:`Actuator.beam_parameters` (Poisson ratio, shear coefficient).
+            beam: a :class:`~efn_jax.BeamTheory`, or the name of one, which then takes what
+                it needs from the actuator (:meth:`~efn_jax.BeamTheory.from_actuator`:
+                ``"timoshenko"`` takes ``r²`` and ``s²`` from :meth:`Actuator.beam_parameters`,
+                i.e. its Poisson ratio and shear coefficient).
             **config: static configuration (``n_modes``, ``n_pressure_modes``, ...).
         """
         params = actuator.model_parameters(fluid, tau_source=tau_source)
         if layout is None:
             layout = Uniform(params["phi_bar"])
-        if beam not in BEAM_THEORIES:
-            raise ValueError(f"beam must be one of {BEAM_THEORIES}, got {beam!r}")
-        if beam == "timoshenko":
-            config = {**actuator.beam_parameters(), **config}
         return cls(
             tau=params["tau"],
             zeta=params["zeta"],
             gain=params["gain"],
             layout=layout,
             length_ratio=params["length_ratio"],
-            beam=beam,
+            beam=beam_theory(beam, label="beam", actuator=actuator),
             **config,
         )
 
@@ -281,8 +285,9 @@ class Model(eqx.Module):
         swapped as pytree leaves, so the values may be traced (inside ``jax.jit``, ``vmap``,
         ``grad``) and a layout of another type is accepted. Concrete values are checked as
         the constructor checks them; traced ones are checked where the solvers call
-        :meth:`checked`. Changing a static field (mode counts, quadrature, beam theory)
-        builds a new model through the constructor.
+        :meth:`checked`. Changing a static field (mode counts, quadrature, the beam theory
+        or its legacy ``rotary_inertia``, ``shear_flexibility`` keywords) builds a new model
+        through the constructor.
 
         Args:
             **changes: field names and their new values.
@@ -297,10 +302,10 @@ class Model(eqx.Module):
             -1.0
         """
         fields = {field.name: field for field in dataclasses.fields(self)}
-        unknown = sorted(set(changes) - set(fields))
+        unknown = sorted(set(changes) - set(fields) - set(_LEGACY_BEAM_KEYWORDS))
         if unknown:
             raise TypeError(f"Model.replace: no field named {', '.join(map(repr, unknown))}")
-        if any(fields[name].metadata.get("static", False) for name in changes):
+        if any(name not in fields or fields[name].metadata.get("static") for name in changes):
             return dataclasses.replace(self, **changes)
         leaves = {
             name: value if name == "layout" else real_array(f"Model.{name}")(value)
@@ -328,10 +333,18 @@ class Model(eqx.Module):
     # -- geometry ---------------------------------------------------------------------------
     @property
     def basis(self) -> BeamBasis:
-        """The beam's modal basis (the only way solvers reach the mode shapes)."""
-        if self.beam == "timoshenko":
-            return TimoshenkoBasis(self.n_modes, self.rotary_inertia, self.shear_flexibility)
-        return EulerBernoulliBasis(self.n_modes)
+        """The beam theory's modal basis at N modes (the only way solvers reach the beam)."""
+        return self.beam.basis(self.n_modes)
+
+    @property
+    def rotary_inertia(self) -> float:
+        """``r²`` of the beam theory, 0 when it has none (``model.beam`` holds it)."""
+        return self.beam.parameters().get("rotary_inertia", 0.0)
+
+    @property
+    def shear_flexibility(self) -> float:
+        """``s²`` of the beam theory, 0 when it has none (``model.beam`` holds it)."""
+        return self.beam.parameters().get("shear_flexibility", 0.0)
 
     @property
     def panels(self) -> int:
@@ -405,12 +418,13 @@ class Model(eqx.Module):
         """Coupling and (when X is not None) output operators, sharing the node sines."""
         dtype = jnp.result_type(self.tau, rule.nodes)
         M = self.n_pressure_modes
-        alpha = self.basis.eigenvalues(dtype)  # √ω_n
+        basis = self.basis
+        alpha = basis.eigenvalues(dtype)  # √ω_n
         beta = self.pressure_wavenumbers().astype(dtype)
         phi = self.layout(rule.nodes)  # (K, Q)
         # ⟨mode n, I₂[f]⟩ = ω_n⁻² ∫ f Θ_n' dX (Ψ_n'' for Euler–Bernoulli; module docstring).
-        curvature = self.basis.curvature(rule.nodes) / alpha[None, None, :] ** 4
-        weighted = (rule.weights * phi)[..., None] * curvature  # (K, Q, N)
+        kernel = basis.static_projection(rule.nodes, dtype)
+        weighted = (rule.weights * phi)[..., None] * kernel  # (K, Q, N)
         g = jnp.sum(weighted, axis=(0, 1))
         X_f_nodes = self._nodes_channel_coordinate(rule).reshape(-1)
         n_nodes = X_f_nodes.shape[0]
@@ -427,7 +441,7 @@ class Model(eqx.Module):
             return coupling, None
         X_f = self.channel_coordinate(X, rule)
         outputs = (
-            self.basis.shape(X),
+            basis.shape(X),
             output_rows.sum(axis=1),  # I₂[Φ](X_p): the same node weights, applied to Φ
             projected[self.n_modes :],
             pressure_mode_block(X_f, 0, M),
@@ -456,13 +470,9 @@ def _static_deflection(model, X, pressure):
 
 
 def describe_beam(model: Model) -> dict:
-    """The beam theory of ``model`` for a summary: ``{"beam"}``, plus ``r²``, ``s²`` if Timoshenko.
+    """The beam theory of ``model`` for a summary: ``{"beam"}`` and the theory's parameters.
 
     Design and fit summaries carry it because the planner may choose Timoshenko for a scene
     whose ``[solver] beam`` is ``"auto"``: a reader re-evaluating a design needs the same basis.
     """
-    out: dict = {"beam": model.beam}
-    if model.beam == "timoshenko":
-        out["rotary_inertia"] = model.rotary_inertia
-        out["shear_flexibility"] = model.shear_flexibility
-    return out
+    return model.beam.describe()

@@ -20,16 +20,22 @@ in which every term is bounded by a small constant for every ``n`` and ``X``.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import functools
 import math
+from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._validate import check_final
+
 __all__ = [
     "BeamBasis",
+    "BeamTheory",
+    "EulerBernoulli",
     "EulerBernoulliBasis",
     "cantilever_eigenvalues",
     "mode_shape",
@@ -325,6 +331,17 @@ class BeamBasis(eqx.Module):
         """Bending curvature ``Θ_n'(X)``, the kernel of the eigen-curvature coupling."""
         return self.rotation(X, 1)
 
+    def static_projection(self, X, dtype=None) -> jax.Array:
+        """``Θ_n'(X)/ω_n²``: the static solution's modal kernel, shape ``X.shape + (N,)``.
+
+        The static shape under an eigen-curvature ``f`` is ``I₂[f]`` in either theory (no
+        shear force acts), and its coordinate on mode n is ``⟨mode_n, I₂[f]⟩ = ∫₀¹ f Θ_n'/ω_n²
+        dX`` (by parts, with the clamped-free conditions; ``Ψ_n''/α_n⁴`` for a slender beam):
+        the coupling ``g_n``, ``j_nm`` and the pde's pressure map integrate it.
+        """
+        alpha = self.eigenvalues(dtype)
+        return self.curvature(X) / alpha.reshape((1,) * jnp.ndim(X) + alpha.shape) ** 4
+
 
 class EulerBernoulliBasis(BeamBasis):
     """The slender beam's modal basis: eigenvalues, frequencies and mode shapes.
@@ -363,3 +380,127 @@ class EulerBernoulliBasis(BeamBasis):
     def shape(self, X, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
         return mode_shape(X, self.n_modes, derivative)
+
+
+class BeamTheory(eqx.Module):
+    """A beam theory: what a :class:`~efn_jax.Model` knows of its beam, at any mode count.
+
+    A theory is static configuration (every field static, so it is hashable and compared by
+    value): a Model holds it as its ``beam`` field and derives its modal basis at N modes from
+    it (:meth:`basis`), through which the solvers reach frequencies, mode shapes, the coupling
+    kernel and the static solution. The planner and the resource guards read the float64
+    spectrum (:meth:`frequencies`, numpy, nothing compiled), the largest mode count and the
+    simpler theories that approximate this one (:meth:`simpler`). Strings name a theory only
+    at the edge (``Model(beam="timoshenko")``, a scene's ``[solver] beam``), where the
+    registry of ``efn_jax/_core/_theories.py`` parses them.
+
+    Concrete theories are final (equinox's abstract/final pattern): subclass
+    :class:`BeamTheory`, define the class variables and the abstract methods, and register the
+    class in ``efn_jax/_core/_theories.py``.
+
+    Class variables:
+        name: the theory's name in scenes and summaries (``"timoshenko"``).
+        title: its name in sentences (``"Timoshenko"``).
+        max_modes: the largest mode count its basis computes.
+        fidelity: how much of the beam's physics it keeps (0: Euler–Bernoulli); a scene whose
+            outputs were planned with different theories keeps the one of highest fidelity.
+        rotation_is_slope: whether the mode rotation is the deflection's slope (no shear
+            deformation), so that a deflection field alone gives the modal coordinates.
+        symbols: the printed symbol of each parameter (``{"rotary_inertia": "r²"}``).
+    """
+
+    name: eqx.AbstractClassVar[str]
+    title: eqx.AbstractClassVar[str]
+    max_modes: eqx.AbstractClassVar[int]
+    fidelity: eqx.AbstractClassVar[int]
+    rotation_is_slope: eqx.AbstractClassVar[bool]
+    symbols: ClassVar[dict[str, str]] = {}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        check_final(cls, BeamTheory)
+
+    @abc.abstractmethod
+    def basis(self, n_modes: int) -> BeamBasis:
+        """The modal basis of this theory at ``n_modes`` modes."""
+
+    @abc.abstractmethod
+    def frequencies(self, n_modes: int) -> np.ndarray:
+        """Natural frequencies ``ω_n`` (units of Ω) of the first ``n_modes`` modes.
+
+        numpy float64, computed without JAX (and cached): the planner and the resource guards
+        read them before anything is compiled.
+        """
+
+    @classmethod
+    @abc.abstractmethod
+    def from_actuator(cls, actuator) -> BeamTheory:
+        """This theory of a physical :class:`~efn_jax.Actuator`'s beam (its section groups)."""
+
+    @classmethod
+    def check_parameter(cls, label: str, value: float) -> float:
+        """``value`` of a parameter, checked against its range (``label`` names it)."""
+        if not math.isfinite(value):
+            raise ValueError(f"{label} must be finite, got {value!r}")
+        return value
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        """The names of the theory's parameters (its fields)."""
+        return tuple(field.name for field in dataclasses.fields(cls))
+
+    def parameters(self) -> dict[str, float]:
+        """The theory's parameters by name (empty for Euler–Bernoulli)."""
+        return {name: getattr(self, name) for name in self.parameter_names()}
+
+    def simpler(self) -> tuple[BeamTheory, ...]:
+        """Cheaper theories that approximate this one, simplest first (the planner's ``auto``
+        tries them in this order before this one)."""
+        return ()
+
+    def describe(self) -> dict:
+        """``{"beam": name, **parameters}``, for a summary (``summary.json``, design files)."""
+        return {"beam": self.name, **self.parameters()}
+
+    def parameter_text(self) -> str:
+        """The parameters for a sentence, e.g. ``"r²=0.0003, s²=0.00105"`` (empty if none)."""
+        return ", ".join(
+            f"{self.symbols.get(name, name)}={value:.3g}"
+            for name, value in self.parameters().items()
+        )
+
+    def __str__(self) -> str:
+        return self.name
+
+
+class EulerBernoulli(BeamTheory):
+    """The slender (Euler–Bernoulli) beam: no shear deformation, no rotary inertia.
+
+    Its modes solve ``Ψ'''' = α_n⁴ Ψ`` (:class:`EulerBernoulliBasis`), ``ω_n = α_n²``: the
+    paper's theory and a :class:`~efn_jax.Model`'s default.
+
+    Example:
+        >>> import efn_jax as ej
+        >>> theory = ej.EulerBernoulli()
+        >>> theory.name, round(float(theory.frequencies(1)[0]), 6)
+        ('euler-bernoulli', 3.516015)
+    """
+
+    name: ClassVar[str] = "euler-bernoulli"
+    title: ClassVar[str] = "Euler–Bernoulli"
+    max_modes: ClassVar[int] = 100_000
+    fidelity: ClassVar[int] = 0
+    rotation_is_slope: ClassVar[bool] = True
+
+    def basis(self, n_modes: int) -> EulerBernoulliBasis:
+        """:class:`EulerBernoulliBasis` of ``n_modes`` modes."""
+        return EulerBernoulliBasis(n_modes)
+
+    def frequencies(self, n_modes: int) -> np.ndarray:
+        """``α_n²`` in float64 (numpy; the cached roots of ``cosh α cos α + 1 = 0``)."""
+        return _eigenvalues_float64(_check_count("n_modes", n_modes, self.max_modes)) ** 2
+
+    @classmethod
+    def from_actuator(cls, actuator) -> EulerBernoulli:
+        """The slender beam needs nothing from the actuator."""
+        return cls()

@@ -29,7 +29,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._modes import cantilever_eigenvalues
+from ._modes import BeamTheory
+from ._theories import beam_theory
 from ._validate import is_concrete, suggest
 
 __all__ = [
@@ -429,25 +430,21 @@ class Actuator(eqx.Module):
             "shear_flexibility": float(self.shear_flexibility),
         }
 
-    def natural_frequency_hz(self, n: int = 1, beam: str = "euler-bernoulli") -> jax.Array:
+    def natural_frequency_hz(
+        self, n: int = 1, beam: BeamTheory | str = "euler-bernoulli"
+    ) -> jax.Array:
         """Undamped natural frequency of mode ``n`` (1-based), ``f_n = ω_n Ω/(2π)``, Hz.
 
         Args:
             n: the mode, ``>= 1``.
-            beam: ``"euler-bernoulli"`` (``ω_n = α_n²``; traceable) or ``"timoshenko"`` (the
-                Timoshenko ``ω_n`` of this actuator's ``r²``, ``s²``; needs concrete values).
+            beam: the beam theory (a :class:`~efn_jax.BeamTheory` or its name; a name takes
+                this actuator's section groups): ``"euler-bernoulli"`` (``ω_n = α_n²``;
+                traceable) or ``"timoshenko"`` (the Timoshenko ``ω_n`` of this actuator's
+                ``r²``, ``s²``, which need concrete values).
         """
         omega = self.omega
-        if beam == "timoshenko":
-            from ._timoshenko import timoshenko_frequencies
-
-            r2, s2 = self.beam_parameters().values()
-            w_n = timoshenko_frequencies(n, r2, s2)[n - 1]
-            return jnp.asarray(w_n, dtype=omega.dtype) * omega / (2.0 * jnp.pi)
-        if beam != "euler-bernoulli":
-            raise ValueError(f"beam must be 'euler-bernoulli' or 'timoshenko', got {beam!r}")
-        alpha = cantilever_eigenvalues(n, dtype=omega.dtype)[n - 1]
-        return alpha**2 * omega / (2.0 * jnp.pi)
+        theory = beam_theory(beam, label="beam", actuator=self)
+        return theory.basis(n).frequencies(omega.dtype)[n - 1] * omega / (2.0 * jnp.pi)
 
     # ---- channel layout ---------------------------------------------------------------------
 
@@ -570,35 +567,33 @@ class Actuator(eqx.Module):
         }
 
     def summary(
-        self, fluid: str | float | Fluid | None = None, beam: str = "euler-bernoulli"
+        self, fluid: str | float | Fluid | None = None, beam: BeamTheory | str = "euler-bernoulli"
     ) -> dict[str, float]:
         """All derived quantities as python floats (SI / dimensionless), for display.
 
         Includes ``flow_time_s``, ``tau`` and, where quoted, ``tau_paper`` when a fluid is given.
         ``f1_hz``, ``f2_hz`` are the natural frequencies of the beam theory ``beam``
-        (``"euler-bernoulli"`` or ``"timoshenko"``; see :meth:`natural_frequency_hz`).
+        (a :class:`~efn_jax.BeamTheory` or its name; see :meth:`natural_frequency_hz`).
         """
         f = None if fluid is None else _as_fluid(fluid)
+        theory = beam_theory(beam, label="beam", actuator=self)
         # One compiled function: evaluated eagerly, these are ~40 small operations, each
         # traced and lowered on its first use in a process.
-        out = {k: float(v) for k, v in _summary_values(self, f).items()}
-        if beam != "euler-bernoulli":
-            out["f1_hz"] = float(self.natural_frequency_hz(1, beam))
-            out["f2_hz"] = float(self.natural_frequency_hz(2, beam))
+        out = {k: float(v) for k, v in _summary_values(self, f, theory).items()}
         if f is not None and f.base_name in PAPER_QUOTED_TAU:
             out["tau_paper"] = PAPER_QUOTED_TAU[f.base_name]
         return out
 
 
 @eqx.filter_jit
-def _summary_values(actuator: Actuator, fluid: Fluid | None) -> dict:
+def _summary_values(actuator: Actuator, fluid: Fluid | None, theory: BeamTheory) -> dict:
     out = {
         "second_moment_m4": actuator.second_moment,
         "area_m2": actuator.area,
         "mass_per_length_kg_per_m": actuator.mass_per_length,
         "omega_rad_per_s": actuator.omega,
-        "f1_hz": actuator.natural_frequency_hz(1),
-        "f2_hz": actuator.natural_frequency_hz(2),
+        "f1_hz": actuator.natural_frequency_hz(1, theory),
+        "f2_hz": actuator.natural_frequency_hz(2, theory),
         "segment_length_m": actuator.segment_length,
         "phi_star_per_m": actuator.phi_star,
         "phi_bar": actuator.phi_bar,

@@ -47,15 +47,18 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._modes import BeamBasis, _check_count
+from ._modes import BeamBasis, BeamTheory, EulerBernoulli, _check_count
+from ._validate import static_float
 
 __all__ = [
+    "Timoshenko",
     "TimoshenkoBasis",
     "cowper_shear_coefficient",
     "timoshenko_critical_frequency",
@@ -374,3 +377,65 @@ class TimoshenkoBasis(BeamBasis):
         if derivative not in (0, 1, 2, 3):
             raise ValueError(f"derivative must be one of 0, 1, 2, 3, got {derivative!r}")
         return self._evaluate(X, derivative, rotation=True)
+
+
+class Timoshenko(BeamTheory):
+    """The thick (Timoshenko) beam: shear deformation and rotary inertia.
+
+    Its modes ``(W_n, Θ_n)`` are :class:`TimoshenkoBasis` (module docstring); with
+    ``r² = s² = 0`` they are the Euler–Bernoulli modes, which the planner tries first
+    (:meth:`simpler`) when it chooses the beam theory of a scene.
+
+    Attributes:
+        rotary_inertia: ``r² = I/(AL²)`` (static; ``h²/(12L²)`` for a rectangle; Table I:
+            3.0e-4), in ``[0, 1]``.
+        shear_flexibility: ``s² = EI/(kGAL²)`` (static; Table I: 1.05e-3), in ``[0, 1]``.
+
+    Example:
+        >>> import efn_jax as ej
+        >>> thick = ej.Timoshenko(rotary_inertia=3.0e-4, shear_flexibility=1.05e-3)
+        >>> model = ej.Model(tau=1e-2, zeta=0.11, beam=thick, n_modes=4)
+        >>> model.beam.name, model.basis.n_modes
+        ('timoshenko', 4)
+    """
+
+    rotary_inertia: float = eqx.field(static=True, default=0.0, converter=static_float)
+    shear_flexibility: float = eqx.field(static=True, default=0.0, converter=static_float)
+
+    name: ClassVar[str] = "timoshenko"
+    title: ClassVar[str] = "Timoshenko"
+    max_modes: ClassVar[int] = MAX_MODES
+    fidelity: ClassVar[int] = 1
+    rotation_is_slope: ClassVar[bool] = False
+    symbols: ClassVar[dict[str, str]] = {"rotary_inertia": "r²", "shear_flexibility": "s²"}
+
+    def __check_init__(self):
+        _check_group("Timoshenko.rotary_inertia", self.rotary_inertia)
+        _check_group("Timoshenko.shear_flexibility", self.shear_flexibility)
+
+    @classmethod
+    def check_parameter(cls, label: str, value: float) -> float:
+        """``r²`` and ``s²`` are finite and in ``[0, 1]``."""
+        return _check_group(label, value)
+
+    def basis(self, n_modes: int) -> TimoshenkoBasis:
+        """:class:`TimoshenkoBasis` of ``n_modes`` modes with this beam's ``r²``, ``s²``."""
+        return TimoshenkoBasis(n_modes, self.rotary_inertia, self.shear_flexibility)
+
+    def frequencies(self, n_modes: int) -> np.ndarray:
+        """:func:`timoshenko_frequencies` (numpy float64, cached)."""
+        return timoshenko_frequencies(n_modes, self.rotary_inertia, self.shear_flexibility)
+
+    @classmethod
+    def from_actuator(cls, actuator) -> Timoshenko:
+        """``r²``, ``s²`` from :meth:`Actuator.beam_parameters` (Poisson ratio, shear coefficient)."""
+        return cls(**actuator.beam_parameters())
+
+    def simpler(self) -> tuple[BeamTheory, ...]:
+        """The Euler–Bernoulli beam (``r², s² → 0``)."""
+        return (EulerBernoulli(),)
+
+    @property
+    def critical_frequency(self) -> float:
+        """``ω_c = 1/(rs)``: above it the modes belong to both spectra."""
+        return timoshenko_critical_frequency(self.rotary_inertia, self.shear_flexibility)

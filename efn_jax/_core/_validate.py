@@ -25,6 +25,7 @@ __all__ = [
     "is_concrete",
     "real_array",
     "runtime_message",
+    "static_float",
     "suggest",
 ]
 
@@ -226,6 +227,20 @@ def real_array(qualified_name: str):
         return array
 
     return convert
+
+
+def static_float(value) -> float:
+    """An ``eqx.field`` converter for static configuration: a concrete real number as a float.
+
+    Static fields are hashed into the pytree structure, so they must be python numbers; a
+    concrete 0-d array is accepted and converted, anything else (a tracer, a string, a bool)
+    is refused.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        if isinstance(value, jax.Array | np.ndarray) and np.ndim(value) == 0 and is_concrete(value):
+            return float(value)
+        raise TypeError(f"expected a real number (static configuration), got {value!r}")
+    return float(value)
 
 
 def check_final(cls, root) -> None:

@@ -89,9 +89,9 @@ class Networks(eqx.Module):
             theory = (m.beam, m.rotary_inertia, m.shear_flexibility)
             if theory != (first.beam, first.rotary_inertia, first.shear_flexibility):
                 raise ValueError(
-                    f"Networks.models[{i}] is on the beam (beam={m.beam!r}, rotary_inertia="
+                    f"Networks.models[{i}] is on the beam (beam={m.beam.name!r}, rotary_inertia="
                     f"{m.rotary_inertia!r}, shear_flexibility={m.shear_flexibility!r}) but "
-                    f"models[0] on (beam={first.beam!r}, rotary_inertia="
+                    f"models[0] on (beam={first.beam.name!r}, rotary_inertia="
                     f"{first.rotary_inertia!r}, shear_flexibility={first.shear_flexibility!r}): "
                     "the networks share one beam (one theory, one r², one s²)"
                 )

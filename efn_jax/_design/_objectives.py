@@ -403,7 +403,7 @@ def verify_leakage(
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
     options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
-    if model.beam == "euler-bernoulli":
+    if model.beam.rotation_is_slope:  # Θ = W': the deflection alone gives a_n
         r = response(model, bump, T, X, method=method, **options)
         psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
         amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)

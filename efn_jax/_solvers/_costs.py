@@ -177,14 +177,8 @@ def check_response(model, inlet, T, X, method: str, options: dict, fields=4) -> 
 
 
 def _omega_max(model) -> float:
-    from .._core._modes import _eigenvalues_float64
-
-    if getattr(model, "beam", "euler-bernoulli") == "timoshenko":
-        from .._core._timoshenko import timoshenko_frequencies
-
-        n = int(model.n_modes)
-        return float(timoshenko_frequencies(n, model.rotary_inertia, model.shear_flexibility)[-1])
-    return float(_eigenvalues_float64(int(model.n_modes))[-1]) ** 2
+    """``ω_N``, the highest frequency of the model's beam theory (numpy float64)."""
+    return float(model.beam.frequencies(int(model.n_modes))[-1])
 
 
 def _check_ode(model, end, what, options) -> None:

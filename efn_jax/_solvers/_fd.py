@@ -71,6 +71,7 @@ import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
 
+from .._core._modes import EulerBernoulli
 from .._core._solution import Response, inlet_values
 
 __all__ = ["fd_response"]
@@ -169,9 +170,9 @@ def fd_response(
     Returns:
         A :class:`Response` with ``method="fd"``.
     """
-    if getattr(model, "beam", "euler-bernoulli") != "euler-bernoulli":
+    if not isinstance(model.beam, EulerBernoulli):
         raise ValueError(
-            f"method='fd' is the paper's Euler–Bernoulli scheme; model.beam = {model.beam!r} "
+            f"method='fd' is the paper's Euler–Bernoulli scheme; model.beam = {model.beam.name!r} "
             "needs a modal method ('closed', 'lti', 'ode', 'pde')"
         )
     n_grid = _check_int("n_grid", n_grid, 4)

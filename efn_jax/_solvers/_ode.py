@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import diffrax
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -188,8 +187,7 @@ def ode_response(
     """
     _check_options(solver, rtol, atol, max_steps)
     end = float(np.asarray(T)[-1])
-    with jax.ensure_compile_time_eval():  # concrete under the caller's jax.jit too
-        omega_max = float(np.asarray(model.basis.eigenvalues(np.float64))[-1]) ** 2
+    omega_max = float(model.beam.frequencies(model.n_modes)[-1])  # numpy: concrete under jit
     if solver in _EXPLICIT:
         estimate = end * omega_max / _STABILITY
         if estimate > max_steps:
@@ -355,8 +353,8 @@ def _pde(model, inlet, T, X, n, solver, rtol, atol, max_steps):
     phi = model.layout(rule.nodes)  # (Kp, Q)
     xf_nodes = model._nodes_channel_coordinate(rule)  # (Kp, Q)
     W = _interpolation_matrix(xf_nodes, n)  # (Kp, Q, n+1)
-    curvature = basis.shape(rule.nodes, derivative=2) / (alpha**4)[None, None, :]  # (Kp, Q, N)
-    weighted = (rule.weights * phi)[..., None] * curvature
+    kernel = basis.static_projection(rule.nodes, dtype)  # Θ_n'/ω_n², (Kp, Q, N)
+    weighted = (rule.weights * phi)[..., None] * kernel
     Qmat = K * jnp.einsum("kqn,kqg->ng", weighted, W)  # (N, n+1): q = Qmat @ [u, P]
     Dp = -K * double_integral_from_nodes(rule, phi[..., None] * W, X)  # (P, n+1)
     Pmat = _interpolation_matrix(model.channel_coordinate(X, rule), n)  # (P, n+1)
