@@ -90,17 +90,24 @@ from ._fit._data import TimeSeries as TimeSeries
 from ._fit._data import read_data as read_data
 from ._fit._data import write_data as write_data
 from ._io._files import write_atomic as write_atomic
+from ._solvers._closed import Closed as Closed
+from ._solvers._fd import FD as FD
 from ._solvers._frf import frf as frf
 from ._solvers._frf import modal_excitation as modal_excitation
 from ._solvers._frf import pressure_frf as pressure_frf
+from ._solvers._lti import LTI as LTI
+from ._solvers._methods import METHODS as METHODS
+from ._solvers._ode import ODE as ODE
+from ._solvers._pde import PDE as PDE
 from ._solvers._poles import PreparedModel as PreparedModel
 from ._solvers._poles import prepare as prepare
-from ._solvers._response import METHODS as METHODS
 from ._solvers._response import pressure as pressure
 from ._solvers._response import response as response
 from ._solvers._sharding import batch_sharding as batch_sharding
 from ._solvers._sharding import device_mesh as device_mesh
 from ._solvers._sharding import sweep as sweep
+from ._solvers._solver import Solver as Solver
+from ._solvers._solver import Supports as Supports
 from ._solvers._state_space import StateSpace as StateSpace
 from ._solvers._state_space import state_space as state_space
 

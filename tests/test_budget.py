@@ -1,4 +1,4 @@
-"""Resource guards (efn_jax._core._resources, efn_jax._solvers._costs): estimates from static sizes, refused before running.
+"""Resource guards (efn_jax._core._resources, the solvers' ``cost``): estimates from static sizes, refused before running.
 
 The references are the issue's reproductions (issue 12, "Resource guards"): each of them must
 be refused in milliseconds with one line giving the estimate and the knob, while the sizes the
@@ -14,7 +14,7 @@ import pytest
 
 import efn_jax as ej
 from efn_jax._core import _resources
-from efn_jax._solvers import _costs
+from efn_jax._solvers import _costs, _methods
 
 T20 = np.linspace(0.0, 20.0, 201)
 
@@ -68,13 +68,13 @@ def test_sizes_in_use_are_accepted():
     model = ej.Model(tau=1e-2, zeta=0.11)
     step = ej.Step(1.0)
     for method in ("closed", "lti", "ode", "fd"):
-        _costs.check_response(model, step, T20, np.ones(3), method, {}, 4)
-    _costs.check_response(model, step, np.zeros(1_000_000), np.ones(1), "closed", {}, 4)
+        _methods.check_response(model, step, T20, np.ones(3), method, {}, 4)
+    _methods.check_response(model, step, np.zeros(1_000_000), np.ones(1), "closed", {}, 4)
     _costs.check_frf(model, np.zeros(1_000_000), np.ones(1), 5)
-    _costs.check_response(model, step, T20, np.ones(1), "lti", {"max_step": 1e-4}, 4)
+    _methods.check_response(model, step, T20, np.ones(1), "lti", {"max_step": 1e-4}, 4)
     # the slow test of the ode extremes: τ = 1e-8 with N = 5 over T = 5
     stiff = ej.Model(tau=1e-8, zeta=0.11, n_modes=5)
-    _costs.check_response(stiff, step, np.linspace(0, 5, 51), np.ones(3), "ode", {}, 4)
+    _methods.check_response(stiff, step, np.linspace(0, 5, 51), np.ones(3), "ode", {}, 4)
     # the planner is bounded too (it evaluates its tails on a subset of 1024 times)
     start = time.perf_counter()
     ej.plan(model, step, np.linspace(0.0, 20.0, 1_000_000), tolerance=1e-3)
@@ -84,15 +84,15 @@ def test_sizes_in_use_are_accepted():
 def test_work_budget_is_configurable(monkeypatch):
     model = ej.Model(tau=1e-2, zeta=0.11, n_modes=20, n_pressure_modes=2000)
     step = ej.Step(1.0)
-    _costs.check_response(model, step, T20, np.ones(1), "closed", {}, 4)
+    _methods.check_response(model, step, T20, np.ones(1), "closed", {}, 4)
     monkeypatch.setenv("EFN_JAX_WORK_BUDGET", "0.01s")
     _refused(
-        lambda: _costs.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
+        lambda: _methods.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
         "more than the work budget of 0.01 s",
     )
     monkeypatch.setenv("EFN_JAX_WORK_BUDGET", "1e6flop")
     _refused(
-        lambda: _costs.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
+        lambda: _methods.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
         "flop-equivalents, more than the work budget of 1e+06",
     )
     assert _resources.work_budget() == (1e6, "flop")
@@ -104,6 +104,6 @@ def test_work_budget_is_configurable(monkeypatch):
     monkeypatch.setenv("EFN_JAX_MEMORY_BUDGET", "1MB")
     monkeypatch.delenv("EFN_JAX_WORK_BUDGET")
     _refused(
-        lambda: _costs.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
+        lambda: _methods.check_response(model, step, T20, np.ones(1), "closed", {}, 4),
         "more than the budget of 0.001 GB (EFN_JAX_MEMORY_BUDGET)",
     )

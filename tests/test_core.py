@@ -17,7 +17,7 @@ import efn_jax as ej
 from efn_jax._core._solution import inlet_values
 from efn_jax._core._system import DiagonalSystem, assemble_outputs
 from efn_jax._solvers import _poles
-from efn_jax._solvers._response import _hold_grid
+from efn_jax._solvers._lti import _hold_grid
 
 N, M = 6, 40
 X = jnp.array([0.0, 0.3, 0.7, 1.0])

@@ -21,7 +21,7 @@ SCRIPT = textwrap.dedent(
     import numpy as np
     import efn_jax as ej
     from efn_jax._solvers._frf import _frf
-    from efn_jax._solvers._response import _closed
+    from efn_jax._solvers._closed import _closed
     from efn_jax._solvers._sharding import device_mesh, sweep
 
     assert jax.device_count() == 4, jax.devices()

@@ -28,6 +28,7 @@ import numpy as np
 
 from .._core._theories import BEAM_THEORIES
 from .._core._validate import suggest as suggest
+from .._solvers._methods import METHODS
 
 __all__ = [
     "FIT_PARAMETERS",
@@ -241,7 +242,7 @@ FIT_PARAMETERS = ("zeta", "gain", "tau", "delta", "t0")
 
 INLET_KINDS = ("step", "smoothed_step", "release", "sine", "bump", "samples")
 LAYOUT_KINDS = ("uniform", "segments", "mode_isolating", "chebyshev", "sampled")
-SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
+SOLVER_METHODS = ("auto", *METHODS)
 DESIGN_OBJECTIVES = ("isolate", "eliminate", "peak_at", "match_magnitude")
 PARAMETRISATIONS = ("chebyshev", "segments", "bounded_chebyshev", "fixed")
 BEAM_CHOICES = ("auto", *BEAM_THEORIES)

@@ -58,12 +58,14 @@ linear in the input tangent: ``jax.jvp``, ``jax.grad`` and ``jax.jacrev`` all wo
 float32: the explicit update ``D^{n+1} = 2D^n − D^{n−1} − ΔT² δ⁴D`` accumulates rounding at
 every step, amplified by the grid (max |tip error| / steady tip against float64, τ = 1e-2,
 unit step: 8.2e-4 at n_grid = 16, T = 2 (1 024 steps); 0.10 at n_grid = 32, T = 5 (10 240);
-0.79 at n_grid = 64, T = 20 (164 000; issue 12 saw 24 %)). ``fd_response`` estimates it as
+0.79 at n_grid = 64, T = 20 (164 000; issue 12 saw 24 %)). ``FD.solve`` estimates it as
 ``ε₃₂·n_steps·n_grid²/12`` (2.6e-3, 0.10, 6.7 at those points: at or above every measurement)
 and refuses float32 above ``FLOAT32_LIMIT`` = 1 %, naming float64 and the other methods.
 """
 
 from __future__ import annotations
+
+from typing import ClassVar
 
 import equinox as eqx
 import jax
@@ -71,10 +73,12 @@ import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
 
-from .._core._modes import EulerBernoulli
+from .._core._modes import BeamTheory, EulerBernoulli
 from .._core._solution import Response, inlet_values
+from ._costs import Cost, end_time, model_of
+from ._solver import Solver, Supports
 
-__all__ = ["fd_response"]
+__all__ = ["FD"]
 
 BOUNDARIES = ("corrected", "homogeneous")
 PRESSURE_SCHEMES = ("euler", "crank-nicolson")
@@ -141,23 +145,14 @@ class _Config(eqx.Module):
     scheme: str = eqx.field(static=True)
 
 
-def fd_response(
-    model,
-    inlet,
-    T,
-    X,
-    *,
-    n_grid: int = 64,
-    courant: float = 0.5,
-    pressure_grid: int | None = None,
-    max_steps: int = DEFAULT_MAX_STEPS,
-    boundary: str = "corrected",
-    pressure_scheme: str = "euler",
-) -> Response:
-    """Finite-difference response (module docstring): the appendix scheme, corrected.
+class FD(Solver):
+    """The paper's appendix finite differences, stencil and boundary conditions corrected.
 
-    Args:
-        model, inlet, T, X: as :func:`efn_jax.response` (T concrete, non-decreasing, ≥ 0).
+    Explicit in the beam (35), implicit in the pressure (36), on uniform grids (module
+    docstring). Euler–Bernoulli beams only. Supports ``jax.vmap``, ``jax.grad`` and
+    ``jax.jvp`` (a custom JVP of the step loop); the times must be concrete.
+
+    Attributes:
         n_grid: beam grid intervals ``1/ΔX`` (≥ 4; error ``O(ΔX²)``).
         courant: ``Δ = ΔT/ΔX²`` (stable for ``0 < Δ ≤ 1/2``).
         pressure_grid: pressure grid intervals in ``X_f`` (default ``n_grid``).
@@ -167,70 +162,113 @@ def fd_response(
         pressure_scheme: ``"euler"`` (backward Euler, the paper's; default) or
             ``"crank-nicolson"``.
 
-    Returns:
-        A :class:`Response` with ``method="fd"``.
+    Example:
+        >>> import numpy as np, efn_jax as ej
+        >>> model = ej.Model(tau=1e-2, zeta=0.11)
+        >>> ej.response(model, ej.Step(1.0), np.array([0.1]), method=ej.FD(n_grid=8)).method
+        'fd'
     """
-    if not isinstance(model.beam, EulerBernoulli):
-        raise ValueError(
-            f"method='fd' is the paper's Euler–Bernoulli scheme; model.beam = {model.beam.name!r} "
-            "needs a modal method ('closed', 'lti', 'ode', 'pde')"
+
+    n_grid: int = eqx.field(static=True, default=64)
+    courant: float = eqx.field(static=True, default=0.5, converter=float)
+    pressure_grid: int | None = eqx.field(static=True, default=None)
+    max_steps: int = eqx.field(static=True, default=DEFAULT_MAX_STEPS)
+    boundary: str = eqx.field(static=True, default="corrected")
+    pressure_scheme: str = eqx.field(static=True, default="euler")
+
+    name: ClassVar[str] = "fd"
+    supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=True)
+    beam_theories: ClassVar[tuple[type[BeamTheory], ...]] = (EulerBernoulli,)
+
+    def __check_init__(self):
+        _check_int("n_grid", self.n_grid, 4)
+        _check_int("pressure_grid", self.n_pressure, 2)
+        _check_int("max_steps", self.max_steps, 1)
+        if not (0.0 < self.courant <= 0.5):
+            raise ValueError(
+                f"fd option courant = ΔT/ΔX² must be in (0, 0.5] (explicit scheme (35) is "
+                f"unstable above 1/2), got {self.courant!r}"
+            )
+        if self.boundary not in BOUNDARIES:
+            raise ValueError(
+                f"fd option boundary must be one of {BOUNDARIES}, got {self.boundary!r}"
+            )
+        if self.pressure_scheme not in PRESSURE_SCHEMES:
+            raise ValueError(
+                f"fd option pressure_scheme must be one of {PRESSURE_SCHEMES}, got "
+                f"{self.pressure_scheme!r}"
+            )
+
+    @property
+    def n_pressure(self) -> int:
+        """The pressure grid intervals (``pressure_grid``, default ``n_grid``)."""
+        return self.n_grid if self.pressure_grid is None else self.pressure_grid
+
+    def steps(self, end: float) -> tuple[int, float, float]:
+        """``(n_steps, ΔT, ΔT_max)`` up to ``end``: ``ΔT ≤ courant·ΔX²`` dividing ``end``."""
+        h = 1.0 / self.n_grid
+        dt_max = self.courant * h * h
+        n_total = int(np.ceil(end / dt_max * (1 - 1e-12))) if end > 0 else 0
+        return n_total, (end / n_total if n_total > 0 else dt_max), dt_max
+
+    def solve(self, model, inlet, T, X, fields):
+        model = model_of(model)
+        T_np = np.asarray(T, dtype=float)
+        n_grid = int(self.n_grid)
+        end = float(T_np[-1])
+        n_total, dt, dt_max = self.steps(end)
+        steps = n_total + 1
+        if steps > self.max_steps:
+            raise ValueError(
+                f"method='fd' needs about {steps:.3g} time steps (ΔT = {self.courant}·ΔX² = "
+                f"{dt_max:.3g} with n_grid={n_grid}, up to T = {end:.6g}), more than "
+                f"max_steps={self.max_steps:.3g}: raise the option max_steps, use a coarser "
+                "n_grid, a shorter horizon, or another method ('closed', 'lti')"
+            )
+        dtype = jnp.result_type(float)
+        rounding = float(np.finfo(np.float32).eps) * steps * n_grid**2 / FLOAT32_GROWTH
+        if dtype == jnp.float32 and rounding > FLOAT32_LIMIT:
+            raise ValueError(
+                f"method='fd' in float32 would lose about {100 * rounding:.2g} % of the "
+                f"deflection to rounding over its {steps:.3g} explicit steps (n_grid={n_grid}, "
+                f"up to T = {end:.6g}; 79 % measured at n_grid=64, T=20): enable float64 "
+                "(jax.config.update('jax_enable_x64', True)), use a coarser n_grid or a "
+                "shorter horizon, or method='closed'/'lti' (accurate in float32)"
+            )
+        index = np.minimum(np.floor(T_np / dt + 1e-9).astype(np.int64), n_total)
+        frac = np.clip(T_np / dt - index, 0.0, 1.0)
+        counts = np.diff(np.concatenate([[-1], index]))  # steps to take before each output
+        config = _Config(n_grid, int(self.n_pressure), self.boundary, self.pressure_scheme)
+        grids = _run(
+            model,
+            inlet,
+            jnp.asarray(counts, jnp.int32),
+            jnp.asarray(frac, dtype),
+            jnp.asarray(dt, dtype),
+            config,
         )
-    n_grid = _check_int("n_grid", n_grid, 4)
-    n_pressure = _check_int("pressure_grid", n_grid if pressure_grid is None else pressure_grid, 2)
-    max_steps = _check_int("max_steps", max_steps, 1)
-    courant = float(courant)
-    if not (0.0 < courant <= 0.5):
-        raise ValueError(
-            f"fd option courant = ΔT/ΔX² must be in (0, 0.5] (explicit scheme (35) is unstable "
-            f"above 1/2), got {courant!r}"
+        X_np = np.asarray(X, dtype=float)
+        idx, w = _cubic_weights(X_np, n_grid)
+        T_out, X_out = jnp.asarray(T_np, dtype), jnp.asarray(X_np, dtype)
+        return _outputs(model, config, *grids, T_out, X_out, idx, jnp.asarray(w, dtype))
+
+    def cost(self, model, inlet, T, X, fields) -> Cost | None:
+        """``T/(courant ΔX²)`` explicit steps of ``O(n_grid + pressure_grid)`` (``None`` for a
+        traced T or beyond ``max_steps``, which the solve refuses naming its options)."""
+        end = end_time(T)
+        if end is None:
+            return None
+        n_grid, n_p = int(self.n_grid), int(self.n_pressure)
+        steps = end / (self.courant / float(n_grid) ** 2) + 1.0
+        if steps > self.max_steps:
+            return None
+        per_step = 60.0 * n_grid + (2.0 * n_p * n_p if n_p <= 96 else 20.0 * n_p)
+        return Cost(
+            f"method='fd' with n_grid={n_grid} up to T = {end:.4g} ({steps:.3g} explicit steps)",
+            flops=steps * per_step,
+            steps=steps,
+            knob="use a coarser n_grid, a shorter horizon or method='closed'/'lti'",
         )
-    if boundary not in BOUNDARIES:
-        raise ValueError(f"fd option boundary must be one of {BOUNDARIES}, got {boundary!r}")
-    if pressure_scheme not in PRESSURE_SCHEMES:
-        raise ValueError(
-            f"fd option pressure_scheme must be one of {PRESSURE_SCHEMES}, got {pressure_scheme!r}"
-        )
-    T_np = np.asarray(T, dtype=float)
-    X_np = np.asarray(X, dtype=float)
-    h = 1.0 / n_grid
-    dt_max = courant * h * h
-    end = float(T_np[-1])
-    n_total = int(np.ceil(end / dt_max * (1 - 1e-12))) if end > 0 else 0
-    dt = end / n_total if n_total > 0 else dt_max
-    steps = n_total + 1
-    if steps > max_steps:
-        raise ValueError(
-            f"method='fd' needs about {steps:.3g} time steps (ΔT = {courant}·ΔX² = {dt_max:.3g} "
-            f"with n_grid={n_grid}, up to T = {end:.6g}), more than max_steps={max_steps:.3g}: "
-            "raise the option max_steps, use a coarser n_grid, a shorter horizon, or another "
-            "method ('closed', 'lti')"
-        )
-    dtype = jnp.result_type(float)
-    rounding = float(np.finfo(np.float32).eps) * steps * n_grid**2 / FLOAT32_GROWTH
-    if dtype == jnp.float32 and rounding > FLOAT32_LIMIT:
-        raise ValueError(
-            f"method='fd' in float32 would lose about {100 * rounding:.2g} % of the deflection "
-            f"to rounding over its {steps:.3g} explicit steps (n_grid={n_grid}, up to "
-            f"T = {end:.6g}; 79 % measured at n_grid=64, T=20): enable float64 "
-            "(jax.config.update('jax_enable_x64', True)), use a coarser n_grid or a shorter "
-            "horizon, or method='closed'/'lti' (accurate in float32)"
-        )
-    index = np.minimum(np.floor(T_np / dt + 1e-9).astype(np.int64), n_total)
-    frac = np.clip(T_np / dt - index, 0.0, 1.0)
-    counts = np.diff(np.concatenate([[-1], index]))  # steps to take before each output
-    config = _Config(n_grid, n_pressure, boundary, pressure_scheme)
-    D_grid, P_grid, Pb_grid = _run(
-        model,
-        inlet,
-        jnp.asarray(counts, jnp.int32),
-        jnp.asarray(frac, dtype),
-        jnp.asarray(dt, dtype),
-        config,
-    )
-    idx, w = _cubic_weights(X_np, n_grid)
-    w = jnp.asarray(w, dtype)
-    Xd = jnp.asarray(X_np, dtype)
-    return _outputs(model, config, D_grid, P_grid, Pb_grid, jnp.asarray(T_np, dtype), Xd, idx, w)
 
 
 @eqx.filter_jit

@@ -99,12 +99,12 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
         return _frf_prepared(model, nu)
     X = prepare_points(1.0 if X is None else X)
     if pressure == "modal":
-        # Two compiled calls rather than one fused (see efn_jax._response._solve_closed).
+        # Two compiled calls rather than one fused (see efn_jax._solvers._closed.Closed.solve).
         return _frf_prepared(_prepare(model, X, fields, model.needs_run_time_checks()), nu)
     return _frf(model, nu, X, pressure, model.needs_run_time_checks())
 
 
-@jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
+@jax.jit  # all arguments are arrays (see efn_jax._solvers._closed._closed_prepared)
 def _frf_prepared(prepared, nu):
     return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
@@ -207,7 +207,7 @@ def modal_excitation(model, nu=0.0) -> jax.Array:
     return _modal_excitation(model, nu, model.needs_run_time_checks())
 
 
-@jax.jit  # all arguments are arrays (see efn_jax._response._closed_prepared)
+@jax.jit  # all arguments are arrays (see efn_jax._solvers._closed._closed_prepared)
 def _excitation_prepared(prepared, nu):
     return excitation_frf(prepared, nu)
 
