@@ -25,7 +25,8 @@ import efn_jax as ej
 from efn_jax._analysis._planner import cost_model, panels_for, plan
 from efn_jax._core._model import Coupling
 from efn_jax._core._system import DiagonalSystem, assemble_outputs
-from efn_jax._solvers._response import _hold_grid, inlet_values
+from efn_jax._solvers._lti import _hold_grid
+from efn_jax._solvers._response import inlet_values
 
 N_REF, M_REF = 40, 1024
 N_GRID = [1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40]
@@ -323,7 +324,7 @@ def test_planner_binds_no_jax_primitive(monkeypatch):
 @pytest.mark.slow
 def test_numpy_modal_data_matches_model(layout, length_ratio):
     """The planner's numpy layout integrals equal the Model's JAX quadrature (a second rule)."""
-    from efn_jax._analysis._planner import _modal_data
+    from efn_jax._analysis._modal_data import modal_data as _modal_data
 
     N, M = 6, 24
     model = ej.Model(
@@ -355,12 +356,10 @@ def test_closed_drive_matches_first_order_hold(inlet):
     Reference: ``_propagate`` integrates ``z' = −r z + P_in'`` exactly for the piecewise-linear
     interpolant of P_in on a grid of step 1e-3, whose error is O(Δ²·max|P_in''|) ~ 1e-5 here.
     """
-    from efn_jax._analysis._planner import (
-        _closed_drive,
-        _exponential_terms,
-        _inlet_pieces,
-        _propagate,
-    )
+    from efn_jax._analysis._drives import closed_drive as _closed_drive
+    from efn_jax._analysis._drives import exponential_terms as _exponential_terms
+    from efn_jax._analysis._drives import inlet_pieces as _inlet_pieces
+    from efn_jax._analysis._drives import propagate as _propagate
 
     T = np.linspace(0.0, 4.0, 21)
     grid = np.union1d(np.linspace(0.0, 4.0, 4001), T)

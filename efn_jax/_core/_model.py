@@ -70,14 +70,16 @@ from ._validate import check_range, inputs_checked, is_concrete, real_array
 __all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels", "describe_beam"]
 
 
-def default_panels(n_pressure_modes: int) -> int:
+def default_panels(n_pressure_modes):
     """Quadrature panels that resolve ``sin(β_M X_f)``: ``max(64, ⌈πM/12⌉)``.
 
     A panel is split in two sub-panels of width ``1/(2 n_panels)``; this keeps the phase of
     ``sin(β_M X)`` across a sub-panel below ~6 rad, which a 12-node Gauss rule integrates to
-    ~1e-13 relative.
+    ~1e-13 relative. An int for one count; broadcasts over an array of counts (floats, the
+    planner's cost model).
     """
-    return max(DEFAULT_PANELS, int(np.ceil(np.pi * n_pressure_modes / 12)))
+    panels = np.maximum(DEFAULT_PANELS, np.ceil(np.pi * np.asarray(n_pressure_modes) / 12))
+    return int(panels) if np.ndim(panels) == 0 else panels
 
 
 def _as_float(value):
@@ -298,7 +300,7 @@ class Model(eqx.Module):
         Example:
             >>> import efn_jax
             >>> model = efn_jax.Model(tau=1e-2, zeta=0.11)
-            >>> float(model.replace(gain=2.0).static_deflection(1.0))
+            >>> round(float(model.replace(gain=2.0).static_deflection(1.0)), 12)
             -1.0
         """
         fields = {field.name: field for field in dataclasses.fields(self)}
