@@ -13,6 +13,8 @@ the formula of :func:`efn_jax.beam_theory_error_estimate`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .._core._modes import BeamTheory, EulerBernoulli
@@ -84,7 +86,7 @@ def _unknown(request) -> dict:
     }
 
 
-def choose_beam(request, reference, data, N, K, zeta, horizon, nu_max, frequency, tolerance):
+def choose_beam(request, reference, data, N, K, zeta, horizon, tails, tolerance):
     """The beam theory of a plan and the estimate behind it (module docstring).
 
     Args:
@@ -93,7 +95,7 @@ def choose_beam(request, reference, data, N, K, zeta, horizon, nu_max, frequency
         data: the planner's modal data (its Euler–Bernoulli layout integrals, ``N_MAX`` modes).
         N: the planned beam-mode count (at most ``len(data.omega)`` are examined).
         K, zeta: gain and damping ratio; horizon: the last time (``inf`` for an FRF);
-        nu_max: the scene's highest frequency; frequency: an FRF;
+        tails: the scene's :class:`efn_jax._analysis._tails.Tails` (its ``nu_max``);
         tolerance: the accuracy target.
 
     Returns:
@@ -102,6 +104,7 @@ def choose_beam(request, reference, data, N, K, zeta, horizon, nu_max, frequency
     """
     if reference is None:
         return _unknown(request)
+    nu_max, frequency = tails.nu_max, not math.isfinite(horizon)
     n = min(int(N), data.omega.size)
     share = np.abs(K * data.g[:n] * data.psi_tip[:n])
     candidates = (*reference.simpler(), reference)

@@ -51,7 +51,12 @@ MARGIN = 0.8
 REGIMES = ("inviscid", "coupled", "quasi-static")
 
 
-def _regime(tau, nu_max, alpha1):
+def _regime(regime, tau, nu_max, alpha1):
+    """The caller's regime (checked), else by ``τ·ν_max`` and ``τ·α₁²``."""
+    if regime is not None:
+        if regime not in REGIMES:
+            raise ValueError(f"regime must be one of {REGIMES}, got {regime!r}")
+        return regime
     if tau * nu_max < 1e-3:
         return "inviscid"
     if tau * alpha1**2 > 1e3:
@@ -113,7 +118,8 @@ def _fixed(grid, value, cap=None):
 
 def _select(tails: Tails, tolerance, n_modes, n_pressure_modes, P):
     """The cheapest ``(i, k)`` of ``(N_grid, M_grid)`` that meets ``MARGIN·tolerance``, else the
-    most accurate; and the note for the reason."""
+    most accurate: ``(N, M, i, k, estimate, note for the reason)`` (N, M the given ones when
+    given)."""
     N_grid = np.arange(1, N_MAX + 1)
     M_grid = tails.M_grid
     total = tails.beam[:, None] + tails.pressure
@@ -122,10 +128,13 @@ def _select(tails: Tails, tolerance, n_modes, n_pressure_modes, P):
     if np.any(ok):
         cost = cost_model(N_grid[:, None], M_grid[None, :], max(tails.n_eval, 1), P)
         i, k = np.unravel_index(np.argmin(np.where(ok, cost, np.inf)), ok.shape)
-        return int(i), int(k), float(total[i, k]), ""
-    i, k = np.unravel_index(np.argmin(np.where(fixed, total, np.inf)), total.shape)
-    note = " (target not reached within the examined or given counts; most accurate shown)"
-    return int(i), int(k), float(total[i, k]), note
+        note = ""
+    else:
+        i, k = np.unravel_index(np.argmin(np.where(fixed, total, np.inf)), total.shape)
+        note = " (target not reached within the examined or given counts; most accurate shown)"
+    N = int(n_modes) if n_modes is not None else int(N_grid[i])
+    M = int(n_pressure_modes) if n_pressure_modes is not None else int(M_grid[k])
+    return N, M, int(i), int(k), float(total[i, k]), note
 
 
 def plan(
@@ -192,16 +201,8 @@ def plan(
         >>> p.estimated_error <= 1e-3
         True
     """
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
-    if inlet is not None and not isinstance(inlet, Inlet):
-        raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
-    request = beam_request(beam)
-    method, method_options = _method_override(method)
-    _check_count("n_modes", n_modes, MAX_MODES)
-    _check_count("n_pressure_modes", n_pressure_modes, MAX_PRESSURE_MODES)
+    _check_arguments(model, inlet, tolerance, n_modes, n_pressure_modes)
+    request, (method, method_options) = beam_request(beam), _method_override(method)
     reference = reference_beam(model, rotary_inertia, shear_flexibility)
     check_request(request, reference)
     inlet, T, nu, X, Xe = _scene(inlet, T, nu, X)
@@ -210,38 +211,21 @@ def plan(
     terms = None if nu is not None else exponential_terms(inlet)
     tails = scene_tails(data, tau, zeta, K, inlet, terms, T, nu)
     alpha1 = math.sqrt(data.omega[0])
-    chosen_regime = regime or _regime(tau, tails.nu_max, alpha1)
-    if chosen_regime not in REGIMES:
-        raise ValueError(f"regime must be one of {REGIMES}, got {regime!r}")
-    i, k, est, note = _select(tails, tolerance, n_modes, n_pressure_modes, X.size)
-    N = int(n_modes) if n_modes is not None else i + 1
-    M = int(n_pressure_modes) if n_pressure_modes is not None else int(tails.M_grid[k])
+    chosen_regime = _regime(regime, tau, tails.nu_max, alpha1)
+    N, M, i, k, estimate, note = _select(tails, tolerance, n_modes, n_pressure_modes, X.size)
     horizon = math.inf if nu is not None else float(T[-1])
-    beam_fields = choose_beam(
-        request, reference, data, N, K, zeta, horizon, tails.nu_max, nu is not None, tolerance
-    )
-    if nu is not None:
-        chosen_method = "frf"
-    else:
-        chosen_method = method or ("closed" if terms is not None else "lti")
-    options = dict(method_options)
-    if chosen_method == "lti" and isinstance(inlet, Bump) and not options.get("max_step"):
-        options["max_step"] = float(inlet.width) / 64.0
+    beam_fields = choose_beam(request, reference, data, N, K, zeta, horizon, tails, tolerance)
+    chosen_method, options = _planned_method(method, method_options, nu, terms, inlet)
     cost = float(cost_model(N, M, max(tails.n_eval, 1), X.size))
-    reason = (
-        f"τ={tau:.3g}, ζ={zeta:.3g}; frequency content ν_max≈{tails.nu_max:.3g} (τ·ν_max="
-        f"{tau * tails.nu_max:.3g}, τ·α₁²={tau * alpha1**2:.3g}) → {chosen_regime}. "
-        f"Beam tail beyond N={N}: {tails.beam[i]:.2e}; pressure tail beyond M={M}: "
-        f"{tails.pressure[i, k]:.2e} (relative to S₀={tails.scale:.3g}); target "
-        f"{tolerance:.1e}{note}. Cost model {cost:.3g} flops."
-    )
     result = Plan(
-        method=method or chosen_method,
+        method=chosen_method,
         regime=chosen_regime,
         n_modes=N,
         n_pressure_modes=M,
-        estimated_error=est,
-        reason=reason,
+        estimated_error=estimate,
+        reason=f"τ={tau:.3g}, ζ={zeta:.3g}; {_content(tau, tails.nu_max, alpha1)} → "
+        f"{chosen_regime}. {_tail_text(tails, i, k, N, M)}; target {tolerance:.1e}{note}. "
+        f"Cost model {cost:.3g} flops.",
         options=options,
         cost=cost,
         n_panels=panels_for(M),
@@ -251,6 +235,44 @@ def plan(
         **beam_fields,
     )
     return _verify(result, model, inlet, T, nu, X, tails.scale) if verify else result
+
+
+def _planned_method(method, options, nu, terms, inlet) -> tuple[str, dict]:
+    """The method (the override, else ``closed`` for a sum of exponentials and ``lti``
+    otherwise, ``frf`` for an FRF) and its options (a bump's hold step: 64 per width)."""
+    if nu is not None:
+        return method or "frf", dict(options)
+    chosen = method or ("closed" if terms is not None else "lti")
+    options = dict(options)
+    if chosen == "lti" and isinstance(inlet, Bump) and not options.get("max_step"):
+        options["max_step"] = float(inlet.width) / 64.0
+    return chosen, options
+
+
+def _check_arguments(model, inlet, tolerance, n_modes, n_pressure_modes) -> None:
+    """The model, inlet, tolerance and mode counts given to :func:`plan`."""
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be an efn_jax.Model, got {type(model).__name__}")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be finite and > 0, got {tolerance!r}")
+    if inlet is not None and not isinstance(inlet, Inlet):
+        raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
+    _check_count("n_modes", n_modes, MAX_MODES)
+    _check_count("n_pressure_modes", n_pressure_modes, MAX_PRESSURE_MODES)
+
+
+def _content(tau, nu_max, alpha1) -> str:
+    return (
+        f"frequency content ν_max≈{nu_max:.3g} (τ·ν_max={tau * nu_max:.3g}, "
+        f"τ·α₁²={tau * alpha1**2:.3g})"
+    )
+
+
+def _tail_text(tails: Tails, i, k, N, M) -> str:
+    return (
+        f"Beam tail beyond N={N}: {tails.beam[i]:.2e}; pressure tail beyond M={M}: "
+        f"{tails.pressure[i, k]:.2e} (relative to S₀={tails.scale:.3g})"
+    )
 
 
 def _verify(result, model, inlet, T, nu, X, scale):
