@@ -54,7 +54,12 @@ def reference_beam(model, rotary_inertia, shear_flexibility) -> BeamTheory | Non
 
 def check_request(request, reference) -> None:
     """A theory class with parameters can be forced only when the real beam's are known."""
-    if isinstance(request, type) and request.parameter_names() and reference is None:
+    if (
+        isinstance(request, type)
+        and issubclass(request, BeamTheory)
+        and request.parameter_names()
+        and reference is None
+    ):
         needs = " and ".join(
             f"{name} {request.symbols.get(name, name)}" for name in request.parameter_names()
         )

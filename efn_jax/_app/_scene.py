@@ -462,6 +462,7 @@ def build(tables: dict, source: str = "<scene>", name: str | None = None) -> Sce
         raise _prefix(source, f"[layout] ({layout_spec['kind']})", e) from None
     try:
         if actuator is not None:
+            assert fluid is not None  # read with the actuator
             model = Model.from_actuator(
                 actuator,
                 fluid,

@@ -13,11 +13,13 @@ release experiment, in which the actuator starts at rest in its pressurised stea
 from __future__ import annotations
 
 import abc
+from typing import Any
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ._validate import check_final, check_positive, check_real, is_concrete, real_array
 
@@ -41,16 +43,16 @@ class Inlet(eqx.Module):
     (equinox's abstract/final pattern): subclass :class:`Inlet`, not them.
     """
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         check_final(cls, Inlet)
 
     @abc.abstractmethod
-    def __call__(self, T) -> jax.Array:
+    def __call__(self, T: ArrayLike) -> jax.Array:
         """``P_in(T)`` (nondimensional ``p/E``), the shape of ``T``."""
 
     @property
-    def initial_level(self):
+    def initial_level(self) -> ArrayLike:
         """Steady inlet pressure held before ``T = 0`` (the state the actuator starts in)."""
         return 0.0
 
@@ -74,7 +76,10 @@ class Inlet(eqx.Module):
             )
             for f, v in zip(fields, values, strict=True)
         ]
-        return eqx.tree_at(lambda i: tuple(getattr(i, f) for f in fields), self, tuple(new))
+        checked: Inlet = eqx.tree_at(
+            lambda i: tuple(getattr(i, f) for f in fields), self, tuple(new)
+        )
+        return checked
 
     @property
     def is_exponential(self) -> bool:
@@ -84,7 +89,7 @@ class Inlet(eqx.Module):
         """
         return type(self).exponential_terms is not Inlet.exponential_terms
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         """``(coefficients, rates)`` with ``P_in(T) = Re Σ c_k e^{s_k T}`` for ``T > 0``.
 
         Returns ``None`` when the inlet is not a finite sum of exponentials.
@@ -110,14 +115,14 @@ class Step(Inlet):
 
     amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Step.amplitude"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Step.amplitude", self.amplitude)
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         return jnp.where(T >= 0, self.amplitude, 0.0) * jnp.ones_like(T, dtype=float)
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         return jnp.stack([self.amplitude + 0j]), jnp.zeros(1, dtype=complex)
 
 
@@ -132,16 +137,16 @@ class SmoothedStep(Inlet):
     amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("SmoothedStep.amplitude"))
     delta: jax.Array = eqx.field(default=0.1, converter=real_array("SmoothedStep.delta"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("SmoothedStep.amplitude", self.amplitude)
         check_positive("SmoothedStep.delta", self.delta, "a rise time in units of 1/Omega")
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         Tp = jnp.maximum(T, 0.0)
         return jnp.where(T >= 0, -self.amplitude * jnp.expm1(-Tp / self.delta), 0.0)
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         a = self.amplitude + 0j
         return jnp.stack([a, -a]), jnp.stack([0j * self.delta, -1.0 / self.delta + 0j])
 
@@ -158,18 +163,18 @@ class Release(Inlet):
 
     amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Release.amplitude"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Release.amplitude", self.amplitude)
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         return jnp.where(T < 0, self.amplitude, 0.0) * jnp.ones_like(T, dtype=float)
 
     @property
-    def initial_level(self):
+    def initial_level(self) -> ArrayLike:
         return self.amplitude
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         return jnp.zeros(1, dtype=complex) * self.amplitude, jnp.zeros(1, dtype=complex)
 
 
@@ -188,20 +193,20 @@ class SmoothedRelease(Inlet):
     amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("SmoothedRelease.amplitude"))
     delta: jax.Array = eqx.field(default=0.1, converter=real_array("SmoothedRelease.delta"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("SmoothedRelease.amplitude", self.amplitude)
         check_positive("SmoothedRelease.delta", self.delta, "a decay time in units of 1/Omega")
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         Tp = jnp.maximum(T, 0.0)
         return self.amplitude * jnp.where(T < 0, 1.0, jnp.exp(-Tp / self.delta))
 
     @property
-    def initial_level(self):
+    def initial_level(self) -> ArrayLike:
         return self.amplitude
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         return jnp.stack([self.amplitude + 0j]), jnp.stack([-1.0 / self.delta + 0j])
 
 
@@ -218,7 +223,7 @@ class Sine(Inlet):
     frequency: jax.Array = eqx.field(default=1.0, converter=real_array("Sine.frequency"))
     phase: jax.Array = eqx.field(default=0.0, converter=real_array("Sine.phase"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Sine.amplitude", self.amplitude)
         check_real("Sine.phase", self.phase)
         if is_concrete(self.frequency):
@@ -229,11 +234,11 @@ class Sine(Inlet):
                     f"got {float(self.frequency)!r}"
                 )
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         return jnp.where(T >= 0, self.amplitude * jnp.sin(self.frequency * T + self.phase), 0.0)
 
-    def exponential_terms(self):
+    def exponential_terms(self) -> tuple[jax.Array, jax.Array] | None:
         # P̄ sin(νT + θ) = Re[−i P̄ e^{iθ} e^{iνT}]: one complex term whose real part is taken.
         c = -1j * self.amplitude * jnp.exp(1j * self.phase)
         return jnp.stack([c]), jnp.stack([1j * self.frequency + 0j])
@@ -253,11 +258,11 @@ class Bump(Inlet):
     amplitude: jax.Array = eqx.field(default=1.0, converter=real_array("Bump.amplitude"))
     width: jax.Array = eqx.field(default=0.1, converter=real_array("Bump.width"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Bump.amplitude", self.amplitude)
         check_positive("Bump.width", self.width, "a duration in units of 1/Omega")
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         u = 2.0 * T / self.width - 1.0
         inside = jnp.abs(u) < 1.0
@@ -265,7 +270,7 @@ class Bump(Inlet):
         u_safe = jnp.where(inside, u, 0.0)
         return jnp.where(inside, self.amplitude * jnp.exp(1.0 - 1.0 / (1.0 - u_safe**2)), 0.0)
 
-    def breakpoints(self):
+    def breakpoints(self) -> np.ndarray:
         return np.zeros(0)
 
 
@@ -283,7 +288,7 @@ class Samples(Inlet):
     times: jax.Array = eqx.field(converter=real_array("Samples.times"))
     values: jax.Array = eqx.field(converter=real_array("Samples.values"))
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         if not is_concrete(self.times, self.values):
             return
         t = np.asarray(self.times)
@@ -309,12 +314,12 @@ class Samples(Inlet):
                 f"does not exceed entry {bad - 1} ({float(t[bad - 1])!r})"
             )
 
-    def __call__(self, T):
+    def __call__(self, T: ArrayLike) -> jax.Array:
         T = jnp.asarray(T)
         value = jnp.interp(T, self.times, self.values)
         return jnp.where(T < self.times[0], 0.0, value)
 
-    def breakpoints(self):
+    def breakpoints(self) -> np.ndarray:
         return np.asarray(self.times)
 
 

@@ -20,11 +20,14 @@ integrated differentiably; the double integral ``I₂[f](X) = ∫₀^X ∫₀^η
 from __future__ import annotations
 
 import abc
+from collections.abc import Callable
+from typing import Any
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ._modes import _check_count, _eigenvalues_float64, mode_shape
 from ._quadrature import PanelRule, panel_rule
@@ -51,12 +54,12 @@ class Layout(eqx.Module):
     layouts are final (equinox's abstract/final pattern): subclass :class:`Layout`.
     """
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         check_final(cls, Layout)
 
     @abc.abstractmethod
-    def __call__(self, X) -> jax.Array:
+    def __call__(self, X: ArrayLike) -> jax.Array:
         """``Φ(X)``, the shape of ``X``."""
 
     def breakpoints(self) -> np.ndarray:
@@ -67,11 +70,13 @@ class Layout(eqx.Module):
         """The quadrature rule adapted to this layout's breakpoints and sign changes."""
         return panel_rule(self, self.breakpoints(), n_panels=n_panels, order=order)
 
-    def arc_length(self, X) -> jax.Array:
+    def arc_length(self, X: ArrayLike) -> jax.Array:
         """``∫₀^X |Φ(ξ)| dξ`` (channel length per beam length, dimensionless), shape of X."""
         return _arc_length(self, _float_array(X))
 
-    def channel_coordinate(self, X, length_ratio=0.0, *, normalise: bool = True) -> jax.Array:
+    def channel_coordinate(
+        self, X: ArrayLike, length_ratio: ArrayLike = 0.0, *, normalise: bool = True
+    ) -> jax.Array:
         """Channel coordinate ``X_f(X)`` by arc length (module docstring).
 
         Args:
@@ -89,7 +94,9 @@ class Layout(eqx.Module):
         """
         return _channel_coordinate(self, _float_array(X), _float_array(length_ratio), normalise)
 
-    def double_integral(self, X, f=None) -> jax.Array:
+    def double_integral(
+        self, X: ArrayLike, f: Callable[[jax.Array], jax.Array] | None = None
+    ) -> jax.Array:
         """``I₂[Φ f](X) = ∫₀^X ∫₀^η Φ(ξ) f(ξ) dξ dη`` at the points X.
 
         Args:
@@ -107,13 +114,15 @@ class Layout(eqx.Module):
 
 
 @eqx.filter_jit
-def _arc_length(layout, X):
+def _arc_length(layout: Layout, X: jax.Array) -> jax.Array:
     rule = layout.rule()
     return rule.cumulative(jnp.abs(layout(rule.nodes)), X)
 
 
 @eqx.filter_jit
-def _channel_coordinate(layout, X, length_ratio, normalise):
+def _channel_coordinate(
+    layout: Layout, X: jax.Array, length_ratio: ArrayLike, normalise: bool
+) -> jax.Array:
     rule = layout.rule()
     density = jnp.abs(layout(rule.nodes))
     S = rule.cumulative(density, X) + length_ratio * X
@@ -123,7 +132,9 @@ def _channel_coordinate(layout, X, length_ratio, normalise):
 
 
 @eqx.filter_jit
-def _double_integral(layout, X, f):
+def _double_integral(
+    layout: Layout, X: jax.Array, f: Callable[[jax.Array], jax.Array] | None
+) -> jax.Array:
     rule = layout.rule()
     values = layout(rule.nodes)
     if f is not None:
@@ -132,7 +143,7 @@ def _double_integral(layout, X, f):
 
 
 @eqx.filter_jit
-def _mean(layout):
+def _mean(layout: Layout) -> jax.Array:
     rule = layout.rule()
     return rule.integrate(layout(rule.nodes))
 
@@ -154,7 +165,7 @@ def double_integral_weights(rule: PanelRule, X: jax.Array) -> jax.Array:
     return (X[:, None, None] - rule.nodes[None]) * first
 
 
-def _float_array(value):
+def _float_array(value: ArrayLike) -> jax.Array:
     try:
         array = jnp.asarray(value)
     except TypeError:
@@ -173,12 +184,12 @@ class Uniform(Layout):
 
     value: jax.Array = eqx.field(default=1.0, converter=_float_array)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Uniform.value", self.value)
         if is_concrete(self.value) and float(self.value) == 0.0:
             raise ValueError("Uniform.value must be non-zero (a layout with no channel), got 0.0")
 
-    def __call__(self, X):
+    def __call__(self, X: ArrayLike) -> jax.Array:
         X = jnp.asarray(X)
         return jnp.full(X.shape, self.value, dtype=jnp.result_type(X, self.value))
 
@@ -201,9 +212,9 @@ class Segments(Layout):
     """
 
     values: jax.Array = eqx.field(converter=_float_array)
-    edges: tuple = eqx.field(static=True, default=None)
+    edges: tuple[float, ...] = eqx.field(static=True, default=None)
 
-    def __init__(self, values, edges=None):
+    def __init__(self, values: ArrayLike, edges: ArrayLike | None = None):
         self.values = _float_array(values)
         if self.values.ndim != 1 or self.values.shape[0] < 1:
             raise ValueError(
@@ -212,22 +223,22 @@ class Segments(Layout):
         n = self.values.shape[0]
         if edges is None:
             edges = np.linspace(0.0, 1.0, n + 1)
-        edges = np.asarray(edges, dtype=np.float64)
-        if edges.shape != (n + 1,):
-            raise ValueError(f"Segments.edges must have shape ({n + 1},), got {edges.shape}")
-        if not (edges[0] == 0.0 and edges[-1] == 1.0 and np.all(np.diff(edges) > 0)):
+        array = np.asarray(edges, dtype=np.float64)
+        if array.shape != (n + 1,):
+            raise ValueError(f"Segments.edges must have shape ({n + 1},), got {array.shape}")
+        if not (array[0] == 0.0 and array[-1] == 1.0 and np.all(np.diff(array) > 0)):
             raise ValueError(
-                f"Segments.edges must increase strictly from 0 to 1, got {edges.tolist()}"
+                f"Segments.edges must increase strictly from 0 to 1, got {array.tolist()}"
             )
-        self.edges = tuple(float(e) for e in edges)
+        self.edges = tuple(float(e) for e in array)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Segments.values", self.values, shape=None)
 
-    def breakpoints(self):
+    def breakpoints(self) -> np.ndarray:
         return np.asarray(self.edges[1:-1])
 
-    def __call__(self, X):
+    def __call__(self, X: ArrayLike) -> jax.Array:
         X = jnp.asarray(X)
         inner = jnp.asarray(self.edges[1:-1], dtype=X.dtype if X.dtype != int else float)
         index = jnp.searchsorted(inner, X, side="right")
@@ -248,22 +259,22 @@ class ModeIsolating(Layout):
     mode: int = eqx.field(static=True)
     scale: jax.Array = eqx.field(default=None, converter=lambda v: v)
 
-    def __init__(self, mode: int, scale=None):
+    def __init__(self, mode: int, scale: ArrayLike | None = None):
         self.mode = _check_count("ModeIsolating.mode", mode, maximum=2000)
         if scale is None:
             # numpy, not jax: a layout built under jax.jit must not stage its own constants
             scale = 1.0 / float(_eigenvalues_float64(self.mode)[-1]) ** 2
         self.scale = _float_array(scale)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("ModeIsolating.scale", self.scale)
 
-    def __call__(self, X):
+    def __call__(self, X: ArrayLike) -> jax.Array:
         X = _float_array(X)
         return self.scale * mode_shape(X, self.mode, derivative=2)[..., -1]
 
 
-def chebyshev_series(coefficients, X) -> jax.Array:
+def chebyshev_series(coefficients: jax.Array, X: ArrayLike) -> jax.Array:
     """``Σ_j c_j T_j(2X − 1)`` by the Clenshaw recurrence (stable for any degree), shape of X."""
     X = _float_array(X)
     y = 2.0 * X - 1.0
@@ -284,7 +295,7 @@ class Chebyshev(Layout):
 
     coefficients: jax.Array = eqx.field(converter=_float_array)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_real("Chebyshev.coefficients", self.coefficients, shape=None)
         if self.coefficients.ndim != 1 or self.coefficients.shape[0] < 1:
             raise ValueError(
@@ -292,7 +303,7 @@ class Chebyshev(Layout):
                 f"{self.coefficients.shape}"
             )
 
-    def __call__(self, X):
+    def __call__(self, X: ArrayLike) -> jax.Array:
         return chebyshev_series(self.coefficients, X)
 
 
@@ -304,10 +315,10 @@ class Sampled(Layout):
         values: ``Φ`` at the samples, shape ``(S,)`` (differentiable).
     """
 
-    X: tuple = eqx.field(static=True)
+    X: tuple[float, ...] = eqx.field(static=True)
     values: jax.Array = eqx.field(converter=_float_array)
 
-    def __init__(self, X, values):
+    def __init__(self, X: ArrayLike, values: ArrayLike):
         x = np.asarray(X, dtype=np.float64)
         if x.ndim != 1 or x.size < 2:
             raise ValueError(f"Sampled.X must be 1-D with >= 2 entries, got shape {x.shape}")
@@ -317,7 +328,7 @@ class Sampled(Layout):
         self.X = tuple(float(v) for v in x)
         self.values = _float_array(values)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         if is_concrete(self.values) and np.asarray(self.values).shape != (len(self.X),):
             raise ValueError(
                 f"Sampled.values must have shape ({len(self.X)},), got "
@@ -325,15 +336,15 @@ class Sampled(Layout):
             )
         check_real("Sampled.values", self.values, shape=None)
 
-    def breakpoints(self):
+    def breakpoints(self) -> np.ndarray:
         return np.asarray(self.X)
 
-    def __call__(self, X):
+    def __call__(self, X: ArrayLike) -> jax.Array:
         X = _float_array(X)
         return jnp.interp(X, jnp.asarray(self.X, dtype=X.dtype), self.values)
 
 
-def check_layout(layout) -> None:
+def check_layout(layout: object) -> None:
     """Raise a clear error unless ``layout`` is a :class:`Layout` with a non-vanishing Φ."""
     if not isinstance(layout, Layout):
         raise TypeError(f"layout must be an efn_jax Layout, got {type(layout).__name__}")

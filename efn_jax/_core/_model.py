@@ -42,11 +42,13 @@ Normalisation: ``Model(tau, zeta, gain=1)`` with the default uniform layout (Φ 
 from __future__ import annotations
 
 import dataclasses
+from typing import Any, overload
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
 from ._layouts import (
     DEFAULT_ORDER,
@@ -64,13 +66,23 @@ from ._modes import (
     pressure_mode_projection,
     pressure_wavenumbers,
 )
+from ._params import Actuator, Fluid
+from ._quadrature import PanelRule
 from ._theories import BEAM_THEORIES, beam_theory
 from ._validate import check_range, inputs_checked, is_concrete, real_array
 
 __all__ = ["BEAM_THEORIES", "Coupling", "Model", "default_panels", "describe_beam"]
 
 
-def default_panels(n_pressure_modes):
+@overload
+def default_panels(n_pressure_modes: int) -> int: ...
+
+
+@overload
+def default_panels(n_pressure_modes: np.ndarray) -> np.ndarray: ...
+
+
+def default_panels(n_pressure_modes: int | np.ndarray) -> int | np.ndarray:
     """Quadrature panels that resolve ``sin(β_M X_f)``: ``max(64, ⌈πM/12⌉)``.
 
     A panel is split in two sub-panels of width ``1/(2 n_panels)``; this keeps the phase of
@@ -78,11 +90,13 @@ def default_panels(n_pressure_modes):
     ~1e-13 relative. An int for one count; broadcasts over an array of counts (floats, the
     planner's cost model).
     """
-    panels = np.maximum(DEFAULT_PANELS, np.ceil(np.pi * np.asarray(n_pressure_modes) / 12))
+    panels: np.ndarray = np.maximum(
+        DEFAULT_PANELS, np.ceil(np.pi * np.asarray(n_pressure_modes) / 12)
+    )
     return int(panels) if np.ndim(panels) == 0 else panels
 
 
-def _as_float(value):
+def _as_float(value: ArrayLike) -> jax.Array:
     array = jnp.asarray(value)
     if not jnp.issubdtype(array.dtype, jnp.floating):
         array = array.astype(jnp.result_type(float))
@@ -108,6 +122,10 @@ class Coupling(eqx.Module):
     j: jax.Array
     h: jax.Array
 
+
+#: The output operators at P points: ``(Ψ_n(X) (P, N), I₂[Φ](X) (P,), d_m(X) (P, M),
+#: sin(β_m X_f(X)) (P, M))`` (:meth:`Model.output_operators`).
+Operators = tuple[jax.Array, jax.Array, jax.Array, jax.Array]
 
 #: Largest beam-mode count N and pressure-mode count M a :class:`Model` accepts.
 MAX_MODES = 5000
@@ -145,11 +163,11 @@ class Model(eqx.Module):
         -0.5
     """
 
-    tau: jax.Array = eqx.field(converter=real_array("Model.tau"))
-    zeta: jax.Array = eqx.field(converter=real_array("Model.zeta"))
-    gain: jax.Array = eqx.field(converter=real_array("Model.gain"))
+    tau: jax.Array
+    zeta: jax.Array
+    gain: jax.Array
     layout: Layout
-    length_ratio: jax.Array = eqx.field(converter=real_array("Model.length_ratio"))
+    length_ratio: jax.Array
     n_modes: int = eqx.field(static=True)
     n_pressure_modes: int = eqx.field(static=True)
     n_panels: int | None = eqx.field(static=True)
@@ -158,11 +176,11 @@ class Model(eqx.Module):
 
     def __init__(
         self,
-        tau,
-        zeta,
-        gain=1.0,
+        tau: ArrayLike,
+        zeta: ArrayLike,
+        gain: ArrayLike = 1.0,
         layout: Layout | None = None,
-        length_ratio=0.0,
+        length_ratio: ArrayLike = 0.0,
         n_modes: int = 20,
         n_pressure_modes: int = 200,
         n_panels: int | None = None,
@@ -171,11 +189,11 @@ class Model(eqx.Module):
         rotary_inertia: float | None = None,
         shear_flexibility: float | None = None,
     ):
-        self.tau = tau
-        self.zeta = zeta
-        self.gain = gain
+        self.tau = real_array("Model.tau")(tau)
+        self.zeta = real_array("Model.zeta")(zeta)
+        self.gain = real_array("Model.gain")(gain)
         self.layout = Uniform() if layout is None else layout
-        self.length_ratio = length_ratio
+        self.length_ratio = real_array("Model.length_ratio")(length_ratio)
         self.n_modes = n_modes
         self.n_pressure_modes = n_pressure_modes
         self.n_panels = n_panels
@@ -185,7 +203,7 @@ class Model(eqx.Module):
             beam, rotary_inertia=rotary_inertia, shear_flexibility=shear_flexibility
         )
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_range("Model.tau", self.tau, 0.0, np.inf, closed_low=False, closed_high=False)
         check_range("Model.zeta", self.zeta, 0.0, 1.0, closed_high=False)
         check_range("Model.gain", self.gain)
@@ -224,9 +242,10 @@ class Model(eqx.Module):
         )
         if is_concrete(self.tau, self.zeta, self.gain, self.length_ratio):
             return self
-        return eqx.tree_at(
+        checked: Model = eqx.tree_at(
             lambda m: (m.tau, m.zeta, m.gain, m.length_ratio), self, (tau, zeta, gain, ratio)
         )
+        return checked
 
     def needs_run_time_checks(self) -> bool:
         """Whether compiled code must check this model's values at run time.
@@ -245,14 +264,14 @@ class Model(eqx.Module):
     @classmethod
     def from_actuator(
         cls,
-        actuator,
-        fluid,
+        actuator: Actuator,
+        fluid: Fluid | str | float,
         *,
         tau_source: str = "table",
-        layout=None,
-        beam: BeamTheory | str = "euler-bernoulli",
-        **config,
-    ):
+        layout: Layout | None = None,
+        beam: BeamTheory | type[BeamTheory] | str = "euler-bernoulli",
+        **config: Any,
+    ) -> Model:
         """Build the model of a physical actuator filled with a fluid.
 
         Args:
@@ -269,7 +288,7 @@ class Model(eqx.Module):
         """
         params = actuator.model_parameters(fluid, tau_source=tau_source)
         if layout is None:
-            layout = Uniform(params["phi_bar"])
+            layout = Uniform(jnp.asarray(params["phi_bar"]))
         return cls(
             tau=params["tau"],
             zeta=params["zeta"],
@@ -280,7 +299,7 @@ class Model(eqx.Module):
             **config,
         )
 
-    def replace(self, **changes) -> Model:
+    def replace(self, **changes: Any) -> Model:
         """This model with some fields replaced: the one way to derive a model.
 
         Array fields (``tau``, ``zeta``, ``gain``, ``length_ratio``) and the ``layout`` are
@@ -308,7 +327,8 @@ class Model(eqx.Module):
         if unknown:
             raise TypeError(f"Model.replace: no field named {', '.join(map(repr, unknown))}")
         if any(name not in fields or fields[name].metadata.get("static") for name in changes):
-            return dataclasses.replace(self, **changes)
+            rebuilt: Model = dataclasses.replace(self, **changes)
+            return rebuilt
         leaves = {
             name: value if name == "layout" else real_array(f"Model.{name}")(value)
             for name, value in changes.items()
@@ -316,13 +336,15 @@ class Model(eqx.Module):
         if "layout" in leaves and not isinstance(leaves["layout"], Layout):
             raise TypeError(f"Model.layout must be an efn_jax Layout, got {leaves['layout']!r}")
         names = tuple(leaves)
-        derived = eqx.tree_at(
+        derived: Model = eqx.tree_at(
             lambda m: tuple(getattr(m, n) for n in names), self, tuple(leaves.values())
         )
         derived.__check_init__()  # concrete values now; traced ones in checked()
         return derived
 
-    def with_truncation(self, n_modes: int | None = None, n_pressure_modes: int | None = None):
+    def with_truncation(
+        self, n_modes: int | None = None, n_pressure_modes: int | None = None
+    ) -> Model:
         """The same actuator with other mode counts (``None`` keeps the current one)."""
         return dataclasses.replace(
             self,
@@ -355,32 +377,32 @@ class Model(eqx.Module):
             return self.n_panels
         return default_panels(self.n_pressure_modes)
 
-    def rule(self):
+    def rule(self) -> PanelRule:
         """Quadrature rule adapted to the layout."""
         return self.layout.rule(self.panels, self.order)
 
-    def _arc(self, rule):
+    def _arc(self, rule: PanelRule) -> tuple[jax.Array, jax.Array]:
         density = jnp.abs(self.layout(rule.nodes))
         total = rule.integrate(density) + self.length_ratio
         return density, total
 
-    def channel_coordinate(self, X, rule=None) -> jax.Array:
+    def channel_coordinate(self, X: ArrayLike, rule: PanelRule | None = None) -> jax.Array:
         """``X_f(X) = (∫₀^X |Φ| + (L/l) X) / (∫₀¹ |Φ| + L/l)``, shape of X."""
         rule = rule or self.rule()
         X = _as_float(X)
         density, total = self._arc(rule)
         return (rule.cumulative(density, X) + self.length_ratio * X) / total
 
-    def _nodes_channel_coordinate(self, rule):
+    def _nodes_channel_coordinate(self, rule: PanelRule) -> jax.Array:
         density, total = self._arc(rule)
         return (rule.cumulative_at_nodes(density) + self.length_ratio * rule.nodes) / total
 
-    def pressure_wavenumbers(self):
+    def pressure_wavenumbers(self) -> jax.Array:
         """``β_m``, shape ``(M,)``."""
         return pressure_wavenumbers(self.n_pressure_modes, dtype=self.tau.dtype)
 
     # -- coupling ---------------------------------------------------------------------------
-    def coupling(self, rule=None) -> Coupling:
+    def coupling(self, rule: PanelRule | None = None) -> Coupling:
         """The modal coupling ``g``, ``j``, ``h`` and the rates (see :class:`Coupling`).
 
         Args:
@@ -395,7 +417,7 @@ class Model(eqx.Module):
             return _coupling(self)
         return self._operators(None, rule)[0]
 
-    def output_operators(self, X, rule=None):
+    def output_operators(self, X: ArrayLike, rule: PanelRule | None = None) -> Operators:
         """Spatial operators for outputs at beam points X (1-D, shape ``(P,)``).
 
         Args:
@@ -406,17 +428,23 @@ class Model(eqx.Module):
             ``(psi, i2phi, d, sines)``: ``Ψ_n(X)`` ``(P, N)``; ``I₂[Φ](X)`` ``(P,)``;
             ``d_m(X) = I₂[Φ sin(β_m X_f)](X)`` ``(P, M)``; ``sin(β_m X_f(X))`` ``(P, M)``.
         """
-        return self._operators(_as_float(X), rule or self.rule())[1]
+        outputs = self._operators(_as_float(X), rule or self.rule())[1]
+        assert outputs is not None  # X was given
+        return outputs
 
-    def coupling_and_outputs(self, X, rule=None):
+    def coupling_and_outputs(
+        self, X: ArrayLike, rule: PanelRule | None = None
+    ) -> tuple[Coupling, Operators]:
         """``(coupling(), output_operators(X))`` from one pass over the pressure modes.
 
         Both need ``sin(β_m X_f)`` at every quadrature node (``K·Q·M`` values, the dominant
         cost of preparing a model); computed together, each block of modes is evaluated once.
         """
-        return self._operators(_as_float(X), rule or self.rule())
+        coupling, outputs = self._operators(_as_float(X), rule or self.rule())
+        assert outputs is not None  # X was given
+        return coupling, outputs
 
-    def _operators(self, X, rule):
+    def _operators(self, X: jax.Array | None, rule: PanelRule) -> tuple[Coupling, Operators | None]:
         """Coupling and (when X is not None) output operators, sharing the node sines."""
         dtype = jnp.result_type(self.tau, rule.nodes)
         M = self.n_pressure_modes
@@ -450,7 +478,7 @@ class Model(eqx.Module):
         )
         return coupling, outputs
 
-    def static_deflection(self, X, pressure=1.0) -> jax.Array:
+    def static_deflection(self, X: ArrayLike, pressure: ArrayLike = 1.0) -> jax.Array:
         """Steady deflection under a uniform pressure: ``D = −K I₂[Φ](X) P̄``.
 
         One compiled function (the layout's root-splitting rule is dozens of small operations,
@@ -460,18 +488,18 @@ class Model(eqx.Module):
 
 
 @eqx.filter_jit
-def _coupling(model):
+def _coupling(model: Model) -> Coupling:
     # The rule and the operators as one program, as for _static_deflection below.
     return model._operators(None, model.rule())[0]
 
 
 @eqx.filter_jit
-def _static_deflection(model, X, pressure):
+def _static_deflection(model: Model, X: jax.Array, pressure: jax.Array) -> jax.Array:
     rule = model.rule()
     return -model.gain * double_integral_from_nodes(rule, model.layout(rule.nodes), X) * pressure
 
 
-def describe_beam(model: Model) -> dict:
+def describe_beam(model: Model) -> dict[str, str | float]:
     """The beam theory of ``model`` for a summary: ``{"beam"}`` and the theory's parameters.
 
     Design and fit summaries carry it because the planner may choose Timoshenko for a scene

@@ -23,12 +23,13 @@ import abc
 import dataclasses
 import functools
 import math
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
 
 from ._validate import check_final
 
@@ -89,7 +90,7 @@ def _check_count(name: str, value: int, maximum: int = 100_000) -> int:
     return int(value)
 
 
-def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
+def cantilever_eigenvalues(n_modes: int, dtype: DTypeLike | None = None) -> jax.Array:
     """Eigenvalues ``α_n`` of the clamped-free Euler–Bernoulli beam.
 
     The ``α_n`` are the positive roots of ``cosh α cos α + 1 = 0`` in increasing order; the
@@ -111,7 +112,7 @@ def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
     return jnp.asarray(_eigenvalues_float64(n_modes), dtype=dtype or jnp.result_type(float))
 
 
-def _shape_from_alpha(X, alpha, derivative: int, xp=jnp):
+def _shape_from_alpha(X: Any, alpha: Any, derivative: int, xp: Any = jnp) -> Any:
     """``Ψ^{(k)}(X)`` for eigenvalue(s) ``alpha``, broadcasting ``X[..., None]`` against alpha.
 
     ``xp``: the array namespace (``jax.numpy``, or ``numpy`` for the planner's float64 estimates).
@@ -133,7 +134,7 @@ def _shape_from_alpha(X, alpha, derivative: int, xp=jnp):
     return value * alpha**derivative
 
 
-def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
+def mode_shape(X: ArrayLike, n_modes: int, derivative: int = 0) -> jax.Array:
     """Clamped-free mode shapes ``Ψ_n(X)`` or their X-derivatives, for ``n = 1 … n_modes``.
 
     ``Ψ_n`` solves ``Ψ'''' = α_n⁴ Ψ`` with ``Ψ(0) = Ψ'(0) = Ψ''(1) = Ψ'''(1) = 0``, normalised
@@ -161,10 +162,11 @@ def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
     if not jnp.issubdtype(X.dtype, jnp.floating):
         X = X.astype(jnp.result_type(float))
     alpha = cantilever_eigenvalues(n_modes, dtype=X.dtype).reshape((1,) * X.ndim + (n_modes,))
-    return _shape_from_alpha(X[..., None], alpha, derivative)
+    shape: jax.Array = _shape_from_alpha(X[..., None], alpha, derivative)
+    return shape
 
 
-def pressure_wavenumbers(n_modes: int, dtype=None) -> jax.Array:
+def pressure_wavenumbers(n_modes: int, dtype: DTypeLike | None = None) -> jax.Array:
     """Pressure-mode wavenumbers ``β_m = (2m − 1)π/2``, ``m = 1 … n_modes`` (eq. (20)).
 
     Args:
@@ -179,7 +181,7 @@ def pressure_wavenumbers(n_modes: int, dtype=None) -> jax.Array:
     return jnp.asarray((2.0 * m - 1.0) * np.pi / 2.0, dtype=dtype or jnp.result_type(float))
 
 
-def pressure_mode(X_f, n_modes: int) -> jax.Array:
+def pressure_mode(X_f: ArrayLike, n_modes: int) -> jax.Array:
     """Pressure modes ``sin(β_m X_f)`` of the sealed channel (eq. (20)).
 
     Args:
@@ -196,7 +198,7 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
     return pressure_mode_block(X_f, 0, n_modes)
 
 
-def pressure_mode_block(X_f, first, count: int) -> jax.Array:
+def pressure_mode_block(X_f: jax.Array, first: ArrayLike, count: int) -> jax.Array:
     """``sin(β_m X_f)`` for ``m = first + 1 … first + count``, shape ``X_f.shape + (count,)``.
 
     Above ``_DIRECT_SINES`` modes, by angle addition rather than one sine per entry: with
@@ -236,7 +238,7 @@ def pressure_mode_block(X_f, first, count: int) -> jax.Array:
     return sines.reshape(X_f.shape + (outer * inner,))[..., :count]
 
 
-def pressure_mode_projection(rows, X_f, count: int) -> jax.Array:
+def pressure_mode_projection(rows: jax.Array, X_f: jax.Array, count: int) -> jax.Array:
     """``Σ_q rows[r, q] sin(β_m X_f[q])`` for ``m = 1 … count``, shape ``(R, count)``.
 
     Integrals of weighted pressure modes at quadrature nodes — the coupling
@@ -269,10 +271,10 @@ def pressure_mode_projection(rows, X_f, count: int) -> jax.Array:
     doubled = jnp.concatenate([rows, rows], axis=1).astype(dtype)  # (R, 2n)
     outer_block = max(1, min(outer, _BLOCK_ENTRIES // (2 * n)))
 
-    def group(outer_start, n_a):
+    def group(outer_start: ArrayLike, n_a: int) -> jax.Array:
         theta = x[None, :] * (inner * (outer_start + jnp.arange(n_a, dtype=dtype)) + 0.5)[:, None]
         trig = jnp.concatenate([jnp.sin(theta), jnp.cos(theta)], axis=1)  # (a, 2n)
-        per_row = jax.lax.map(lambda weights: (trig * weights[None, :]) @ right, doubled)
+        per_row: jax.Array = jax.lax.map(lambda weights: (trig * weights[None, :]) @ right, doubled)
         return per_row.reshape(n_rows, n_a * inner)  # (R, a·B)
 
     if outer_block == outer:
@@ -301,15 +303,15 @@ class BeamBasis(eqx.Module):
     n_modes: eqx.AbstractVar[int]
 
     @abc.abstractmethod
-    def frequencies(self, dtype=None) -> jax.Array:
+    def frequencies(self, dtype: DTypeLike | None = None) -> jax.Array:
         """Natural frequencies ``ω_n`` in units of ``Ω``, shape ``(N,)``."""
 
     @abc.abstractmethod
-    def deflection(self, X, derivative: int = 0) -> jax.Array:
+    def deflection(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``W_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
 
     @abc.abstractmethod
-    def rotation(self, X, derivative: int = 0) -> jax.Array:
+    def rotation(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Θ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
 
     @property
@@ -317,21 +319,21 @@ class BeamBasis(eqx.Module):
         """``r²``: the weight of ``Θ_mΘ_n`` in the mass inner product (0 for Euler–Bernoulli)."""
         return 0.0
 
-    def eigenvalues(self, dtype=None) -> jax.Array:
+    def eigenvalues(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``√ω_n``, shape ``(N,)``."""
         return jnp.sqrt(self.frequencies(dtype))
 
-    def shape(self, X, derivative: int = 0) -> jax.Array:
+    def shape(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``W_n(X)`` for ``derivative = 0``, else ``Θ_n^{(derivative − 1)}(X)``; ``X.shape + (N,)``."""
         if derivative == 0:
             return self.deflection(X)
         return self.rotation(X, derivative - 1)
 
-    def curvature(self, X) -> jax.Array:
+    def curvature(self, X: ArrayLike) -> jax.Array:
         """Bending curvature ``Θ_n'(X)``, the kernel of the eigen-curvature coupling."""
         return self.rotation(X, 1)
 
-    def static_projection(self, X, dtype=None) -> jax.Array:
+    def static_projection(self, X: ArrayLike, dtype: DTypeLike | None = None) -> jax.Array:
         """``Θ_n'(X)/ω_n²``: the static solution's modal kernel, shape ``X.shape + (N,)``.
 
         The static shape under an eigen-curvature ``f`` is ``I₂[f]`` in either theory (no
@@ -356,28 +358,28 @@ class EulerBernoulliBasis(BeamBasis):
 
     n_modes: int = eqx.field(static=True)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         _check_count("n_modes", self.n_modes)
 
-    def eigenvalues(self, dtype=None) -> jax.Array:
+    def eigenvalues(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``α_n``, shape ``(N,)``."""
         return cantilever_eigenvalues(self.n_modes, dtype=dtype)
 
-    def frequencies(self, dtype=None) -> jax.Array:
+    def frequencies(self, dtype: DTypeLike | None = None) -> jax.Array:
         """Natural frequencies ``ω_n = α_n²`` in units of ``Ω``, shape ``(N,)``."""
         return self.eigenvalues(dtype) ** 2
 
-    def deflection(self, X, derivative: int = 0) -> jax.Array:
+    def deflection(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, ``k ∈ {0, …, 4}``, shape ``X.shape + (N,)``."""
         return mode_shape(X, self.n_modes, derivative)
 
-    def rotation(self, X, derivative: int = 0) -> jax.Array:
+    def rotation(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Θ_n^{(k)} = Ψ_n^{(k+1)}``, ``k ∈ {0, …, 3}``, shape ``X.shape + (N,)``."""
         if derivative not in (0, 1, 2, 3):
             raise ValueError(f"derivative must be one of 0, 1, 2, 3, got {derivative!r}")
         return mode_shape(X, self.n_modes, derivative + 1)
 
-    def shape(self, X, derivative: int = 0) -> jax.Array:
+    def shape(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
         return mode_shape(X, self.n_modes, derivative)
 
@@ -416,7 +418,7 @@ class BeamTheory(eqx.Module):
     rotation_is_slope: eqx.AbstractClassVar[bool]
     symbols: ClassVar[dict[str, str]] = {}
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         check_final(cls, BeamTheory)
 
@@ -434,7 +436,7 @@ class BeamTheory(eqx.Module):
 
     @classmethod
     @abc.abstractmethod
-    def from_actuator(cls, actuator) -> BeamTheory:
+    def from_actuator(cls, actuator: Any) -> BeamTheory:
         """This theory of a physical :class:`~efn_jax.Actuator`'s beam (its section groups)."""
 
     @classmethod
@@ -458,7 +460,7 @@ class BeamTheory(eqx.Module):
         tries them in this order before this one)."""
         return ()
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, str | float]:
         """``{"beam": name, **parameters}``, for a summary (``summary.json``, design files)."""
         return {"beam": self.name, **self.parameters()}
 
@@ -498,9 +500,11 @@ class EulerBernoulli(BeamTheory):
 
     def frequencies(self, n_modes: int) -> np.ndarray:
         """``α_n²`` in float64 (numpy; the cached roots of ``cosh α cos α + 1 = 0``)."""
-        return _eigenvalues_float64(_check_count("n_modes", n_modes, self.max_modes)) ** 2
+        alpha = _eigenvalues_float64(_check_count("n_modes", n_modes, self.max_modes))
+        omega: np.ndarray = alpha**2
+        return omega
 
     @classmethod
-    def from_actuator(cls, actuator) -> EulerBernoulli:
+    def from_actuator(cls, actuator: Any) -> EulerBernoulli:
         """The slender beam needs nothing from the actuator."""
         return cls()

@@ -60,7 +60,7 @@ def _real_scalar_converter(qualified_name: str) -> Callable[[Any], jax.Array]:
 
     def convert(value: Any) -> jax.Array:
         if not is_concrete(value):
-            return value
+            return value  # type: ignore[no-any-return]  # a tracer
         # bool is an int subclass; True as a length is a bug, not a value.
         if isinstance(value, bool | np.bool_) or value is None or isinstance(value, str | bytes):
             raise TypeError(f"{qualified_name} must be a real number, got {value!r}")
@@ -586,7 +586,9 @@ class Actuator(eqx.Module):
 
 
 @eqx.filter_jit
-def _summary_values(actuator: Actuator, fluid: Fluid | None, theory: BeamTheory) -> dict:
+def _summary_values(
+    actuator: Actuator, fluid: Fluid | None, theory: BeamTheory
+) -> dict[str, jax.Array]:
     out = {
         "second_moment_m4": actuator.second_moment,
         "area_m2": actuator.area,

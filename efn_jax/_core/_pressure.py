@@ -32,11 +32,14 @@ growing factors ``e^{±c√(iω)}``, ``e^{iωt}`` cancel analytically), so nothi
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.scipy.special import erfc
+from jax.typing import ArrayLike
+from numpy import dtype as DType
 
 from ._modes import pressure_wavenumbers
 from ._validate import is_concrete
@@ -90,28 +93,29 @@ def _faddeeva_uhp(z: jax.Array) -> jax.Array:
     (and do) pass ``Im z ≥ 0`` only.
     """
     a, L = _weideman_coefficients(_N_FADDEEVA)
-    rdtype = jnp.finfo(z.dtype).dtype
+    rdtype = np.finfo(z.dtype).dtype
     den = L - 1j * z
     Z = (L + 1j * z) / den
     # Horner as a scan: unrolling 40 complex multiply-adds makes second derivatives slow to
     # compile (≈9 s on CPU); the scan keeps the graph small.
     coefficients = jnp.asarray(a, rdtype)
     p, _ = jax.lax.scan(lambda p, c: (p * Z + c, None), jnp.zeros_like(Z), coefficients)
-    return 2.0 * p / (den * den) + (1.0 / np.sqrt(np.pi)) / den
+    w: jax.Array = 2.0 * p / (den * den) + (1.0 / np.sqrt(np.pi)) / den
+    return w
 
 
-def _float_dtype(*args):
+def _float_dtype(*args: ArrayLike) -> DType:
     return jnp.result_type(float, *[jnp.asarray(a).dtype for a in args])
 
 
-def _prepare(*args):
+def _prepare(*args: ArrayLike) -> list[jax.Array]:
     """Convert to a common float dtype and broadcast explicitly (rank promotion may be 'raise')."""
     dtype = _float_dtype(*args)
     arrays = [jnp.asarray(a, dtype) for a in args]
     return jnp.broadcast_arrays(*arrays)
 
 
-def _modes(X, n_modes):
+def _modes(X: jax.Array, n_modes: int) -> tuple[jax.Array, jax.Array]:
     """``β_m`` shaped ``(1,)*X.ndim + (M,)`` and ``sin(β_m X)`` shaped ``X.shape + (M,)``.
 
     Equivalent to ``_modes.pressure_mode``, but with β reshaped explicitly: that function's
@@ -122,7 +126,7 @@ def _modes(X, n_modes):
     return beta, jnp.sin(X[..., None] * beta)
 
 
-def _image_sum(kernel, X, n_images):
+def _image_sum(kernel: Callable[[jax.Array], jax.Array], X: jax.Array, n_images: int) -> jax.Array:
     """``K(X) + Σ_n (−1)^n [K(2n + 2 − X) − K(2n + 2 + X)]`` with the images on a trailing axis.
 
     Each pair is differenced before summing, so at ``X = 0`` every pair is exactly 0 and the
@@ -147,14 +151,14 @@ def _image_sum(kernel, X, n_images):
     return K[..., 0] + jnp.sum(sign * pairs, axis=-1)
 
 
-def _phi(z):
+def _phi(z: jax.Array) -> jax.Array:
     """``(1 − e^{−z})/z`` for ``z ≥ 0``, 1 at 0, without 0/0 and with finite gradients."""
     small = z < 1e-6
     zs = jnp.where(small, 1.0, z)
     return jnp.where(small, 1.0 - z / 2.0 + z * z / 6.0, -jnp.expm1(-zs) / zs)
 
 
-def _check(name, value, *, positive: bool, what: str):
+def _check(name: str, value: ArrayLike, *, positive: bool, what: str) -> None:
     """Raise ``ValueError`` if a concrete ``value`` is not finite and > 0 (or ≥ 0)."""
     if not is_concrete(value):
         return  # traced inside someone else's jit: the caller is responsible
@@ -165,7 +169,7 @@ def _check(name, value, *, positive: bool, what: str):
         raise ValueError(f"{name} must be {what}, got {name}={bad.ravel()[:4].tolist()}")
 
 
-def _check_tau(tau):
+def _check_tau(tau: ArrayLike) -> None:
     _check("tau", tau, positive=True, what="finite and > 0 (range (0, inf))")
 
 
@@ -174,14 +178,14 @@ def _check_tau(tau):
 # --------------------------------------------------------------------------------------------
 
 
-def _step_modal(X, t, n_modes: int = N_MODES):
+def _step_modal(X: jax.Array, t: jax.Array, n_modes: int = N_MODES) -> jax.Array:
     """Modal series ``1 − Σ (2/β_m) e^{−β_m² t} sin(β_m X)`` (fluid time ``t``)."""
     beta, sines = _modes(X, n_modes)
     terms = (2.0 / beta) * jnp.exp(-(beta * beta) * t[..., None]) * sines
     return 1.0 - jnp.sum(terms, axis=-1)
 
 
-def _step_images(X, t, n_images: int = N_IMAGES):
+def _step_images(X: jax.Array, t: jax.Array, n_images: int = N_IMAGES) -> jax.Array:
     """Image series, grouped so that ``P(0, t) = 1`` exactly:
 
     ``erfc(X/2√t) + Σ_n (−1)^n [erfc((2n+2−X)/2√t) − erfc((2n+2+X)/2√t)]``.
@@ -191,7 +195,7 @@ def _step_images(X, t, n_images: int = N_IMAGES):
 
 
 @jax.jit
-def _step_pressure(X_f, T, tau):
+def _step_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Jitted core of :func:`step_pressure` (no input checks; ``tau`` may be traced)."""
     X, T, tau = _prepare(X_f, T, tau)
     t = T / tau
@@ -203,7 +207,7 @@ def _step_pressure(X_f, T, tau):
     return jnp.where(t > 0, P, jnp.zeros_like(P))
 
 
-def step_pressure(X_f, T, tau):
+def step_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Channel pressure for a unit step inlet ``P_in(T) = H(T)``.
 
     Solves ``∂P/∂T = (1/τ) ∂²P/∂X_f²`` with ``P(0, T) = H(T)``, ``∂P/∂X_f(1, T) = 0``,
@@ -235,16 +239,18 @@ def step_pressure(X_f, T, tau):
         1.0
     """
     _check_tau(tau)
-    return _step_pressure(X_f, T, tau)
+    pressure: jax.Array = _step_pressure(X_f, T, tau)
+    return pressure
 
 
 @jax.jit
-def _release_pressure(X_f, T, tau):
+def _release_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Jitted core of :func:`release_pressure`."""
-    return 1.0 - _step_pressure(X_f, T, tau)
+    pressure: jax.Array = 1.0 - _step_pressure(X_f, T, tau)
+    return pressure
 
 
-def release_pressure(X_f, T, tau):
+def release_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Channel pressure after the inlet is released: ``P_in = 1`` for ``T < 0``, 0 after.
 
     The channel is in the steady state ``P ≡ 1`` before ``T = 0``; by linearity
@@ -264,7 +270,8 @@ def release_pressure(X_f, T, tau):
         1.0
     """
     _check_tau(tau)
-    return _release_pressure(X_f, T, tau)
+    pressure: jax.Array = _release_pressure(X_f, T, tau)
+    return pressure
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,7 +286,7 @@ _U_POLYS = (
 )
 
 
-def _smoothed_modal(X, t, a, n_modes: int = N_MODES):
+def _smoothed_modal(X: jax.Array, t: jax.Array, a: jax.Array, n_modes: int = N_MODES) -> jax.Array:
     """Modal series for ``P_in = 1 − e^{−at}`` (fluid time), with a closed-form tail.
 
     ``B_m = −(2/β)·a·(e^{−at} − e^{−β²t})/(β² − a) = −(2/β)·a·t·e^{−min(a,β²)t}·φ(|β² − a| t)``,
@@ -306,7 +313,7 @@ def _smoothed_modal(X, t, a, n_modes: int = N_MODES):
     return P - jnp.exp(-a_s * t) * tail
 
 
-def _smoothed_switch(a):
+def _smoothed_switch(a: jax.Array) -> jax.Array:
     """Fluid-time switch for ``1 − e^{−at}``: ``t* = clip(40/a, 0.02, 1)``.
 
     In the modal branch either ``e^{−at} < e^{−40}`` (fast inlet) or ``a ≤ 40``, where the
@@ -317,7 +324,9 @@ def _smoothed_switch(a):
     return jnp.clip(40.0 / a, T_SWITCH, 1.0)
 
 
-def _smoothed_images(X, t, a, n_images: int = N_IMAGES_SMOOTH):
+def _smoothed_images(
+    X: jax.Array, t: jax.Array, a: jax.Array, n_images: int = N_IMAGES_SMOOTH
+) -> jax.Array:
     """Image series for ``P_in = 1 − e^{−at}``.
 
     Duhamel's integral of one half-line image ``erfc(c/2√t)`` against ``a e^{−at}`` is
@@ -328,7 +337,7 @@ def _smoothed_images(X, t, a, n_images: int = N_IMAGES_SMOOTH):
     r = (0.5 / jnp.sqrt(t))[..., None]
     y = jnp.sqrt(a * t)[..., None]
 
-    def I(c):  # noqa: E743 - the paper's notation
+    def I(c: jax.Array) -> jax.Array:  # noqa: E743 - the paper's notation
         x = c * r
         return erfc(x) - jnp.exp(-x * x) * jnp.real(_faddeeva_uhp(y + 1j * x))
 
@@ -336,7 +345,9 @@ def _smoothed_images(X, t, a, n_images: int = N_IMAGES_SMOOTH):
 
 
 @jax.jit
-def _smoothed_step_pressure(X_f, T, tau, delta):
+def _smoothed_step_pressure(
+    X_f: ArrayLike, T: ArrayLike, tau: ArrayLike, delta: ArrayLike
+) -> jax.Array:
     """Jitted core of :func:`smoothed_step_pressure` (no input checks)."""
     X, T, tau, delta = _prepare(X_f, T, tau, delta)
     t = T / tau
@@ -349,7 +360,9 @@ def _smoothed_step_pressure(X_f, T, tau, delta):
     return jnp.where(t > 0, P, jnp.zeros_like(P))
 
 
-def smoothed_step_pressure(X_f, T, tau, delta):
+def smoothed_step_pressure(
+    X_f: ArrayLike, T: ArrayLike, tau: ArrayLike, delta: ArrayLike
+) -> jax.Array:
     """Channel pressure for the smoothed step inlet ``P_in(T) = 1 − e^{−T/δ}`` (``T ≥ 0``).
 
     Solves (13) with ``P(0, T) = P_in(T)``, ``∂P/∂X_f(1, T) = 0``, ``P(X_f, 0) = 0``. With
@@ -385,7 +398,8 @@ def smoothed_step_pressure(X_f, T, tau, delta):
     """
     _check_tau(tau)
     _check("delta", delta, positive=True, what="finite and > 0 (range (0, inf))")
-    return _smoothed_step_pressure(X_f, T, tau, delta)
+    pressure: jax.Array = _smoothed_step_pressure(X_f, T, tau, delta)
+    return pressure
 
 
 # --------------------------------------------------------------------------------------------
@@ -393,7 +407,7 @@ def smoothed_step_pressure(X_f, T, tau, delta):
 # --------------------------------------------------------------------------------------------
 
 
-def _harmonic(X, omega):
+def _harmonic(X: jax.Array, omega: jax.Array) -> jax.Array:
     """``cosh(s(1 − X))/cosh s``, ``s = √(iω)``, from decaying exponentials (``ω = ντ ≥ 0``)."""
     cdtype = jnp.result_type(X.dtype, jnp.complex64)
     small = omega < 1e-6
@@ -409,13 +423,13 @@ def _harmonic(X, omega):
 
 
 @jax.jit
-def _harmonic_pressure(X_f, nu, tau):
+def _harmonic_pressure(X_f: ArrayLike, nu: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Jitted core of :func:`harmonic_pressure`."""
     X, nu, tau = _prepare(X_f, nu, tau)
     return _harmonic(X, nu * tau)
 
 
-def harmonic_pressure(X_f, nu, tau):
+def harmonic_pressure(X_f: ArrayLike, nu: ArrayLike, tau: ArrayLike) -> jax.Array:
     """Exact steady harmonic pressure ``P/P̄`` for the inlet ``P̄ e^{iνT}`` (no modal truncation).
 
     ``P/P̄ = cosh(s(1 − X_f))/cosh s``, ``s = √(iντ)`` (principal root), the exact solution of
@@ -440,10 +454,13 @@ def harmonic_pressure(X_f, nu, tau):
     """
     _check_tau(tau)
     _check("nu", nu, positive=False, what="finite and >= 0 (range [0, inf))")
-    return _harmonic_pressure(X_f, nu, tau)
+    pressure: jax.Array = _harmonic_pressure(X_f, nu, tau)
+    return pressure
 
 
-def harmonic_pressure_series(X_f, nu, tau, n_modes: int):
+def harmonic_pressure_series(
+    X_f: ArrayLike, nu: ArrayLike, tau: ArrayLike, n_modes: int
+) -> jax.Array:
     """The paper's modal series (29) for the steady harmonic pressure (a reference for testing).
 
     ``P/P̄ = 1 − Σ_{m=1}^{M} (2/β_m) (τ_m²ν² + iτ_mν)/(τ_m²ν² + 1) sin(β_m X_f)``,
@@ -482,14 +499,14 @@ def harmonic_pressure_series(X_f, nu, tau, n_modes: int):
 # --------------------------------------------------------------------------------------------
 
 
-def _sine_switch(omega):
+def _sine_switch(omega: jax.Array) -> jax.Array:
     """Fluid-time switch for the sine: small enough that 24 image pairs cover the oscillatory
     images (``c ≲ t√(2ω) + 12√t``), large enough (≥ 2e−3) that 64 modes have decayed
     (``e^{−β_65² t} < e^{−80}``)."""
     return jnp.clip(20.0 / jnp.sqrt(2.0 * jnp.maximum(omega, 1e-300)), 2e-3, 0.05)
 
 
-def _sine_modal(X, t, omega, n_modes: int = N_MODES):
+def _sine_modal(X: jax.Array, t: jax.Array, omega: jax.Array, n_modes: int = N_MODES) -> jax.Array:
     """Exact steady state plus modal transient for ``P_in = sin(ωt)``.
 
     ``P = Im[e^{iωt} H(X)] + Σ_m (2/β_m) ωβ_m²/(β_m⁴ + ω²) e^{−β_m² t} sin(β_m X)``; the transient
@@ -505,7 +522,9 @@ def _sine_modal(X, t, omega, n_modes: int = N_MODES):
     return steady + transient
 
 
-def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
+def _sine_images(
+    X: jax.Array, t: jax.Array, omega: jax.Array, n_images: int = N_IMAGES_SINE
+) -> jax.Array:
     """Image series for ``P_in = sin(ωt) = Im e^{iωt}``.
 
     One half-line image at distance ``c`` responds to ``e^{iωt}H(t)`` with (Carslaw & Jaeger)
@@ -521,7 +540,7 @@ def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
     q = s * jnp.sqrt(t)[..., None]
     phase = 1j * (omega * t)[..., None]
 
-    def G(c):
+    def G(c: jax.Array) -> jax.Array:
         x = c * r
         g = jnp.exp(-x * x)
         d = x - q
@@ -537,7 +556,7 @@ def _sine_images(X, t, omega, n_images: int = N_IMAGES_SINE):
 
 
 @jax.jit
-def _sine_pressure(X_f, T, tau, nu):
+def _sine_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike, nu: ArrayLike) -> jax.Array:
     """Jitted core of :func:`sine_pressure` (no input checks)."""
     X, T, tau, nu = _prepare(X_f, T, tau, nu)
     t = T / tau
@@ -552,7 +571,7 @@ def _sine_pressure(X_f, T, tau, nu):
     return jnp.where((t > 0) & positive, P, jnp.zeros_like(P))
 
 
-def sine_pressure(X_f, T, tau, nu):
+def sine_pressure(X_f: ArrayLike, T: ArrayLike, tau: ArrayLike, nu: ArrayLike) -> jax.Array:
     """Channel pressure for the inlet ``P_in(T) = sin(νT)`` switched on at ``T = 0``.
 
     Solves (13) with ``P(0, T) = sin(νT) H(T)``, ``∂P/∂X_f(1, T) = 0``, ``P(X_f, 0) = 0``. With
@@ -589,4 +608,5 @@ def sine_pressure(X_f, T, tau, nu):
     """
     _check_tau(tau)
     _check("nu", nu, positive=False, what="finite and >= 0 (range [0, inf))")
-    return _sine_pressure(X_f, T, tau, nu)
+    pressure: jax.Array = _sine_pressure(X_f, T, tau, nu)
+    return pressure

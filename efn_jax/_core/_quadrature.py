@@ -16,17 +16,20 @@ coordinate ``X_f = ∫|Φ|`` and the double integral ``I₂[f](X) = X ∫₀^X f
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
+from typing import Any
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
 
 __all__ = ["PanelRule", "panel_rule"]
 
 
 @functools.lru_cache(maxsize=32)
-def _gauss_legendre(order: int):
+def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nodes, weights on [−1, 1] and the node-values → Legendre-coefficients matrix."""
     t, w = np.polynomial.legendre.leggauss(order)
     vander = np.polynomial.legendre.legvander(t, order - 1)  # (Q, Q): L_j(t_i)
@@ -34,7 +37,7 @@ def _gauss_legendre(order: int):
     return t, w, to_coefficients
 
 
-def _antiderivative_basis(t, order: int, xp=jnp):
+def _antiderivative_basis(t: Any, order: int, xp: Any = jnp) -> Any:
     """``A_j(t) = ∫_{−1}^t L_j``, ``j < order``, shape ``t.shape + (order,)``."""
     # A_0 = t + 1, A_j = (L_{j+1} − L_{j−1}) / (2j + 1).
     legendre = [xp.ones_like(t), t]
@@ -65,7 +68,7 @@ class PanelRule(eqx.Module):
         w = self.weights.reshape(self.weights.shape + (1,) * (values.ndim - 2))
         return jnp.sum(w * values, axis=(0, 1))
 
-    def _local(self, X: jax.Array):
+    def _local(self, X: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
         """Sub-panel index and local coordinate ``t ∈ [−1, 1]`` of each point in X."""
         n_sub = self.edges.shape[0] - 1
         k = jnp.clip(jnp.searchsorted(self.edges, X, side="right") - 1, 0, n_sub - 1)
@@ -136,7 +139,13 @@ class PanelRule(eqx.Module):
         return offsets[:-1, None] + scale * local
 
 
-def panel_rule(phi, breakpoints, n_panels: int = 64, order: int = 12, dtype=None) -> PanelRule:
+def panel_rule(
+    phi: Callable[[jax.Array], jax.Array],
+    breakpoints: ArrayLike,
+    n_panels: int = 64,
+    order: int = 12,
+    dtype: DTypeLike | None = None,
+) -> PanelRule:
     """Build the layout-adapted composite rule (module docstring).
 
     Args:
@@ -167,16 +176,19 @@ def panel_rule(phi, breakpoints, n_panels: int = 64, order: int = 12, dtype=None
 
 
 @eqx.filter_jit
-def _split_panels_compiled(phi, a, b, order):
+def _split_panels_compiled(
+    phi: Callable[[jax.Array], jax.Array], a: jax.Array, b: jax.Array, order: int
+) -> PanelRule:
     return _split_panels(phi, a, b, order)
 
 
-def _split_panels(phi, a, b, order: int) -> PanelRule:
+def _split_panels(
+    phi: Callable[[jax.Array], jax.Array], a: jax.Array, b: jax.Array, order: int
+) -> PanelRule:
     """Split each panel ``[a_i, b_i]`` at Φ's first sign change in it (or its midpoint)."""
     dtype = a.dtype
-    t, w, _ = _gauss_legendre(order)
-    t = jnp.asarray(t, dtype)
-    w = jnp.asarray(w, dtype)
+    t_np, w_np, _ = _gauss_legendre(order)
+    t, w = jnp.asarray(t_np, dtype), jnp.asarray(w_np, dtype)
 
     probe = a[:, None] + (b - a)[:, None] * (t[None, :] + 1.0) / 2.0  # (P, Q)
     values = phi(probe)
@@ -190,7 +202,9 @@ def _split_panels(phi, a, b, order: int) -> PanelRule:
     lo, hi = jax.lax.stop_gradient(lo), jax.lax.stop_gradient(hi)
     f_lo = jax.lax.stop_gradient(phi(lo))
 
-    def bisect(_, bracket):
+    def bisect(
+        _: int, bracket: tuple[jax.Array, jax.Array, jax.Array]
+    ) -> tuple[jax.Array, jax.Array, jax.Array]:
         lo, hi, f_lo = bracket
         mid = 0.5 * (lo + hi)
         f_mid = phi(mid)

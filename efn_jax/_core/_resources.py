@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -179,21 +180,35 @@ def _duration(seconds: float) -> str:
 
 
 # -- estimates ---------------------------------------------------------------------------------
-def _counts(model):
+class SizedModel(Protocol):
+    """What the estimates read of a model: its static sizes (a Model, without importing it)."""
+
+    n_modes: int
+    n_pressure_modes: int
+    order: int
+
+    @property
+    def panels(self) -> int: ...
+
+    @property
+    def layout(self) -> Any: ...
+
+
+def _counts(model: SizedModel) -> tuple[int, int, int]:
     """``(N, M, Q)`` of a Model: beam modes, pressure modes, quadrature nodes of its rule."""
     N, M = int(model.n_modes), int(model.n_pressure_modes)
     Q = 2 * int(model.order) * int(model.panels) * max(1, _layout_pieces(model.layout))
     return N, M, Q
 
 
-def _layout_pieces(layout) -> int:
+def _layout_pieces(layout: Any) -> int:
     try:
         return len(np.asarray(layout.breakpoints(), float).reshape(-1)) + 1
     except Exception:
         return 1
 
 
-def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
+def prepare_estimate(model: SizedModel, P: int, n_fields: int) -> tuple[float, float]:
     """``(flops, bytes)`` of preparing ``model`` at P points (coupling and output operators)."""
     N, M, Q = _counts(model)
     W = TRANSCENDENTAL
@@ -212,7 +227,9 @@ def prepare_estimate(model, P: int, n_fields: int) -> tuple[float, float]:
     return flops, 8.0 * entries
 
 
-def _evaluation(n: int, N: int, M: int, O_cols: int, complex_out: bool = False):
+def _evaluation(
+    n: int, N: int, M: int, O_cols: int, complex_out: bool = False
+) -> tuple[float, float]:
     W = TRANSCENDENTAL
     flops = n * (M + 2.0 * N) * 2.0 * O_cols + W * n * (M + N)
     width = M + 2.0 * N
@@ -220,14 +237,14 @@ def _evaluation(n: int, N: int, M: int, O_cols: int, complex_out: bool = False):
     return flops * (2.0 if complex_out else 1.0), 8.0 * entries
 
 
-def _knob_modes(N, M):
+def _knob_modes(N: int, M: int) -> str:
     return (
         f"lower n_pressure_modes (M={M}) or n_modes (N={N}) — efn_jax.plan / [solver] "
         'n_modes, n_pressure_modes = "auto" choose the smallest that meet an accuracy target'
     )
 
 
-def check_prepare(model, P: int = 1, n_fields: int = 1, what: str = "prepare") -> None:
+def check_prepare(model: SizedModel, P: int = 1, n_fields: int = 1, what: str = "prepare") -> None:
     """Refuse preparing ``model`` (its coupling and output operators at P points) when the
     estimate exceeds the budget: :func:`efn_jax.prepare`, :meth:`Model.coupling`.
 

@@ -14,10 +14,14 @@ same code path serves concrete calls and calls under ``jax.jit``/``vmap``/``grad
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
+from numpy import dtype as DType
 
 from ._validate import check_range, check_time_grid, is_concrete, runtime_message
 
@@ -93,11 +97,19 @@ def _last_column(values: jax.Array | None, field: str) -> jax.Array:
     return jax.lax.index_in_dim(values, values.shape[1] - 1, axis=1, keepdims=False)
 
 
-def _float_dtype():
+def _float_dtype() -> DType:
     return jnp.result_type(float)
 
 
-def checked_range(name, array, low=-np.inf, high=np.inf, *, closed_low=True, closed_high=True):
+def checked_range(
+    name: str,
+    array: jax.Array,
+    low: float = -np.inf,
+    high: float = np.inf,
+    *,
+    closed_low: bool = True,
+    closed_high: bool = True,
+) -> jax.Array:
     """``array`` checked to be finite and in the interval: eagerly if concrete, else at run time.
 
     Returns the array (wrapped in :func:`equinox.error_if` when traced, so that the check is
@@ -117,17 +129,20 @@ def checked_range(name, array, low=-np.inf, high=np.inf, *, closed_low=True, clo
     kind = jnp.where(
         jnp.any(nan), 3, jnp.where(jnp.any(inf), 2, jnp.where(jnp.any(above & ~inf), 1, 0))
     )
-    return eqx.branched_error_if(
+    checked: jax.Array = eqx.branched_error_if(
         array, jnp.any(bad), kind, range_messages(name, low, high, closed_low, closed_high)
     )
+    return checked
 
 
-def _number(x) -> str:
+def _number(x: float) -> str:
     """A bound as the eager checks write it (``0.0``, ``1.0``, ``inf``)."""
     return str(float(x))
 
 
-def range_messages(name, low, high, closed_low=True, closed_high=True) -> tuple[str, ...]:
+def range_messages(
+    name: str, low: float, high: float, closed_low: bool = True, closed_high: bool = True
+) -> tuple[str, ...]:
     """One-line messages of a traced value outside ``[low, high]``: below, above, inf, NaN.
 
     Example:
@@ -145,7 +160,7 @@ def range_messages(name, low, high, closed_low=True, closed_high=True) -> tuple[
     )
 
 
-def _one_dimensional(name, value, what):
+def _one_dimensional(name: str, value: ArrayLike, what: str) -> jax.Array:
     if isinstance(value, jax.Array | np.ndarray) or hasattr(value, "shape"):
         shape = tuple(np.shape(value))
     else:
@@ -162,7 +177,9 @@ def _one_dimensional(name, value, what):
     return jnp.atleast_1d(array)
 
 
-def _prepare_vector(name, value, high, closed_high, what):
+def _prepare_vector(
+    name: str, value: ArrayLike, high: float, closed_high: bool, what: str
+) -> jax.Array:
     """A scalar or 1-D array of values in ``[0, high]`` as a 1-D float array (traceable)."""
     if is_concrete(value):
         array = np.asarray(value) if isinstance(value, jax.Array) else np.asarray(value, float)
@@ -177,16 +194,16 @@ def _prepare_vector(name, value, high, closed_high, what):
         if isinstance(value, jax.Array) and value.ndim == 1 and value.dtype == dtype:
             return value  # already on the device: no second copy
         return jnp.asarray(array, dtype=dtype)
-    array = _one_dimensional(name, value, what).astype(_float_dtype())
-    return checked_range(name, array, 0.0, high, closed_high=closed_high)
+    vector = _one_dimensional(name, value, what).astype(_float_dtype())
+    return checked_range(name, vector, 0.0, high, closed_high=closed_high)
 
 
-def prepare_points(X):
+def prepare_points(X: ArrayLike) -> jax.Array:
     """Output points X (scalar or ``(P,)``, in ``[0, 1]``) as a 1-D float array (traceable)."""
     return _prepare_vector("X", X, 1.0, True, "beam points in [0, 1]")
 
 
-def prepare_frequencies(nu):
+def prepare_frequencies(nu: ArrayLike) -> jax.Array:
     """Frequencies ν (scalar or ``(F,)``, ``≥ 0``) as a 1-D float array (traceable)."""
     return _prepare_vector("nu", nu, np.inf, False, "frequencies >= 0")
 
@@ -219,7 +236,7 @@ class TimeGrid(eqx.Module):
     stop: jax.Array = eqx.field(converter=lambda v: jnp.asarray(v, dtype=_float_dtype()))
     num: int = eqx.field(static=True)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         if isinstance(self.num, bool) or not isinstance(self.num, int | np.integer):
             raise TypeError(f"TimeGrid.num must be an integer, got {self.num!r}")
         if not 1 <= self.num <= 10**9:
@@ -260,12 +277,12 @@ class TimeGrid(eqx.Module):
         return start + step * jnp.arange(self.num, dtype=start.dtype)
 
 
-def as_times(T):
+def as_times(T: ArrayLike | TimeGrid) -> ArrayLike:
     """The array of times of T (a :class:`TimeGrid` becomes ``T.times()``; others unchanged)."""
     return T.times() if isinstance(T, TimeGrid) else T
 
 
-def prepare_times(T):
+def prepare_times(T: ArrayLike | TimeGrid) -> tuple[jax.Array, bool]:
     """Output times (scalar or ``(n_T,)``, ``≥ 0``, non-decreasing) and whether they are uniform.
 
     Returns:
@@ -290,17 +307,26 @@ def prepare_times(T):
         if isinstance(T, jax.Array) and T.ndim == 1 and T.dtype == dtype:
             return T, uniform  # already on the device: no second copy
         return jnp.asarray(array, dtype=dtype), uniform
-    T = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
-    T = checked_range("T", T, 0.0, np.inf, closed_high=False)
-    T = eqx.error_if(
-        T,
-        jnp.any(T[1:] < T[:-1]),
+    times = _one_dimensional("T", T, "times >= 0").astype(_float_dtype())
+    times = checked_range("T", times, 0.0, np.inf, closed_high=False)
+    times = eqx.error_if(
+        times,
+        jnp.any(times[1:] < times[:-1]),
         runtime_message("T must be non-decreasing, got a decrease (traced)"),
     )
-    return T, False
+    return times, False
 
 
-def inlet_values(inlet, T):
+class InletLike(Protocol):
+    """What the solvers read of an inlet: ``P_in(T)`` and the level held before ``T = 0``."""
+
+    def __call__(self, T: ArrayLike) -> jax.Array: ...
+
+    @property
+    def initial_level(self) -> ArrayLike: ...
+
+
+def inlet_values(inlet: InletLike, T: ArrayLike) -> jax.Array:
     """``P_in`` at T with the rest convention: ``initial_level`` at ``T ≤ 0``."""
     T = jnp.asarray(T)
     return jnp.where(T > 0, inlet(jnp.where(T > 0, T, 1.0)), inlet.initial_level)

@@ -26,18 +26,21 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
+
+from ._model import Model
 
 __all__ = ["DiagonalSystem", "assemble_outputs", "exp_divided_difference", "phi1", "phi2"]
 
 
-def _series(z, coefficients):
+def _series(z: jax.Array, coefficients: list[float]) -> jax.Array:
     result = jnp.zeros_like(z) + coefficients[-1]
     for c in coefficients[-2::-1]:
         result = result * z + c
     return result
 
 
-def phi1(z):
+def phi1(z: jax.Array) -> jax.Array:
     """``φ₁(z) = (e^z − 1)/z`` for real or complex z, accurate near 0 and for large ``|z|``.
 
     Each branch is evaluated at arguments where it is finite (the other branch's inputs are
@@ -54,7 +57,7 @@ def phi1(z):
     return jnp.where(small, taylor, direct / z_large)
 
 
-def phi2(z):
+def phi2(z: jax.Array) -> jax.Array:
     """``φ₂(z) = (e^z − 1 − z)/z²``, accurate near 0 and for large ``|z|`` (see :func:`phi1`)."""
     small = jnp.abs(z) < 0.1
     z_small = jnp.where(small, z, 0.0)
@@ -66,14 +69,14 @@ def phi2(z):
     return jnp.where(small, taylor, direct)
 
 
-def _factorial(k):
+def _factorial(k: int) -> float:
     out = 1.0
     for i in range(2, k + 1):
         out *= i
     return out
 
 
-def exp_divided_difference(x, mu, T):
+def exp_divided_difference(x: jax.Array, mu: jax.Array, T: jax.Array) -> jax.Array:
     """``E₁(x, μ; T) = (e^{xT} − e^{μT})/(x − μ)``, stable as ``x → μ`` (→ ``T e^{μT}``).
 
     Both ``x`` and ``μ`` have non-positive real parts in every use, so nothing overflows.
@@ -86,7 +89,9 @@ def exp_divided_difference(x, mu, T):
     return jnp.where(small, near, direct)
 
 
-def _denominator_forms(lam, zeta, omega2):
+def _denominator_forms(
+    lam: jax.Array, zeta: jax.Array, omega2: jax.Array
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """Functions of ``den = λ(λ − 2ζ) + ω²`` without overflow: ``1/den``, ``λ/den``, ``λ²/den``,
     ``λ(λ − 2ζ)/den``.
 
@@ -138,7 +143,7 @@ class DiagonalSystem(eqx.Module):
     input_xi: jax.Array
 
     @classmethod
-    def from_model(cls, model):
+    def from_model(cls, model: Model) -> DiagonalSystem:
         coupling = model.coupling()
         omega, lam, K, zeta = coupling.omega, coupling.lam, model.gain, model.zeta
         damped = jnp.sqrt(omega**2 - zeta**2)
@@ -167,7 +172,7 @@ class DiagonalSystem(eqx.Module):
             input_xi=input_xi,
         )
 
-    def initial_state(self, level):
+    def initial_state(self, level: ArrayLike) -> tuple[jax.Array, jax.Array]:
         """Eigen-coordinates ``(y, ξ)`` of the rest state under a steady inlet ``level``."""
         b = self.c * level
         a = -self.gain * self.g * level
@@ -176,12 +181,14 @@ class DiagonalSystem(eqx.Module):
         xi = (s - jnp.conj(self.pole) * r) / (2j * jnp.imag(self.pole))
         return b, xi
 
-    def physical(self, y, xi):
+    def physical(self, y: jax.Array, xi: jax.Array) -> tuple[jax.Array, jax.Array]:
         """``(a, b)`` from eigen-coordinates (any leading batch shape)."""
         a = 2.0 * jnp.real(xi) + y @ self.v.T
         return a, y
 
-    def closed(self, terms, level, T):
+    def closed(
+        self, terms: tuple[jax.Array, jax.Array], level: ArrayLike, T: jax.Array
+    ) -> tuple[jax.Array, jax.Array]:
         """Exact ``(a, b)`` at times T ``(n_T,)`` for ``u = Σ_k c_k e^{s_k T}`` (``T > 0``)."""
         coefficients, rates = terms
         # u is real: Re Σ c e^{sT} = Σ (c/2) e^{sT} + (c̄/2) e^{s̄T}, which keeps ξ's map linear.
@@ -202,14 +209,16 @@ class DiagonalSystem(eqx.Module):
         ] * jnp.einsum("tnk,k->tn", E_xi, coefficients)
         return self.physical(y, xi)
 
-    def hold(self, grid, u):
+    def hold(self, grid: jax.Array, u: jax.Array) -> tuple[jax.Array, jax.Array]:
         """Exact ``(a, b)`` on ``grid`` ``(G,)`` for ``u`` linear between grid points.
 
         ``u`` has shape ``(G,)``; ``u[0]`` continues the rest state, whose level must equal it.
         """
         y0, xi0 = self.initial_state(u[0])
 
-        def step(carry, interval):
+        def step(
+            carry: tuple[jax.Array, jax.Array], interval: tuple[jax.Array, jax.Array, jax.Array]
+        ) -> tuple[tuple[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]:
             y, xi = carry
             dt, u0, u1 = interval
             zy = -self.lam * dt
@@ -219,13 +228,21 @@ class DiagonalSystem(eqx.Module):
             return (y, xi), (y, xi)
 
         intervals = (grid[1:] - grid[:-1], u[:-1], u[1:])
-        _, (ys, xis) = jax.lax.scan(step, (y0, xi0 + 0j), intervals)
+        history: tuple[jax.Array, jax.Array]
+        _, history = jax.lax.scan(step, (y0, xi0 + 0j), intervals)
+        ys, xis = history
         ys = jnp.concatenate([y0[None], ys])
         xis = jnp.concatenate([xi0[None] + 0j, xis])
         return self.physical(ys, xis)
 
 
-def assemble_outputs(system: DiagonalSystem, operators, a, b, u):
+def assemble_outputs(
+    system: DiagonalSystem,
+    operators: tuple[jax.Array, jax.Array, jax.Array, jax.Array],
+    a: jax.Array,
+    b: jax.Array,
+    u: jax.Array,
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """Deflection, its parts and the pressure at the output points.
 
     Args:

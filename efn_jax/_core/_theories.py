@@ -15,6 +15,7 @@ and refuses a non-zero value for a theory that has not.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 from ._modes import BeamTheory, EulerBernoulli
 from ._timoshenko import Timoshenko
@@ -28,7 +29,7 @@ BEAM_THEORIES: dict[str, type[BeamTheory]] = {
 }
 
 
-def beam_theory_class(name, label: str = "beam") -> type[BeamTheory]:
+def beam_theory_class(name: object, label: str = "beam") -> type[BeamTheory]:
     """The registered theory class named ``name`` (a string, a class or an instance's class).
 
     Raises:
@@ -49,7 +50,13 @@ def _owner(parameter: str) -> type[BeamTheory]:
     return next(t for t in BEAM_THEORIES.values() if parameter in t.parameter_names())
 
 
-def beam_theory(beam, *, label: str = "Model.beam", actuator=None, **parameters) -> BeamTheory:
+def beam_theory(
+    beam: BeamTheory | type[BeamTheory] | str,
+    *,
+    label: str = "Model.beam",
+    actuator: Any = None,
+    **parameters: object,
+) -> BeamTheory:
     """Parse the ``beam`` keyword (and its legacy parameter keywords) into a theory object.
 
     Args:
@@ -95,7 +102,7 @@ def beam_theory(beam, *, label: str = "Model.beam", actuator=None, **parameters)
     return dataclasses.replace(theory, **own) if own else theory
 
 
-def theory_with(**parameters) -> BeamTheory | None:
+def theory_with(**parameters: object) -> BeamTheory | None:
     """The registered theory of highest fidelity that has every given parameter, with them.
 
     ``theory_with(rotary_inertia=r², shear_flexibility=s²)`` is the real beam of a scene that

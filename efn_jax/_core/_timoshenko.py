@@ -47,12 +47,13 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
 
 from ._modes import BeamBasis, BeamTheory, EulerBernoulli, _check_count
 from ._validate import static_float
@@ -69,7 +70,7 @@ __all__ = [
 MAX_MODES = 2000
 
 
-def cowper_shear_coefficient(poisson_ratio):
+def cowper_shear_coefficient(poisson_ratio: Any) -> Any:
     """Cowper's shear coefficient of a rectangular section, ``k = 10(1 + ν)/(12 + 11ν)``.
 
     G. R. Cowper, J. Appl. Mech. 33 (1966). ``ν = 0.5`` (an incompressible elastomer) gives
@@ -81,13 +82,13 @@ def cowper_shear_coefficient(poisson_ratio):
     return 10.0 * (1.0 + poisson_ratio) / (12.0 + 11.0 * poisson_ratio)
 
 
-def _check_group(name: str, value) -> float:
+def _check_group(name: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise TypeError(f"{name} must be a real number (static), got {value!r}")
-    value = float(value)
-    if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-        raise ValueError(f"{name} must be finite and in [0, 1], got {value!r}")
-    return value
+    number = float(value)
+    if not (math.isfinite(number) and 0.0 <= number <= 1.0):
+        raise ValueError(f"{name} must be finite and in [0, 1], got {number!r}")
+    return number
 
 
 def timoshenko_critical_frequency(rotary_inertia: float, shear_flexibility: float) -> float:
@@ -102,15 +103,16 @@ def timoshenko_critical_frequency(rotary_inertia: float, shear_flexibility: floa
     return math.inf if product == 0.0 else 1.0 / math.sqrt(product)
 
 
-def _omega2_from_b(b, r2, s2):
+def _omega2_from_b(b: np.ndarray, r2: float, s2: float) -> np.ndarray:
     """``ω²`` with ``λ = i b`` a characteristic root (the smaller root of a quadratic in ω²)."""
     b2 = b * b
     u = 1.0 + (r2 + s2) * b2
     disc = np.sqrt((r2 - s2) ** 2 * b2 * b2 + 2.0 * (r2 + s2) * b2 + 1.0)
-    return 2.0 * b2 * b2 / (u + disc)
+    omega2: np.ndarray = 2.0 * b2 * b2 / (u + disc)
+    return omega2
 
 
-def _frequency_function(b, r2, s2):
+def _frequency_function(b: np.ndarray, r2: float, s2: float) -> np.ndarray:
     """``G(ω(b))`` (module docstring), divided by ``cosh a`` below the critical frequency."""
     w2 = _omega2_from_b(b, r2, s2)
     sigma = w2 * (1.0 - r2 * s2 * w2) / (b * b)
@@ -128,11 +130,12 @@ def _frequency_function(b, r2, s2):
     sinc = np.where(
         small, 1.0 + sigma / 6.0, np.where(below, np.tanh(a) / a_safe, np.sin(a) / a_safe)
     )
-    return (
+    value: np.ndarray = (
         2.0 * A * sech
         + (A * A + B * B) / B * ch * np.cos(b)
         + A * np.sin(b) * (a_sh / b - b * sinc)
     )
+    return value
 
 
 @functools.lru_cache(maxsize=32)
@@ -162,11 +165,12 @@ def _roots_b(n_modes: int, r2: float, s2: float) -> np.ndarray:
         hi = np.where(left, hi, mid)
         if np.all(hi - lo <= 2.0 * np.spacing(hi)):
             break
-    return 0.5 * (lo + hi)
+    roots: np.ndarray = 0.5 * (lo + hi)
+    return roots
 
 
 # Term order of the bounded basis: e^{−a(1−X)}, e^{−aX}, cos a'X, sin a'X, cos bX, sin bX.
-def _terms(X, a, ap, b, derivative, xp):
+def _terms(X: Any, a: Any, ap: Any, b: Any, derivative: int, xp: Any) -> Any:
     """Basis terms and their X-derivatives, shape ``X.shape + (N, 6)``."""
     k = derivative
     shift = k * (np.pi / 2.0)
@@ -184,21 +188,24 @@ def _terms(X, a, ap, b, derivative, xp):
     )
 
 
-def _field_coefficients(a, ap, b, A, B, below):
+def _field_coefficients(
+    a: np.ndarray, ap: np.ndarray, b: np.ndarray, A: np.ndarray, B: np.ndarray, below: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rotation coefficients of each term for a unit deflection coefficient, shape ``(N, 6)``.
 
     ``W = e^{λX}`` carries ``Θ = (λ² + s²ω²)/λ e^{λX}``: ``k_a = A/a`` on ``e^{±aX}`` (sign ∓ on
     ``e^{−aX}``), ``cos cX → −k_c sin cX`` and ``sin cX → k_c cos cX`` with ``k_c = (c² − s²ω²)/c``
     (``k_{a'} = −A/a'``, ``k_b = B/b``). The rotation of term j is ``rot[j] ×`` the partner term.
     """
-    safe = lambda x: np.where(x > 0, x, 1.0)
-    ka = np.where(below, A / safe(a), 0.0)
-    kap = np.where(below, 0.0, -A / safe(ap))
+    ka = np.where(below, A / np.where(a > 0, a, 1.0), 0.0)
+    kap = np.where(below, 0.0, -A / np.where(ap > 0, ap, 1.0))
     kb = B / b
     return ka, kap, kb
 
 
-def _rotation_from_deflection(cW, ka, kap, kb):
+def _rotation_from_deflection(
+    cW: np.ndarray, ka: np.ndarray, kap: np.ndarray, kb: np.ndarray
+) -> np.ndarray:
     """Rotation coefficients in the same six terms from the deflection coefficients."""
     cT = np.zeros_like(cW)
     cT[:, 0] = ka * cW[:, 0]
@@ -210,7 +217,7 @@ def _rotation_from_deflection(cW, ka, kap, kb):
     return cT
 
 
-def _gauss_legendre(n_panels: int, order: int = 16):
+def _gauss_legendre(n_panels: int, order: int = 16) -> tuple[np.ndarray, np.ndarray]:
     t, w = np.polynomial.legendre.leggauss(order)
     edges = np.linspace(0.0, 1.0, n_panels + 1)
     half = 0.5 * np.diff(edges)
@@ -220,7 +227,7 @@ def _gauss_legendre(n_panels: int, order: int = 16):
 
 
 @functools.lru_cache(maxsize=32)
-def _spectrum(n_modes: int, r2: float, s2: float):
+def _spectrum(n_modes: int, r2: float, s2: float) -> tuple[np.ndarray, ...]:
     """``(ω, a, a', b, cW, cΘ)`` of the first ``n_modes`` normalised modes (numpy float64)."""
     b = _roots_b(n_modes, r2, s2)
     w2 = _omega2_from_b(b, r2, s2)
@@ -276,7 +283,9 @@ def _spectrum(n_modes: int, r2: float, s2: float):
     )
 
 
-def timoshenko_frequencies(n_modes: int, rotary_inertia: float, shear_flexibility: float):
+def timoshenko_frequencies(
+    n_modes: int, rotary_inertia: float, shear_flexibility: float
+) -> np.ndarray:
     """Natural frequencies ``ω_n`` (units of Ω) of the clamped-free Timoshenko beam.
 
     Both spectra, in increasing order (module docstring). ``r = s = 0`` gives the
@@ -328,12 +337,12 @@ class TimoshenkoBasis(BeamBasis):
     rotary_inertia: float = eqx.field(static=True, default=0.0)
     shear_flexibility: float = eqx.field(static=True, default=0.0)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         _check_count("n_modes", self.n_modes, maximum=MAX_MODES)
         _check_group("rotary_inertia", self.rotary_inertia)
         _check_group("shear_flexibility", self.shear_flexibility)
 
-    def _data(self):
+    def _data(self) -> tuple[np.ndarray, ...]:
         return _spectrum(self.n_modes, float(self.rotary_inertia), float(self.shear_flexibility))
 
     @property
@@ -346,33 +355,35 @@ class TimoshenkoBasis(BeamBasis):
         """``ω_c = 1/(rs)``: above it the modes belong to both spectra."""
         return timoshenko_critical_frequency(self.rotary_inertia, self.shear_flexibility)
 
-    def frequencies(self, dtype=None) -> jax.Array:
+    def frequencies(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``ω_n`` in units of Ω, shape ``(N,)``."""
         return jnp.asarray(self._data()[0], dtype=dtype or jnp.result_type(float))
 
-    def eigenvalues(self, dtype=None) -> jax.Array:
+    def eigenvalues(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``√ω_n`` (the EB ``α_n`` in the limit), shape ``(N,)``."""
         return jnp.asarray(np.sqrt(self._data()[0]), dtype=dtype or jnp.result_type(float))
 
-    def _evaluate(self, X, derivative, rotation):
+    def _evaluate(self, X: ArrayLike, derivative: int, rotation: bool) -> jax.Array:
         X = jnp.asarray(X)
         if not jnp.issubdtype(X.dtype, jnp.floating):
             X = X.astype(jnp.result_type(float))
-        _, a, ap, b, cW, cT = self._data()
-        cast = lambda v: jnp.asarray(v, dtype=X.dtype)
+        _, a_np, ap_np, b_np, cW, cT = self._data()
         shape = (1,) * X.ndim + (self.n_modes,)
-        a, ap, b = (cast(v).reshape(shape) for v in (a, ap, b))
+        a, ap, b = (jnp.asarray(v, dtype=X.dtype).reshape(shape) for v in (a_np, ap_np, b_np))
         terms = _terms(X[..., None], a, ap, b, derivative, jnp)
-        coefficients = cast(cT if rotation else cW).reshape((1,) * X.ndim + (self.n_modes, 6))
-        return jnp.sum(terms * coefficients, axis=-1)
+        coefficients = jnp.asarray(cT if rotation else cW, dtype=X.dtype).reshape(
+            (1,) * X.ndim + (self.n_modes, 6)
+        )
+        out: jax.Array = jnp.sum(terms * coefficients, axis=-1)
+        return out
 
-    def deflection(self, X, derivative: int = 0) -> jax.Array:
+    def deflection(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``W_n^{(k)}(X)``, ``k ∈ {0, …, 4}``, shape ``X.shape + (N,)``."""
         if derivative not in (0, 1, 2, 3, 4):
             raise ValueError(f"derivative must be one of 0, 1, 2, 3, 4, got {derivative!r}")
         return self._evaluate(X, derivative, rotation=False)
 
-    def rotation(self, X, derivative: int = 0) -> jax.Array:
+    def rotation(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Θ_n^{(k)}(X)``, ``k ∈ {0, …, 3}``, shape ``X.shape + (N,)``."""
         if derivative not in (0, 1, 2, 3):
             raise ValueError(f"derivative must be one of 0, 1, 2, 3, got {derivative!r}")
@@ -409,7 +420,7 @@ class Timoshenko(BeamTheory):
     rotation_is_slope: ClassVar[bool] = False
     symbols: ClassVar[dict[str, str]] = {"rotary_inertia": "r²", "shear_flexibility": "s²"}
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         _check_group("Timoshenko.rotary_inertia", self.rotary_inertia)
         _check_group("Timoshenko.shear_flexibility", self.shear_flexibility)
 
@@ -427,7 +438,7 @@ class Timoshenko(BeamTheory):
         return timoshenko_frequencies(n_modes, self.rotary_inertia, self.shear_flexibility)
 
     @classmethod
-    def from_actuator(cls, actuator) -> Timoshenko:
+    def from_actuator(cls, actuator: Any) -> Timoshenko:
         """``r²``, ``s²`` from :meth:`Actuator.beam_parameters` (Poisson ratio, shear coefficient)."""
         return cls(**actuator.beam_parameters())
 

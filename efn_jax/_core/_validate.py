@@ -9,6 +9,8 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import difflib
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 import jax
 import numpy as np
@@ -30,7 +32,7 @@ __all__ = [
 ]
 
 
-def is_concrete(*values) -> bool:
+def is_concrete(*values: object) -> bool:
     """True when no argument is a JAX tracer (so its value can be inspected)."""
     return not any(isinstance(v, jax.core.Tracer) for v in values)
 
@@ -40,7 +42,7 @@ _INPUTS_CHECKED = contextvars.ContextVar("efn_jax_inputs_checked", default=False
 
 
 @contextlib.contextmanager
-def checked_inputs():
+def checked_inputs() -> Iterator[None]:
     """Within this block, traced models are taken as already checked (no run-time checks).
 
     For efn_jax's own code that traces a model it has checked eagerly (``efn-jax run`` fuses a
@@ -117,7 +119,7 @@ def error_line(error: BaseException) -> str | None:
     return min(found, key=lambda m: (text.index(m), -len(m)))
 
 
-def _as_float_array(name: str, value) -> np.ndarray:
+def _as_float_array(name: str, value: object) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -125,11 +127,11 @@ def _as_float_array(name: str, value) -> np.ndarray:
     return array
 
 
-def _describe(array: np.ndarray):
+def _describe(array: np.ndarray) -> float | list[Any]:
     return float(array) if array.ndim == 0 else array.tolist()
 
 
-def check_real(name: str, value, shape=()) -> None:
+def check_real(name: str, value: object, shape: Sequence[int] | None = ()) -> None:
     """Raise unless ``value`` is finite real with the given shape (``None``: any shape)."""
     if not is_concrete(value):
         return
@@ -140,7 +142,9 @@ def check_real(name: str, value, shape=()) -> None:
         raise ValueError(f"{name} must be finite, got {_describe(array)}")
 
 
-def check_positive(name: str, value, what: str = "a positive number", shape=()) -> None:
+def check_positive(
+    name: str, value: object, what: str = "a positive number", shape: Sequence[int] | None = ()
+) -> None:
     """Raise unless ``value`` is finite and ``> 0``."""
     if not is_concrete(value):
         return
@@ -152,7 +156,14 @@ def check_positive(name: str, value, what: str = "a positive number", shape=()) 
 
 
 def check_range(
-    name: str, value, low=-np.inf, high=np.inf, *, closed_low=True, closed_high=True, shape=()
+    name: str,
+    value: object,
+    low: float = -np.inf,
+    high: float = np.inf,
+    *,
+    closed_low: bool = True,
+    closed_high: bool = True,
+    shape: Sequence[int] | None = (),
 ) -> None:
     """Raise unless every entry of ``value`` is finite and lies in the stated interval."""
     if not is_concrete(value):
@@ -168,7 +179,7 @@ def check_range(
         raise ValueError(f"{name} must be finite and in {interval}, got {_describe(array)}")
 
 
-def check_time_grid(name: str, T) -> np.ndarray:
+def check_time_grid(name: str, T: object) -> np.ndarray:
     """Check a 1-D grid of finite, non-decreasing, non-negative times; return it as numpy."""
     array = _as_float_array(name, T)
     if array.ndim == 0:
@@ -186,7 +197,9 @@ def check_time_grid(name: str, T) -> np.ndarray:
     return array
 
 
-def suggest(word, options, cutoff: float = 0.6, form: str = "{!r}") -> str:
+def suggest(
+    word: object, options: Iterable[object], cutoff: float = 0.6, form: str = "{!r}"
+) -> str:
     """`` (did you mean 'x'?)`` for the option nearest to ``word`` (or a case variant), else ``""``.
 
     Example:
@@ -201,14 +214,14 @@ def suggest(word, options, cutoff: float = 0.6, form: str = "{!r}") -> str:
     return f" (did you mean {form.format(close[0])}?)" if close else ""
 
 
-def real_array(qualified_name: str):
+def real_array(qualified_name: str) -> Callable[[Any], Any]:
     """An ``eqx.field`` converter to a floating JAX array that names the field on bad input.
 
     ``Step("a")`` then raises ``TypeError: Step.amplitude must be a real number, got 'a'``
     instead of JAX's anonymous conversion error. Tracers pass through unchanged.
     """
 
-    def convert(value):
+    def convert(value: Any) -> Any:
         if not is_concrete(value):
             return value
         if isinstance(value, str | bytes | bool | np.bool_) or value is None:
@@ -229,7 +242,7 @@ def real_array(qualified_name: str):
     return convert
 
 
-def static_float(value) -> float:
+def static_float(value: object) -> float:
     """An ``eqx.field`` converter for static configuration: a concrete real number as a float.
 
     Static fields are hashed into the pytree structure, so they must be python numbers; a
@@ -243,7 +256,7 @@ def static_float(value) -> float:
     return float(value)
 
 
-def check_final(cls, root) -> None:
+def check_final(cls: type, root: type) -> None:
     """Refuse a subclass of a concrete (final) subclass of ``root`` (equinox's abstract/final
     pattern: only abstract classes are subclassed; concrete ones are final).
 

@@ -1057,9 +1057,9 @@ class ChamberLayout(Layout):
 
     def rule(self, n_panels: int = 64, order: int = 12) -> PanelRule:
         """Panels at the (traced) chamber edges and a uniform grid, each halved (docstring)."""
-        t, w, _ = _gauss_legendre(order)
+        t_np, w_np, _ = _gauss_legendre(order)
         dtype = self.centres.dtype
-        t, w = jnp.asarray(t, dtype), jnp.asarray(w, dtype)
+        t, w = jnp.asarray(t_np, dtype), jnp.asarray(w_np, dtype)
         grid = jnp.linspace(0.0, 1.0, n_panels + 1, dtype=dtype)
         edges = jnp.sort(jnp.concatenate([grid, jnp.clip(self._edges(), 0.0, 1.0)]))
         a, b = edges[:-1], edges[1:]

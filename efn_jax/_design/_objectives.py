@@ -36,6 +36,8 @@ the uniform layout Φ ≡ 1 (same normalisation: both have ∫Φ² = 1 under ``"
 
 from __future__ import annotations
 
+from typing import Any
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -402,7 +404,7 @@ def verify_leakage(
     a, b = edges[:-1], edges[1:]
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
-    options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
+    options: dict[str, Any] = {"max_step": float(bump.width) / 64} if method == "lti" else {}
     if model.beam.rotation_is_slope:  # Θ = W': the deflection alone gives a_n
         r = response(model, bump, T, X, method=method, **options)
         psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)

@@ -14,10 +14,13 @@ from typing import ClassVar
 import equinox as eqx
 import jax
 import numpy as np
+from jax.typing import ArrayLike
 
+from .._core._inlets import Inlet
+from .._core._model import Model
 from .._core._resources import _evaluation, _knob_modes, prepare_estimate
-from .._core._solution import prepare_times
-from ._costs import Cost, model_of, n_fields, output_points
+from .._core._solution import Response, prepare_times
+from ._costs import AnyModel, Cost, Fields, Times, model_of, n_fields, output_points
 from ._poles import (
     FIELDS,
     PreparedModel,
@@ -48,7 +51,9 @@ class Closed(Solver):
     name: ClassVar[str] = "closed"
     supports: ClassVar[Supports] = Supports(jit=True, vmap=True, grad=True, jvp=True)
 
-    def solve(self, model, inlet, T, X, fields):
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         if not inlet.is_exponential:
             raise ValueError(
                 f"method='closed' needs an inlet that is a sum of exponentials (Step, "
@@ -59,14 +64,17 @@ class Closed(Solver):
         T, uniform = prepare_times(T)
         if isinstance(model, PreparedModel):
             check_prepared_fields(model, fields)
-            return _closed_prepared(model, inlet, T, uniform)
-        # Two compiled calls, not one fused one: fused, XLA hoists the per-block quadrature of
-        # the coupling out of its loops (M = 5000 then peaks at 2.8 GB instead of 0.5 GB).
-        return _closed_prepared(
-            _prepare(model, X, fields, model.needs_run_time_checks()), inlet, T, uniform
-        )
+            prepared = model
+        else:
+            # Two compiled calls, not one fused one: fused, XLA hoists the per-block quadrature
+            # of the coupling out of its loops (M = 5000 then peaks at 2.8 GB instead of 0.5 GB).
+            prepared = _prepare(model, X, fields, model.needs_run_time_checks())
+        response: Response = _closed_prepared(prepared, inlet, T, uniform)
+        return response
 
-    def cost(self, model, inlet, T, X, fields) -> Cost:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost:
         """Preparing the model (unless prepared) and ``n_T`` evaluations of the pole sum."""
         base = model_of(model)
         P, count = output_points(model, X), n_fields(fields)
@@ -82,7 +90,7 @@ class Closed(Solver):
         )
 
 
-def check_prepared_fields(prepared, fields):
+def check_prepared_fields(prepared: PreparedModel, fields: tuple[str, ...]) -> None:
     """Refuse fields a PreparedModel was prepared without."""
     missing = [f for f in fields if f not in prepared.fields]
     if missing:
@@ -95,19 +103,28 @@ def check_prepared_fields(prepared, fields):
 # jax.jit rather than eqx.filter_jit: every argument is a pytree of arrays (static
 # configuration lives in the treedefs), and the plain dispatch costs ~0.8 ms less per call.
 @functools.partial(jax.jit, static_argnums=3)
-def _closed_prepared(prepared, inlet, T, uniform):
+def _closed_prepared(
+    prepared: PreparedModel, inlet: Inlet, T: jax.Array, uniform: bool
+) -> Response:
     columns = closed_columns(prepared, inlet, T, uniform)
     return response_from_columns(prepared, T, columns, "closed")
 
 
 @eqx.filter_jit
-def _closed_model(model, inlet, T, X, fields, uniform):
+def _closed_model(
+    model: Model,
+    inlet: Inlet,
+    T: jax.Array,
+    X: jax.Array,
+    fields: tuple[str, ...],
+    uniform: bool,
+) -> Response:
     prepared = build_prepared(model, X, fields)
     columns = closed_columns(prepared, inlet, T, uniform)
     return response_from_columns(prepared, T, columns, "closed")
 
 
 @eqx.filter_jit
-def _closed(model, inlet, T, X):
+def _closed(model: Model, inlet: Inlet, T: jax.Array, X: jax.Array) -> Response:
     """Jit-safe closed form of every field (for callers that already checked their inputs)."""
     return _closed_model(model, inlet, T, X, FIELDS, False)

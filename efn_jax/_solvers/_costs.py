@@ -21,10 +21,13 @@ evaluating a pole–residue sum ``n·(M + 2N)·2O`` flops and ``n·(M + N)`` tra
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Iterable
+from typing import NamedTuple, TypeAlias
 
 import numpy as np
+from jax.typing import ArrayLike
 
+from .._core._model import Model
 from .._core._resources import (
     TRANSCENDENTAL,
     _counts,
@@ -34,7 +37,13 @@ from .._core._resources import (
     check_work,
     prepare_estimate,
 )
+from .._core._solution import TimeGrid
 from ._poles import PreparedModel
+
+#: What the solvers take as a model, as output times and as fields.
+AnyModel: TypeAlias = Model | PreparedModel
+Times: TypeAlias = ArrayLike | TimeGrid
+Fields: TypeAlias = str | Iterable[str]
 
 __all__ = [
     "Cost",
@@ -70,18 +79,18 @@ class Cost(NamedTuple):
         check_work(self.what, self.flops, self.knob, self.steps)
 
 
-def shape0(value, default: int = 1) -> int:
+def shape0(value: ArrayLike, default: int = 1) -> int:
     """The leading dimension of ``value`` (``default`` for a scalar)."""
     shape = np.shape(value)
     return int(shape[0]) if len(shape) else default
 
 
-def model_of(model):
+def model_of(model: AnyModel) -> Model:
     """The Model of a PreparedModel (which has paid its preparation), else ``model``."""
     return model.model if isinstance(model, PreparedModel) else model
 
 
-def n_fields(fields) -> int:
+def n_fields(fields: Fields | int) -> int:
     """The number of output fields (``fields`` may be the count itself)."""
     if isinstance(fields, int):
         return fields
@@ -93,7 +102,7 @@ def n_fields(fields) -> int:
         return 1
 
 
-def end_time(T) -> float | None:
+def end_time(T: ArrayLike) -> float | None:
     """The last time of a concrete, finite grid; ``None`` when T is traced or not finite."""
     try:
         T_np = np.asarray(T, float)
@@ -104,26 +113,28 @@ def end_time(T) -> float | None:
     return float(np.max(T_np))
 
 
-def positive(value) -> float | None:
+def positive(value: ArrayLike | None) -> float | None:
     """``value`` as a positive finite float, else ``None``."""
+    if value is None:
+        return None
     try:
-        v = float(value)
-    except (TypeError, ValueError):
+        v = float(np.asarray(value))
+    except (TypeError, ValueError):  # traced, or not a real number
         return None
     return v if math.isfinite(v) and v > 0 else None
 
 
-def highest_frequency(model) -> float:
+def highest_frequency(model: Model) -> float:
     """``ω_N``: the highest frequency of the model's beam theory (numpy float64, no JAX)."""
     return float(model.beam.frequencies(int(model.n_modes))[-1])
 
 
-def output_points(model, X) -> int:
+def output_points(model: AnyModel, X: ArrayLike | None) -> int:
     """``P``: the prepared points of a PreparedModel, else ``X`` (``None``: the tip)."""
     return shape0(model.X if isinstance(model, PreparedModel) else (1.0 if X is None else X))
 
 
-def frf_cost(model, nu, X, fields=5) -> Cost:
+def frf_cost(model: AnyModel, nu: ArrayLike, X: ArrayLike | None, fields: Fields | int = 5) -> Cost:
     """The cost of :func:`efn_jax.frf` (preparing, unless prepared, and ``F`` evaluations).
 
     Args:
@@ -148,12 +159,14 @@ def frf_cost(model, nu, X, fields=5) -> Cost:
     )
 
 
-def check_frf(model, nu, X, fields=5) -> None:
+def check_frf(
+    model: AnyModel, nu: ArrayLike, X: ArrayLike | None, fields: Fields | int = 5
+) -> None:
     """Refuse an FRF whose memory or work exceeds the budget (:func:`frf_cost`)."""
     frf_cost(model, nu, X, fields).check()
 
 
-def check_modal_excitation(model, nu) -> None:
+def check_modal_excitation(model: AnyModel, nu: ArrayLike) -> None:
     """Refuse :func:`efn_jax.modal_excitation` (and the leakage built on it) over budget.
 
     The coupling is prepared once; each frequency then needs the ``(F, M)`` pressure-mode

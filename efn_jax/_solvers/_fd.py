@@ -65,17 +65,21 @@ and refuses float32 above ``FLOAT32_LIMIT`` = 1 %, naming float64 and the other 
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import equinox as eqx
 import jax
 import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
 
+from .._core._inlets import Inlet
+from .._core._layouts import Layout
+from .._core._model import Model
 from .._core._modes import BeamTheory, EulerBernoulli
 from .._core._solution import Response, inlet_values
-from ._costs import Cost, end_time, model_of
+from ._costs import AnyModel, Cost, Fields, Times, end_time, model_of
 from ._solver import Solver, Supports
 
 __all__ = ["FD"]
@@ -92,13 +96,13 @@ DENSE_PRESSURE_MAX = 96
 UNROLL = 8
 
 
-def _check_int(name, value, minimum):
+def _check_int(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"fd option {name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
-def _hat_average(layout, n_grid, dtype, order=8):
+def _hat_average(layout: Layout, n_grid: int, dtype: DTypeLike, order: int = 8) -> jax.Array:
     """``Φ̄_i = ∫ hat_i Φ / ∫ hat_i`` on the beam grid, split at the layout's breakpoints."""
     nodes = np.linspace(0.0, 1.0, n_grid + 1)
     points = np.unique(np.concatenate([nodes, np.asarray(layout.breakpoints(), float)]))
@@ -110,22 +114,23 @@ def _hat_average(layout, n_grid, dtype, order=8):
     cell = np.broadcast_to(cell[:, None], x.shape).ravel()
     t = (x.ravel() * n_grid - cell).clip(0.0, 1.0)
     phi = layout(jnp.asarray(x.ravel(), dtype))
-    w = jnp.asarray(w.ravel(), dtype)
-    t = jnp.asarray(t, dtype)
+    weights, local = jnp.asarray(w.ravel(), dtype), jnp.asarray(t, dtype)
     integral = jnp.zeros(n_grid + 1, phi.dtype)
-    integral = integral.at[cell].add(w * phi * (1.0 - t)).at[cell + 1].add(w * phi * t)
+    integral = (
+        integral.at[cell].add(weights * phi * (1.0 - local)).at[cell + 1].add(weights * phi * local)
+    )
     support = np.full(n_grid + 1, 1.0 / n_grid)
     support[[0, -1]] *= 0.5
     return integral / jnp.asarray(support, dtype)
 
 
-def _double_sum(f, h):
+def _double_sum(f: jax.Array, h: float) -> jax.Array:
     """Discrete ``I₂``: ``u`` with ``δ²u_i = f_i`` (i < N), ``u_0 = 0``, ``u_{−1} = u_1``."""
     slopes = h * (jnp.cumsum(f[:-1]) - 0.5 * f[0])
     return jnp.concatenate([jnp.zeros(1, f.dtype), h * jnp.cumsum(slopes)])
 
 
-def _cubic_weights(X, n_grid):
+def _cubic_weights(X: ArrayLike, n_grid: int) -> tuple[np.ndarray, np.ndarray]:
     """Indices ``(P, 4)`` and 4-point Lagrange weights for node values on the uniform grid."""
     s = np.asarray(X, float) * n_grid
     first = np.clip(np.floor(s).astype(int) - 1, 0, n_grid - 3)
@@ -136,6 +141,10 @@ def _cubic_weights(X, n_grid):
             if j != k:
                 w[:, j] *= (s - idx[:, k]) / (idx[:, j] - idx[:, k])
     return idx, w
+
+
+#: The state of the time loop: ``(D^{n−1}, D^n, P^{n−1}, P^n, n)``.
+State = tuple[jax.Array, jax.Array, jax.Array, jax.Array, jax.Array]
 
 
 class _Config(eqx.Module):
@@ -180,7 +189,7 @@ class FD(Solver):
     supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=True)
     beam_theories: ClassVar[tuple[type[BeamTheory], ...]] = (EulerBernoulli,)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         _check_int("n_grid", self.n_grid, 4)
         _check_int("pressure_grid", self.n_pressure, 2)
         _check_int("max_steps", self.max_steps, 1)
@@ -211,7 +220,9 @@ class FD(Solver):
         n_total = int(np.ceil(end / dt_max * (1 - 1e-12))) if end > 0 else 0
         return n_total, (end / n_total if n_total > 0 else dt_max), dt_max
 
-    def solve(self, model, inlet, T, X, fields):
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         model = model_of(model)
         T_np = np.asarray(T, dtype=float)
         n_grid = int(self.n_grid)
@@ -252,7 +263,9 @@ class FD(Solver):
         T_out, X_out = jnp.asarray(T_np, dtype), jnp.asarray(X_np, dtype)
         return _outputs(model, config, *grids, T_out, X_out, idx, jnp.asarray(w, dtype))
 
-    def cost(self, model, inlet, T, X, fields) -> Cost | None:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost | None:
         """``T/(courant ΔX²)`` explicit steps of ``O(n_grid + pressure_grid)`` (``None`` for a
         traced T or beyond ``max_steps``, which the solve refuses naming its options)."""
         end = end_time(T)
@@ -272,7 +285,17 @@ class FD(Solver):
 
 
 @eqx.filter_jit
-def _outputs(model, config, D_grid, P_grid, Pb_grid, T, X, idx, w):
+def _outputs(
+    model: Model,
+    config: _Config,
+    D_grid: jax.Array,
+    P_grid: jax.Array,
+    Pb_grid: jax.Array,
+    T: jax.Array,
+    X: jax.Array,
+    idx: np.ndarray,
+    w: jax.Array,
+) -> Response:
     n_grid = config.n_grid
     h = 1.0 / n_grid
     phi_bar = _hat_average(model.layout, n_grid, T.dtype)
@@ -286,7 +309,14 @@ def _outputs(model, config, D_grid, P_grid, Pb_grid, T, X, idx, w):
 
 
 @eqx.filter_jit
-def _run(model, inlet, counts, frac, dt, config):
+def _run(
+    model: Model,
+    inlet: Inlet,
+    counts: jax.Array,
+    frac: jax.Array,
+    dt: jax.Array,
+    config: _Config,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """:func:`_march`, differentiable in both modes in the model's and inlet's parameters.
 
     The time loop has a dynamic trip count (a ``while_loop``), which JAX can differentiate in
@@ -301,20 +331,24 @@ def _run(model, inlet, counts, frac, dt, config):
     dyn, static = eqx.partition((model, inlet), eqx.is_inexact_array)
     flat, unravel = jax.flatten_util.ravel_pytree(dyn)
 
-    def march(theta, counts, frac, dt):
+    def march(
+        theta: jax.Array, counts: jax.Array, frac: jax.Array, dt: jax.Array
+    ) -> tuple[jax.Array, jax.Array, jax.Array]:
         m, i = eqx.combine(unravel(theta), static)
         return _march(m, i, counts, frac, dt, config)
 
     @jax.custom_jvp
-    def run(theta, counts, frac, dt):
+    def run(
+        theta: jax.Array, counts: jax.Array, frac: jax.Array, dt: jax.Array
+    ) -> tuple[jax.Array, jax.Array, jax.Array]:
         return march(theta, counts, frac, dt)
 
     @run.defjvp
-    def run_jvp(primals, tangents):
+    def run_jvp(primals: tuple[jax.Array, ...], tangents: tuple[jax.Array, ...]) -> Any:
         theta, counts, frac, dt = primals
         t_theta = tangents[0]  # the time grid (counts, frac, dt) is concrete: not differentiated
 
-        def lane(direction):
+        def lane(direction: jax.Array) -> Any:
             return jax.jvp(lambda x: march(x, counts, frac, dt), (theta,), (direction,))
 
         eye = jnp.eye(theta.shape[0], dtype=theta.dtype)
@@ -324,7 +358,14 @@ def _run(model, inlet, counts, frac, dt, config):
     return run(flat, counts, frac, dt)
 
 
-def _march(model, inlet, counts, frac, dt, config):
+def _march(
+    model: Model,
+    inlet: Inlet,
+    counts: jax.Array,
+    frac: jax.Array,
+    dt: jax.Array,
+    config: _Config,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     n, n_p = config.n_grid, config.n_pressure
     dtype = dt.dtype
     h = 1.0 / n
@@ -342,7 +383,7 @@ def _march(model, inlet, counts, frac, dt, config):
     upper = jnp.concatenate([-ones[:-1], jnp.zeros(1, dtype)])
     diag = 2.0 * ones
 
-    def apply_L(u, p_in):  # L u with the inlet value entering row 1 through P_0
+    def apply_L(u: jax.Array, p_in: jax.Array) -> jax.Array:  # L u, P_0 = the inlet value
         left = jnp.concatenate([p_in[None], u[:-1]])
         right = jnp.concatenate([u[1:], u[-2:-1]])  # ghost P_{n+1} = P_{n−1}
         return 2.0 * u - left - right
@@ -356,7 +397,7 @@ def _march(model, inlet, counts, frac, dt, config):
         matrix = jnp.diag(d) + jnp.diag(dl[1:], -1) + jnp.diag(du[:-1], 1)
         inverse = jnp.linalg.inv(matrix)
 
-    def pressure_step(P, p_new):
+    def pressure_step(P: jax.Array, p_new: jax.Array) -> jax.Array:
         u, p_old = P[1:], P[0]
         rhs = u - (1.0 - theta) * r * apply_L(u, p_old)
         rhs = rhs.at[0].add(theta * r * p_new)
@@ -366,12 +407,12 @@ def _march(model, inlet, counts, frac, dt, config):
             u_new = inverse @ rhs
         return jnp.concatenate([p_new[None], u_new])
 
-    def on_beam(P):
+    def on_beam(P: jax.Array) -> jax.Array:
         return jnp.interp(Xf_nodes, xf_grid, P)
 
     homogeneous = config.boundary == "homogeneous"
 
-    def accel(D, Pb):  # δ²M at nodes 1..N
+    def accel(D: jax.Array, Pb: jax.Array) -> jax.Array:  # δ²M at nodes 1..N
         f = kphi * Pb
         ext = jnp.concatenate([D[1:2], D])  # D_{−1} = D_1
         m = (ext[2:] - 2.0 * ext[1:-1] + ext[:-2]) / h**2 + f[:-1]  # M_0..M_{N−1}
@@ -379,7 +420,7 @@ def _march(model, inlet, counts, frac, dt, config):
         m = jnp.concatenate([m, m_end[None], m[-1:]])  # ..., M_N, M_{N+1} = M_{N−1}
         return (m[2:] - 2.0 * m[1:-1] + m[:-2]) / h**2
 
-    def step(_, state):
+    def step(_: object, state: State) -> State:
         D_old, D, _, P, k = state
         a = accel(D, on_beam(P))
         D_new = D.at[1:].set((2.0 * D[1:] - (1.0 - zdt) * D_old[1:] - dt**2 * a) / (1.0 + zdt))
@@ -387,7 +428,7 @@ def _march(model, inlet, counts, frac, dt, config):
         P_new = pressure_step(P, p_new)
         return D, D_new, P, P_new, k + 1
 
-    def block(_, state):
+    def block(_: object, state: State) -> State:
         for _ in range(UNROLL):
             state = step(0, state)
         return state
@@ -397,7 +438,9 @@ def _march(model, inlet, counts, frac, dt, config):
     D0 = _double_sum(-kphi * on_beam(P0), h)  # discrete rest state (M = 0): D^{−1} = D^0
     state = (D0, D0, P0, P0, jnp.zeros((), jnp.int32))
 
-    def output(state, item):
+    def output(
+        state: State, item: tuple[jax.Array, jax.Array]
+    ) -> tuple[State, tuple[jax.Array, jax.Array, jax.Array]]:
         count, s = item
         # blocks of UNROLL steps (less loop overhead), then the remainder
         state = jax.lax.fori_loop(0, count // UNROLL, block, state)
@@ -407,5 +450,6 @@ def _march(model, inlet, counts, frac, dt, config):
         Pk = (1.0 - s) * P_old + s * P
         return state, (Dk, Pk, on_beam(Pk))
 
+    outs: tuple[jax.Array, jax.Array, jax.Array]
     _, outs = jax.lax.scan(output, state, (counts, frac))
     return outs

@@ -24,11 +24,12 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from .._core._layouts import double_integral_from_nodes
 from .._core._model import Model
 from .._core._solution import FrequencyResponse, prepare_frequencies, prepare_points
-from ._costs import check_frf
+from ._costs import AnyModel, Fields, check_frf
 from ._poles import (
     FRF_FIELDS,
     PreparedModel,
@@ -45,7 +46,7 @@ __all__ = ["FrequencyResponse", "frf", "modal_excitation", "pressure_frf"]
 PRESSURE_MODELS = ("modal", "exact")
 
 
-def _check(model, pressure):
+def _check(model: object, pressure: str) -> None:
     if not isinstance(model, Model | PreparedModel):
         raise TypeError(
             f"model must be an efn_jax.Model or PreparedModel, got {type(model).__name__}"
@@ -59,7 +60,14 @@ def _check(model, pressure):
         )
 
 
-def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> FrequencyResponse:
+def frf(
+    model: AnyModel,
+    nu: ArrayLike,
+    X: ArrayLike | None = None,
+    pressure: str = "modal",
+    *,
+    fields: Fields = FRF_FIELDS,
+) -> FrequencyResponse:
     """Frequency response ``D(X, ν)/P̄`` and its parts, in closed form (module docstring).
 
     Args:
@@ -96,27 +104,34 @@ def frf(model, nu, X=None, pressure: str = "modal", *, fields=FRF_FIELDS) -> Fre
         missing = [f for f in fields if f not in model.fields]
         if missing:
             raise ValueError(f"this PreparedModel was prepared without the fields {missing}")
-        return _frf_prepared(model, nu)
-    X = prepare_points(1.0 if X is None else X)
-    if pressure == "modal":
+        prepared = model
+    else:
+        X = prepare_points(1.0 if X is None else X)
+        if pressure != "modal":
+            return _frf(model, nu, X, pressure, model.needs_run_time_checks())
         # Two compiled calls rather than one fused (see efn_jax._solvers._closed.Closed.solve).
-        return _frf_prepared(_prepare(model, X, fields, model.needs_run_time_checks()), nu)
-    return _frf(model, nu, X, pressure, model.needs_run_time_checks())
+        prepared = _prepare(model, X, fields, model.needs_run_time_checks())
+    response: FrequencyResponse = _frf_prepared(prepared, nu)
+    return response
 
 
 @jax.jit  # all arguments are arrays (see efn_jax._solvers._closed._closed_prepared)
-def _frf_prepared(prepared, nu):
+def _frf_prepared(prepared: PreparedModel, nu: jax.Array) -> FrequencyResponse:
     return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
 
 @eqx.filter_jit
-def _frf_modal(model, nu, X, fields, checks=True):
+def _frf_modal(
+    model: Model, nu: jax.Array, X: jax.Array, fields: tuple[str, ...], checks: bool = True
+) -> FrequencyResponse:
     prepared = build_prepared(model, X, fields, checks)
     return frf_from_columns(prepared, nu, evaluate_frf(prepared, nu))
 
 
 @eqx.filter_jit
-def _frf(model, nu, X, pressure, checks=True):
+def _frf(
+    model: Model, nu: jax.Array, X: jax.Array, pressure: str, checks: bool = True
+) -> FrequencyResponse:
     """Jit-safe FRF of every field (inputs already checked; ``checks``: run-time checks)."""
     if pressure == "modal":
         return _frf_modal(model, nu, X, FRF_FIELDS, checks)
@@ -147,7 +162,7 @@ def _frf(model, nu, X, pressure, checks=True):
     return FrequencyResponse(nu, X, elastic + quasi_static, elastic, quasi_static, field, modal)
 
 
-def pressure_frf(model, nu, X=1.0) -> jax.Array:
+def pressure_frf(model: AnyModel, nu: ArrayLike, X: ArrayLike = 1.0) -> jax.Array:
     """Exact harmonic pressure ``P(X, ν)/P̄ = cosh(s(1 − X_f))/cosh(s)``, ``s = sqrt(iντ)``.
 
     Args:
@@ -167,15 +182,16 @@ def pressure_frf(model, nu, X=1.0) -> jax.Array:
 
 
 @eqx.filter_jit
-def _pressure_frf(model, nu, X, checks=True):
+def _pressure_frf(model: Model, nu: jax.Array, X: jax.Array, checks: bool = True) -> jax.Array:
     from .._core._pressure import _harmonic_pressure
 
     if checks:
         model = model.checked()
-    return _harmonic_pressure(model.channel_coordinate(X)[None], nu[:, None], model.tau)
+    field: jax.Array = _harmonic_pressure(model.channel_coordinate(X)[None], nu[:, None], model.tau)
+    return field
 
 
-def modal_excitation(model, nu=0.0) -> jax.Array:
+def modal_excitation(model: AnyModel, nu: ArrayLike = 0.0) -> jax.Array:
     """Modal excitation ``q_n(ν)/P̄ = ⟨φ_n, K I₂[Φ P(·, ν)]⟩`` — what each beam mode is driven by.
 
     Mode n's elastic amplitude is ``q_n`` times the resonance factor, so ``|q_n|/|q_k|`` for
@@ -203,16 +219,17 @@ def modal_excitation(model, nu=0.0) -> jax.Array:
     nu = prepare_frequencies(nu)
     check_modal_excitation(model, nu)
     if isinstance(model, PreparedModel):
-        return _excitation_prepared(model, nu)
+        excitation: jax.Array = _excitation_prepared(model, nu)
+        return excitation
     return _modal_excitation(model, nu, model.needs_run_time_checks())
 
 
 @jax.jit  # all arguments are arrays (see efn_jax._solvers._closed._closed_prepared)
-def _excitation_prepared(prepared, nu):
+def _excitation_prepared(prepared: PreparedModel, nu: jax.Array) -> jax.Array:
     return excitation_frf(prepared, nu)
 
 
 @eqx.filter_jit
-def _modal_excitation(model, nu, checks=True):
+def _modal_excitation(model: Model, nu: jax.Array, checks: bool = True) -> jax.Array:
     X = jnp.ones(1, dtype=nu.dtype)
     return excitation_frf(build_prepared(model, X, ("modal",), checks), nu)

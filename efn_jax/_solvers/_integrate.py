@@ -51,18 +51,30 @@ uniform grid in ``X_f``), coupled to the beam modes; see :class:`efn_jax.PDE`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import DTypeLike
 
-from .._core._inlets import Samples
+from .._core._inlets import Inlet, Samples
 from .._core._layouts import double_integral_from_nodes
+from .._core._model import Model
 from .._core._solution import Response, inlet_values
 from .._core._system import DiagonalSystem, assemble_outputs
 from .._core._validate import runtime_message
 
 __all__ = ["EXPLICIT", "IMPLICIT", "call", "ode_solve", "pde_solve"]
+
+R = TypeVar("R")
+#: A vector field ``f(t, y, args)`` for diffrax.
+Field = Callable[[jax.Array, jax.Array, object], jax.Array]
+#: ``(D, D_e, D_p, P)`` at the output points, each ``(n_T, P)``.
+Outputs = tuple[jax.Array, jax.Array, jax.Array, jax.Array]
 
 #: The diffrax solvers by name: explicit ones integrate the split beam, implicit ones the
 #: coupled system (the names are efn_jax._solvers._ode.EXPLICIT and IMPLICIT).
@@ -74,7 +86,7 @@ IMPLICIT = {
 }
 
 
-def _max_steps_message(what, max_steps):
+def _max_steps_message(what: str, max_steps: int) -> str:
     return (
         f"method={what!r}: the solver reached max_steps={max_steps} before the end of the "
         "horizon; increase the `max_steps` option, shorten the horizon T, loosen rtol/atol or "
@@ -82,14 +94,16 @@ def _max_steps_message(what, max_steps):
     )
 
 
-def _jump_times(inlet, dtype):
+def _jump_times(inlet: Inlet, dtype: DTypeLike) -> jax.Array:
     """Times where the inlet jumps or kinks (excluding T = 0, the start)."""
     if isinstance(inlet, Samples):
         return jnp.asarray(inlet.times, dtype)
     return jnp.asarray(np.asarray(inlet.breakpoints(), float), dtype)
 
 
-def _controller(rtol, atol, jumps, implicit):
+def _controller(
+    rtol: jax.Array, atol: jax.Array, jumps: jax.Array, implicit: bool
+) -> diffrax.AbstractStepSizeController[Any, Any]:
     # Implicit solvers on stiff problems: the PI coefficients recommended by diffrax.
     pid = (
         diffrax.PIDController(rtol=rtol, atol=atol, pcoeff=0.3, icoeff=0.4)
@@ -98,13 +112,26 @@ def _controller(rtol, atol, jumps, implicit):
     )
     if jumps.shape[0] == 0:
         return pid
-    return diffrax.ClipStepSizeController(pid, jump_ts=jumps)
+    clipped: diffrax.AbstractStepSizeController[Any, Any] = diffrax.ClipStepSizeController(
+        pid, jump_ts=jumps
+    )
+    return clipped
 
 
-def _solve(field, solver, y0, T, rtol, atol, jumps, max_steps, implicit):
+def _solve(
+    field: Field,
+    solver: diffrax.AbstractSolver[Any],
+    y0: jax.Array,
+    T: jax.Array,
+    rtol: jax.Array,
+    atol: jax.Array,
+    jumps: jax.Array,
+    max_steps: int,
+    implicit: bool,
+) -> tuple[jax.Array, diffrax.RESULTS, jax.Array]:
     t1 = jnp.maximum(T[-1], jnp.asarray(1e-12, T.dtype))
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(field),
+        diffrax.ODETerm(field),  # type: ignore[arg-type]  # diffrax types t as RealScalarLike
         solver,
         t0=jnp.zeros((), T.dtype),
         t1=t1,
@@ -115,25 +142,27 @@ def _solve(field, solver, y0, T, rtol, atol, jumps, max_steps, implicit):
         max_steps=max_steps,
         throw=False,
     )
-    return sol.ys, sol.result, sol.stats["num_steps"]
+    ys: jax.Array = sol.ys
+    return ys, sol.result, sol.stats["num_steps"]
 
 
-def _raise_on(result, outputs, what, max_steps):
+def _raise_on(result: diffrax.RESULTS, outputs: Outputs, what: str, max_steps: int) -> Outputs:
     outputs = eqx.error_if(
         outputs,
         result == diffrax.RESULTS.max_steps_reached,
         runtime_message(_max_steps_message(what, max_steps)),
     )
-    return eqx.error_if(
+    checked: Outputs = eqx.error_if(
         outputs,
         result != diffrax.RESULTS.successful,
         runtime_message(
             f"method={what!r}: the diffrax solve failed (not max_steps); try other rtol/atol/solver"
         ),
     )
+    return checked
 
 
-def call(fn, what, *args):
+def call(fn: Callable[..., R], what: str, *args: Any) -> R:
     """Run a jitted solve (its last argument ``max_steps``), turning diffrax's step limit into
     a ValueError."""
     try:
@@ -149,7 +178,17 @@ def call(fn, what, *args):
 
 
 @eqx.filter_jit
-def ode_solve(model, inlet, T, X, solver, rtol, atol, slaved_ratio, max_steps):
+def ode_solve(
+    model: Model,
+    inlet: Inlet,
+    T: jax.Array,
+    X: jax.Array,
+    solver: str,
+    rtol: jax.Array,
+    atol: jax.Array,
+    slaved_ratio: float,
+    max_steps: int,
+) -> tuple[Response, jax.Array | tuple[jax.Array, jax.Array]]:
     """The ode response and its step counts (:class:`efn_jax.ODE`; the module docstring)."""
     dtype = T.dtype
     system = DiagonalSystem.from_model(model)
@@ -170,12 +209,13 @@ def ode_solve(model, inlet, T, X, solver, rtol, atol, slaved_ratio, max_steps):
     horizon = jnp.maximum(T[-1], 1e-30)
     slaved = lam > slaved_ratio * jnp.maximum(jnp.sqrt(omega2[-1]), 1.0 / horizon)
 
-    def pressure_field(t, b, args):
+    def pressure_field(t: jax.Array, b: jax.Array, args: object) -> jax.Array:
         return jnp.where(slaved, 0.0, -lam * (b - c * inlet(t)))
 
+    steps: jax.Array | tuple[jax.Array, jax.Array]
     if solver in IMPLICIT:
 
-        def field(t, y, args):
+        def field(t: jax.Array, y: jax.Array, args: object) -> jax.Array:
             a, w, b = y[:N], y[N : 2 * N], y[2 * N :]
             u = inlet(t)
             q = K * (h * u + j @ jnp.where(slaved, c * u, b))
@@ -193,7 +233,7 @@ def ode_solve(model, inlet, T, X, solver, rtol, atol, slaved_ratio, max_steps):
         # Eliminated beam (DiagonalSystem): r = a − V b, s = a' + V Λ b.
         r_in, s_in = system.r_in, system.s_in
 
-        def beam_field(t, y, args):
+        def beam_field(t: jax.Array, y: jax.Array, args: object) -> jax.Array:
             r, s = y[:N], y[N:]
             u = inlet(t)
             return jnp.concatenate([s + r_in * u, -omega2 * r - 2.0 * zeta * s + s_in * u])
@@ -214,15 +254,15 @@ def ode_solve(model, inlet, T, X, solver, rtol, atol, slaved_ratio, max_steps):
         a = rs[:, :N] + b @ v.T
     u = inlet_values(inlet, T)
     outputs = assemble_outputs(system, model.output_operators(X), a, b, u)
-    outputs = _raise_on(result, outputs, "ode", max_steps)
-    return Response(T, X, *outputs, method="ode"), steps
+    D, D_e, D_p, P = _raise_on(result, outputs, "ode", max_steps)
+    return Response(T, X, D, D_e, D_p, P, method="ode"), steps
 
 
 # ---------------------------------------------------------------------------------------------
 # pde
 
 
-def _interpolation_matrix(xf, n):
+def _interpolation_matrix(xf: jax.Array, n: int) -> jax.Array:
     """Rows of linear interpolation from the grid ``i/n`` (i = 0..n) to points ``xf``."""
     position = jnp.clip(xf, 0.0, 1.0) * n
     index = jnp.clip(jnp.floor(position), 0, n - 1).astype(jnp.int32)
@@ -232,7 +272,17 @@ def _interpolation_matrix(xf, n):
 
 
 @eqx.filter_jit
-def pde_solve(model, inlet, T, X, n, solver, rtol, atol, max_steps):
+def pde_solve(
+    model: Model,
+    inlet: Inlet,
+    T: jax.Array,
+    X: jax.Array,
+    n: int,
+    solver: str,
+    rtol: jax.Array,
+    atol: jax.Array,
+    max_steps: int,
+) -> Response:
     """The pde response (:class:`efn_jax.PDE`)."""
     dtype = T.dtype
     rule = model.rule()
@@ -254,7 +304,7 @@ def pde_solve(model, inlet, T, X, n, solver, rtol, atol, max_steps):
     jumps = _jump_times(inlet, dtype)
     rtol, atol = rtol.astype(dtype), atol.astype(dtype)
 
-    def field(t, y, args):
+    def field(t: jax.Array, y: jax.Array, args: object) -> jax.Array:
         a, w, p = y[:N], y[N : 2 * N], y[2 * N :]
         u = inlet(t)
         full = jnp.concatenate([u[None], p])
@@ -279,5 +329,5 @@ def pde_solve(model, inlet, T, X, n, solver, rtol, atol, max_steps):
     quasi_static = full @ Dp.T
     pressure = full @ Pmat.T
     outputs = (elastic + quasi_static, elastic, quasi_static, pressure)
-    outputs = _raise_on(result, outputs, "pde", max_steps)
-    return Response(T, X, *outputs, method="pde")
+    D, D_e, D_p, P = _raise_on(result, outputs, "pde", max_steps)
+    return Response(T, X, D, D_e, D_p, P, method="pde")

@@ -14,15 +14,18 @@ import math
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
-from .._core._inlets import Samples
+from .._core._inlets import Inlet, Samples
+from .._core._model import Model
 from .._core._resources import TRANSCENDENTAL, check_memory, prepare_estimate
-from .._core._solution import inlet_values
+from .._core._solution import Response, inlet_values
 from .._core._validate import check_range, check_time_grid, static_float
 from ._closed import check_prepared_fields
-from ._costs import Cost, end_time, model_of, n_fields, output_points
+from ._costs import AnyModel, Cost, Fields, Times, end_time, model_of, n_fields, output_points
 from ._poles import (
     FIELDS,
     PreparedModel,
@@ -37,7 +40,7 @@ from ._solver import Solver, Supports
 __all__ = ["LTI"]
 
 
-def _optional_step(value):
+def _optional_step(value: object) -> float | None:
     return None if value is None else static_float(value)
 
 
@@ -65,14 +68,15 @@ class LTI(Solver):
     name: ClassVar[str] = "lti"
     supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=True)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         if self.max_step is not None:
             check_range("max_step", self.max_step, 0.0, np.inf, closed_low=False, closed_high=False)
 
-    def solve(self, model, inlet, T, X, fields):
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         fields = check_fields(fields, FIELDS)
         T_np = check_time_grid("T", T)
-        prepared = model if isinstance(model, PreparedModel) else None
         base = model_of(model)
         grid, keep = _hold_grid(inlet, T_np, self.max_step)
         width = base.n_pressure_modes + 2 * base.n_modes
@@ -83,14 +87,17 @@ class LTI(Solver):
             "increase max_step (or pass fewer output times)",
         )
         dtype = jnp.result_type(float)
-        T = jnp.asarray(T_np, dtype)
-        grid, keep = jnp.asarray(grid, dtype), jnp.asarray(keep)
-        if prepared is None:
+        if isinstance(model, PreparedModel):
+            prepared = model
+        else:
             prepared = _prepare(model, X, fields, model.needs_run_time_checks())
         check_prepared_fields(prepared, fields)
-        return _lti_prepared(prepared, inlet, grid, keep, T)
+        times = jnp.asarray(T_np, dtype)
+        return _lti_prepared(prepared, inlet, jnp.asarray(grid, dtype), jnp.asarray(keep), times)
 
-    def cost(self, model, inlet, T, X, fields) -> Cost:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost:
         """Preparing (unless prepared) and ``G`` hold intervals, each a scan step with
         ``M + 2N`` exponentials projected to O outputs; memory ``G·(O + 10)`` words."""
         base = model_of(model)
@@ -119,7 +126,9 @@ class LTI(Solver):
         return Cost(what, mem + m2, flops + f2, G, "increase max_step (or pass fewer output times)")
 
 
-def _hold_grid(inlet, T, max_step):
+def _hold_grid(
+    inlet: Inlet, T: np.ndarray, max_step: float | None
+) -> tuple[np.ndarray, np.ndarray]:
     """Union of output times, inlet breakpoints and (optionally) a maximum step.
 
     Every point where the inlet may jump (``T = 0``; the first sample of a ``Samples`` inlet)
@@ -143,7 +152,7 @@ def _hold_grid(inlet, T, max_step):
     return grid, keep
 
 
-def _hold_inputs(inlet, grid):
+def _hold_inputs(inlet: Inlet, grid: jax.Array) -> jax.Array:
     # At a doubled point the first copy holds the left limit (the rest level at T = 0, zero
     # before a late first sample), the second the value the inlet jumps to.
     left_copy = jnp.concatenate([grid[1:] == grid[:-1], jnp.zeros(1, bool)])
@@ -151,7 +160,9 @@ def _hold_inputs(inlet, grid):
     return jnp.where(left_copy, left_value, inlet(grid))
 
 
-def _lti_columns(prepared, inlet, grid, keep, T):
+def _lti_columns(
+    prepared: PreparedModel, inlet: Inlet, grid: jax.Array, keep: jax.Array, T: jax.Array
+) -> jax.Array:
     columns = evaluate_hold(prepared, grid, _hold_inputs(inlet, grid))[keep]
     # The output at a kept time uses the inlet value there (rest convention at T = 0).
     u_hold = _hold_inputs(inlet, grid)[keep]
@@ -160,17 +171,29 @@ def _lti_columns(prepared, inlet, grid, keep, T):
 
 
 @eqx.filter_jit
-def _lti_prepared(prepared, inlet, grid, keep, T):
+def _lti_prepared(
+    prepared: PreparedModel, inlet: Inlet, grid: jax.Array, keep: jax.Array, T: jax.Array
+) -> Response:
     return response_from_columns(prepared, T, _lti_columns(prepared, inlet, grid, keep, T), "lti")
 
 
 @eqx.filter_jit
-def _lti_model(model, inlet, grid, keep, T, X, fields):
+def _lti_model(
+    model: Model,
+    inlet: Inlet,
+    grid: jax.Array,
+    keep: jax.Array,
+    T: jax.Array,
+    X: jax.Array,
+    fields: tuple[str, ...],
+) -> Response:
     prepared = build_prepared(model, X, fields)
     return response_from_columns(prepared, T, _lti_columns(prepared, inlet, grid, keep, T), "lti")
 
 
 @eqx.filter_jit
-def _lti(model, inlet, grid, keep, T, X):
+def _lti(
+    model: Model, inlet: Inlet, grid: jax.Array, keep: jax.Array, T: jax.Array, X: jax.Array
+) -> Response:
     """Jit-safe first-order hold of every field (inputs already checked)."""
     return _lti_model(model, inlet, grid, keep, T, X, FIELDS)

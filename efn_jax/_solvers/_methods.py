@@ -10,8 +10,14 @@ solvers and its default method to :data:`DEFAULT_METHODS`.
 
 from __future__ import annotations
 
+from typing import Any
+
+from jax.typing import ArrayLike
+
+from .._core._inlets import Inlet
 from .._core._model import Model
 from ._closed import Closed
+from ._costs import AnyModel, Fields
 from ._fd import FD
 from ._lti import LTI
 from ._ode import ODE
@@ -29,7 +35,11 @@ METHODS = tuple(SOLVERS)
 DEFAULT_METHODS: dict[type, str] = {Model: Closed.name, PreparedModel: Closed.name}
 
 
-def as_solver(method, options: dict | None = None, model=None) -> Solver:
+def as_solver(
+    method: Solver | type[Solver] | str | None,
+    options: dict[str, Any] | None = None,
+    model: object = None,
+) -> Solver:
     """The solver object of ``method`` (a solver, a solver class or a name) and its options.
 
     Args:
@@ -64,7 +74,15 @@ def as_solver(method, options: dict | None = None, model=None) -> Solver:
     return solver.from_options(options)
 
 
-def check_response(model, inlet, T, X, method, options=None, fields=4) -> None:
+def check_response(
+    model: AnyModel,
+    inlet: Inlet,
+    T: ArrayLike,
+    X: ArrayLike | None,
+    method: Solver | type[Solver] | str | None,
+    options: dict[str, Any] | None = None,
+    fields: Fields | int = 4,
+) -> None:
     """Refuse a time response whose memory or work exceeds the budget, before running.
 
     The solver's own estimate (:meth:`Solver.check_budget`): shapes, the mode counts

@@ -19,12 +19,26 @@ import math
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
+from .._core._inlets import Inlet
 from .._core._resources import ResourceError, _counts
+from .._core._solution import Response
 from .._core._validate import check_range, static_float
-from ._costs import Cost, end_time, highest_frequency, model_of, output_points, positive
+from ._costs import (
+    AnyModel,
+    Cost,
+    Fields,
+    Times,
+    end_time,
+    highest_frequency,
+    model_of,
+    output_points,
+    positive,
+)
 from ._solver import Solver, Supports
 
 __all__ = ["ODE"]
@@ -42,14 +56,14 @@ SLAVED = 1e8
 STIFF_LIMIT = 1e12
 
 
-def check_steps(max_steps) -> int:
+def check_steps(max_steps: object) -> int:
     """``max_steps`` is a positive integer."""
     if not isinstance(max_steps, int | np.integer) or isinstance(max_steps, bool) or max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
     return int(max_steps)
 
 
-def check_tolerances(solver, valid, rtol, atol) -> None:
+def check_tolerances(solver: str, valid: tuple[str, ...], rtol: float, atol: float) -> None:
     """The diffrax solver's name and the step controller's tolerances."""
     if solver not in valid:
         raise ValueError(f"solver must be one of {valid}, got {solver!r}")
@@ -92,11 +106,13 @@ class ODE(Solver):
     name: ClassVar[str] = "ode"
     supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=False)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_tolerances(self.solver, EXPLICIT + IMPLICIT, self.rtol, self.atol)
         check_steps(self.max_steps)
 
-    def solve(self, model, inlet, T, X, fields):
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         from ._integrate import call, ode_solve
 
         model = model_of(model)
@@ -114,12 +130,15 @@ class ODE(Solver):
                 )
         rtol, atol = jnp.asarray(self.rtol), jnp.asarray(self.atol)
         args = (model, inlet, T, X, self.solver, rtol, atol, SLAVED, self.max_steps)
+        response: Response
         response, steps = call(ode_solve, "ode", *args)
         if self.return_stats:
-            return response, {"num_steps": steps}
+            return response, {"num_steps": steps}  # type: ignore[return-value]  # (response, stats)
         return response
 
-    def check_budget(self, model, inlet, T, X, fields) -> None:
+    def check_budget(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> None:
         """Refuse a stiff pressure block (module docstring), then an over-budget beam solve."""
         base, end = model_of(model), end_time(T)
         tau = positive(base.tau)
@@ -140,7 +159,9 @@ class ODE(Solver):
                 )
         super().check_budget(model, inlet, T, X, fields)
 
-    def cost(self, model, inlet, T, X, fields) -> Cost | None:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost | None:
         """The explicit beam solve: ``~1.4 T ω_N`` Dormand–Prince-8 steps (``5 T ω_N`` for
         the 5th-order pairs), each 13 (7) stages of ``O(N)``. ``None`` for the coupled implicit
         solve (its own ``max_steps`` bounds it), a traced T, or a horizon beyond ``max_steps``
@@ -163,7 +184,7 @@ class ODE(Solver):
         )
 
 
-def _what(model, T, X) -> str:
+def _what(model: AnyModel, T: ArrayLike, X: ArrayLike | None) -> str:
     base = model_of(model)
     n_T = max(1, int(np.size(T)))
     N, M = int(base.n_modes), int(base.n_pressure_modes)

@@ -9,11 +9,15 @@ from __future__ import annotations
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike
 
+from .._core._inlets import Inlet
+from .._core._solution import Response
 from .._core._validate import static_float
-from ._costs import Cost, end_time, highest_frequency, model_of
+from ._costs import AnyModel, Cost, Fields, Times, end_time, highest_frequency, model_of
 from ._ode import IMPLICIT, check_steps, check_tolerances
 from ._solver import Solver, Supports
 
@@ -63,7 +67,7 @@ class PDE(Solver):
     name: ClassVar[str] = "pde"
     supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=False)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         check_tolerances(self.solver, IMPLICIT, self.rtol, self.atol)
         check_steps(self.max_steps)
         n_grid = self.n_grid
@@ -74,14 +78,19 @@ class PDE(Solver):
         ):
             raise ValueError(f"n_grid must be an integer in [2, 20000], got {n_grid!r}")
 
-    def solve(self, model, inlet, T, X, fields):
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         from ._integrate import call, pde_solve
 
         rtol, atol = jnp.asarray(self.rtol), jnp.asarray(self.atol)
         args = (model_of(model), inlet, T, X, int(self.n_grid), self.solver, rtol, atol)
-        return call(pde_solve, "pde", *args, self.max_steps)
+        response: Response = call(pde_solve, "pde", *args, self.max_steps)
+        return response
 
-    def cost(self, model, inlet, T, X, fields) -> Cost | None:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost | None:
         """The coupled implicit solve (Kvaerno5, order 5 at rtol 1e-8) follows the beam's
         ringing: ``~5 T ω_N`` steps, each a Jacobian and a dense factorisation of the
         ``S = 2N + n_grid + 1`` system, ``2.5 S³`` flops (N = 8, n_grid = 200, T = 20: ~12 min;

@@ -38,11 +38,16 @@ by every later call, which then pays only for its grid:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jax.typing import ArrayLike
 
+from .._core._inlets import Inlet
+from .._core._model import Model
 from .._core._solution import FrequencyResponse, Response, inlet_values
 from .._core._system import _denominator_forms, _factorial, _series, phi1, phi2
 
@@ -81,7 +86,7 @@ class PreparedModel(eqx.Module):
             shape ``(N,)`` — the modal excitation ``q_n = K(h_n u + Σ_m j_nm b_m)``.
     """
 
-    model: eqx.Module
+    model: Model
     X: jax.Array
     rates: jax.Array
     poles: jax.Array
@@ -98,7 +103,7 @@ class PreparedModel(eqx.Module):
     fields: tuple[str, ...] = eqx.field(static=True)
     columns: tuple[tuple[str, int, int], ...] = eqx.field(static=True)
 
-    def split(self, values):
+    def split(self, values: jax.Array) -> dict[str, jax.Array | None]:
         """Split trailing output columns ``(..., O)`` into ``{field: (..., P or N)}``."""
         out = {name: values[..., start:stop] for name, start, stop in self.columns}
         if "deflection" in self.fields and "deflection" not in out:
@@ -110,7 +115,7 @@ class PreparedModel(eqx.Module):
         return self.columns[-1][2]
 
 
-def _column_plan(fields, P, N):
+def _column_plan(fields: tuple[str, ...], P: int, N: int) -> tuple[tuple[str, int, int], ...]:
     """Which column blocks to build: deflection comes free when both its parts are built."""
     derived = "deflection" in fields and "elastic" in fields and "quasi_static" in fields
     blocks, start = [], 0
@@ -123,7 +128,9 @@ def _column_plan(fields, P, N):
     return tuple(blocks)
 
 
-def check_fields(fields, allowed=FRF_FIELDS):
+def check_fields(
+    fields: str | Iterable[str], allowed: tuple[str, ...] = FRF_FIELDS
+) -> tuple[str, ...]:
     if isinstance(fields, str):
         fields = (fields,)
     fields = tuple(fields)
@@ -133,7 +140,9 @@ def check_fields(fields, allowed=FRF_FIELDS):
     return tuple(f for f in allowed if f in fields)
 
 
-def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
+def prepare(
+    model: Model, X: ArrayLike = 1.0, fields: str | Iterable[str] = FRF_FIELDS
+) -> PreparedModel:
     """Reduce a model to poles and residues at output points X, for repeated evaluation.
 
     The coupling (``g``, ``j``, ``h``), the output operators at X and the output maps are
@@ -171,11 +180,15 @@ def prepare(model, X=1.0, fields=FRF_FIELDS) -> PreparedModel:
 
 
 @eqx.filter_jit
-def _prepare(model, X, fields, checks=True):
+def _prepare(
+    model: Model, X: jax.Array, fields: tuple[str, ...], checks: bool = True
+) -> PreparedModel:
     return build_prepared(model, X, fields, checks)
 
 
-def build_prepared(model, X, fields, checks: bool = True) -> PreparedModel:
+def build_prepared(
+    model: Model, X: jax.Array, fields: tuple[str, ...], checks: bool = True
+) -> PreparedModel:
     """:func:`prepare` without input checks (traceable; ``X`` already a 1-D float array).
 
     ``checks``: attach run-time checks of the model's values (``Model.needs_run_time_checks``).
@@ -257,7 +270,7 @@ def build_prepared(model, X, fields, checks: bool = True) -> PreparedModel:
 # -- frequency responses -------------------------------------------------------------------
 
 
-def _pressure_transfer(rates, nu):
+def _pressure_transfer(rates: jax.Array, nu: jax.Array) -> tuple[jax.Array, jax.Array]:
     """``λ/(λ + iν) = a − i b`` with ``a = 1/(1 + x²)``, ``b = x/(1 + x²)``, ``x = ν/λ``; ``(F, M)``.
 
     Written in ``x`` rather than as ``λ c/(λ + iν)``: the product ``λ · 1/(λ + iν)`` has a
@@ -267,13 +280,13 @@ def _pressure_transfer(rates, nu):
     ``b`` are below ``1e-154`` (float64) or ``1e-19`` (float32) of the static value, and the
     clipped values are as small. One division per entry (``x`` uses the rates' reciprocals).
     """
-    big = math.sqrt(jnp.finfo(nu.dtype).max) / 2.0
+    big = math.sqrt(float(np.finfo(nu.dtype).max)) / 2.0
     x = jnp.minimum(nu[:, None] * (1.0 / rates)[None, :], big)
     a = 1.0 / (1.0 + x * x)
     return a, x * a
 
 
-def _pressure_factor(s, rates, mask=None):
+def _pressure_factor(s: jax.Array, rates: jax.Array, mask: jax.Array | None = None) -> jax.Array:
     """``ρ_m(s) = λ_m/(s + λ_m) = 1/(1 + s/λ_m)`` for complex s ``(K,)``, shape ``(K, M)``.
 
     The pressure coordinates are driven by ``β_m = λ_m c_m``, so every pressure residue is
@@ -298,14 +311,18 @@ def _residue_rows(prepared: PreparedModel) -> jax.Array:
     return jnp.concatenate([kb, jnp.real(residues), jnp.imag(residues)], axis=0)
 
 
-def _real_left_product(left, rows) -> jax.Array:
+def _real_left_product(left: jax.Array, rows: jax.Array) -> jax.Array:
     """``left @ rows`` for complex ``left (K, Z)`` and real ``rows (Z, O)``: one real product."""
     K = left.shape[0]
     stacked = jnp.concatenate([jnp.real(left), jnp.imag(left)], axis=0) @ rows  # (2K, O)
     return stacked[:K] + 1j * stacked[K:]
 
 
-def transfer(prepared: PreparedModel, s, exclude=None):
+def transfer(
+    prepared: PreparedModel,
+    s: jax.Array,
+    exclude: tuple[jax.Array, jax.Array, jax.Array] | None = None,
+) -> tuple[jax.Array, tuple[jax.Array, jax.Array, jax.Array]]:
     """``G(s) = Σ_z C_z β_z/(s − μ_z)`` at complex points s ``(K,)``, shape ``(K, O)``.
 
     The pressure part is ``Σ_m C^b_m c_m ρ_m(s)`` (:func:`_pressure_factor`); the second
@@ -328,7 +345,9 @@ def transfer(prepared: PreparedModel, s, exclude=None):
     return _real_left_product(left, _residue_rows(prepared)), (rho, inv_x, inv_c)
 
 
-def _beam_transfer(zeta, damped, nu):
+def _beam_transfer(
+    zeta: jax.Array, damped: jax.Array, nu: jax.Array
+) -> tuple[tuple[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]:
     """``1/(iν − p) + 1/(iν − p̄)`` and ``i(1/(iν − p) − 1/(iν − p̄))``, real and imaginary
     parts, each ``(F, N)``, for ``p_n = −ζ_n + i ω_d,n`` (real arithmetic; ζ, ω_d ``(N,)``)."""
     minus = nu[:, None] - damped[None, :]
@@ -342,7 +361,7 @@ def _beam_transfer(zeta, damped, nu):
     return (x_re + c_re, x_im + c_im), (-(x_im - c_im), x_re - c_re)
 
 
-def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
+def evaluate_frf(prepared: PreparedModel, nu: jax.Array) -> jax.Array:
     """``H(iν)`` at every output column, shape ``(F, O)`` complex (module docstring).
 
     Real arithmetic throughout: the pressure factors ``a − ib`` (:func:`_pressure_transfer`) and
@@ -362,7 +381,7 @@ def evaluate_frf(prepared: PreparedModel, nu) -> jax.Array:
     return prepared.direct[None, :] + (real + 1j * imag)
 
 
-def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
+def excitation_frf(prepared: PreparedModel, nu: jax.Array) -> jax.Array:
     """Modal excitation ``q_n(ν) = K(h_n + Σ_m j_nm b_m(ν))``, ``b_m = λ_m c_m/(λ_m + iν)``."""
     re_w, im_w = _pressure_transfer(prepared.rates, nu)
     b_re = re_w * prepared.rest_pressure[None, :]
@@ -374,7 +393,7 @@ def excitation_frf(prepared: PreparedModel, nu) -> jax.Array:
 # -- time responses ------------------------------------------------------------------------
 
 
-def _exponential_factors(mu_real, mu_complex, times):
+def _exponential_factors(mu_real: jax.Array, mu_complex: jax.Array, times: jax.Array) -> jax.Array:
     """Columns ``[e^{μ_r t}, Re e^{μ_c t}, Im e^{μ_c t}]`` at times ``(k,)``, shape ``(k, Z)``.
 
     Complex poles are evaluated in real arithmetic (amplitude ``e^{Re μ t}`` times the cosine
@@ -389,7 +408,13 @@ def _exponential_factors(mu_real, mu_complex, times):
     )
 
 
-def _outer_weights(mu_real, mu_complex, weights_real, weights_complex, times):
+def _outer_weights(
+    mu_real: jax.Array,
+    mu_complex: jax.Array,
+    weights_real: jax.Array,
+    weights_complex: jax.Array,
+    times: jax.Array,
+) -> jax.Array:
     """``[w_r e^{μ_r t}, 2 Re(w_c e^{μ_c t}), −2 Im(w_c e^{μ_c t})]``, shape ``(k, Z, O)``.
 
     With the right factor ``[e^{μ_r s}, Re e^{μ_c s}, Im e^{μ_c s}]`` its contraction over Z is
@@ -407,7 +432,14 @@ def _outer_weights(mu_real, mu_complex, weights_real, weights_complex, times):
     )
 
 
-def _pole_sum(mu_real, weights_real, mu_complex, weights_complex, T, uniform):
+def _pole_sum(
+    mu_real: jax.Array,
+    weights_real: jax.Array,
+    mu_complex: jax.Array,
+    weights_complex: jax.Array,
+    T: jax.Array,
+    uniform: bool,
+) -> jax.Array:
     """``Σ_m w_m e^{μ_m T} + 2 Re Σ_n w_n e^{μ_n T}`` over real and complex poles, ``(n_T, O)``.
 
     On a uniform grid ``T_i = T_0 + (bJ + j)Δ`` the sum factors through
@@ -434,7 +466,7 @@ def _pole_sum(mu_real, weights_real, mu_complex, weights_complex, T, uniform):
         per_chunk = max(1, min(n_outer, _TABLE_ENTRIES // max(width * outputs, 1)))
         n_chunks = -(-n_outer // per_chunk)
 
-        def chunk(index):
+        def chunk(index: ArrayLike) -> jax.Array:
             blocks = index * per_chunk + jnp.arange(per_chunk, dtype=T.dtype)
             left = _outer_weights(
                 mu_real, mu_complex, weights_real, weights_complex, start + (step * inner) * blocks
@@ -452,14 +484,15 @@ def _pole_sum(mu_real, weights_real, mu_complex, weights_complex, T, uniform):
         return _exponential_factors(mu_real, mu_complex, T) @ weights
     padded = jnp.concatenate([T, jnp.broadcast_to(T[-1], (n_chunks * per_chunk - n,))])
 
-    def direct(index):
+    def direct(index: jax.Array) -> jax.Array:
         times = jax.lax.dynamic_slice_in_dim(padded, index * per_chunk, per_chunk)
         return _exponential_factors(mu_real, mu_complex, times) @ weights
 
-    return jax.lax.map(direct, jnp.arange(n_chunks)).reshape(-1, outputs)[:n]
+    chunks: jax.Array = jax.lax.map(direct, jnp.arange(n_chunks))
+    return chunks.reshape(-1, outputs)[:n]
 
 
-def _exp_table(mu, T):
+def _exp_table(mu: jax.Array, T: jax.Array) -> jax.Array:
     """``e^{μ_k T_i}``, shape ``(n_T, K)``, for a few rates ``μ (K,)`` (real or complex).
 
     Evaluated directly, not by the uniform-grid factorisation of :func:`_pole_sum`: these
@@ -470,12 +503,19 @@ def _exp_table(mu, T):
     return jnp.exp(T[:, None] * mu[None, :])
 
 
-def _phi1_series(z):
+def _phi1_series(z: jax.Array) -> jax.Array:
     """``φ₁(z)`` by its Taylor series, for ``|z| < 0.1`` only (error < 2e-20 there)."""
     return _series(z, [1.0 / _factorial(k + 1) for k in range(11)])
 
 
-def _divided_difference(s, mu, exp_s, exp_mu, T, scale=None):
+def _divided_difference(
+    s: jax.Array,
+    mu: jax.Array,
+    exp_s: jax.Array,
+    exp_mu: jax.Array,
+    T: jax.Array,
+    scale: jax.Array | None = None,
+) -> jax.Array:
     """``(e^{sT} − e^{μT})/(s − μ)`` from the tables ``exp_s``, ``exp_mu`` ``(n_T, K)``.
 
     ``T e^{μT} φ₁((s − μ)T)`` where ``|(s − μ)T| < 0.1`` (no cancellation); ``scale``
@@ -497,13 +537,19 @@ def _divided_difference(s, mu, exp_s, exp_mu, T, scale=None):
     return jnp.where(small, near, far)
 
 
-def _nearest(values, poles):
+def _nearest(values: jax.Array, poles: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Index ``(K,)`` and one-hot mask ``(K, Z)`` of the pole nearest to each value."""
     index = jnp.argmin(jnp.abs(values[:, None] - poles[None, :]), axis=1)
     return index, jnp.arange(poles.shape[0])[None, :] == index[:, None]
 
 
-def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool) -> jax.Array:
+def evaluate_exponential(
+    prepared: PreparedModel,
+    terms: tuple[jax.Array, jax.Array],
+    level: ArrayLike,
+    T: jax.Array,
+    uniform: bool,
+) -> jax.Array:
     """Outputs ``(n_T, O)`` for ``u = Re Σ_k c_k e^{s_k T}`` (``T > 0``) from rest at ``level``.
 
     Excludes the direct term ``D u(T)`` (added by the caller with the rest convention at
@@ -570,7 +616,7 @@ def evaluate_exponential(prepared: PreparedModel, terms, level, T, uniform: bool
     return y + real_table @ real_weights
 
 
-def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
+def evaluate_hold(prepared: PreparedModel, grid: jax.Array, u: jax.Array) -> jax.Array:
     """Outputs ``(G, O)`` on ``grid`` for ``u`` linear between grid points (first-order hold).
 
     ``u[0]`` continues the rest state. The eigen-coordinates are propagated exactly and
@@ -581,14 +627,16 @@ def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
     c, beta_x = prepared.rest_pressure, prepared.input_beam
     out_b, out_x, direct = prepared.out_pressure, prepared.out_beam, prepared.direct
 
-    def output(b, xi, value):
+    def output(b: jax.Array, xi: jax.Array, value: jax.Array) -> jax.Array:
         return (
             b @ out_b
             + 2.0 * (jnp.real(xi) @ jnp.real(out_x) - jnp.imag(xi) @ jnp.imag(out_x))
             + direct * value
         )
 
-    def step(carry, interval):
+    def step(
+        carry: tuple[jax.Array, jax.Array], interval: tuple[jax.Array, jax.Array, jax.Array]
+    ) -> tuple[tuple[jax.Array, jax.Array], jax.Array]:
         b, xi = carry
         dt, u0, u1 = interval
         zb = -prepared.rates * dt
@@ -600,11 +648,14 @@ def evaluate_hold(prepared: PreparedModel, grid, u) -> jax.Array:
         return (b, xi), output(b, xi, u1)
 
     intervals = (grid[1:] - grid[:-1], u[:-1], u[1:])
+    ys: jax.Array
     _, ys = jax.lax.scan(step, (b0, xi0), intervals)
     return jnp.concatenate([output(b0, xi0, u[0])[None], ys])
 
 
-def response_from_columns(prepared, T, columns, method) -> Response:
+def response_from_columns(
+    prepared: PreparedModel, T: jax.Array, columns: jax.Array, method: str
+) -> Response:
     fields = prepared.split(columns)
     return Response(
         T,
@@ -617,7 +668,9 @@ def response_from_columns(prepared, T, columns, method) -> Response:
     )
 
 
-def frf_from_columns(prepared, nu, columns) -> FrequencyResponse:
+def frf_from_columns(
+    prepared: PreparedModel, nu: jax.Array, columns: jax.Array
+) -> FrequencyResponse:
     fields = prepared.split(columns)
     return FrequencyResponse(
         nu,
@@ -630,10 +683,12 @@ def frf_from_columns(prepared, nu, columns) -> FrequencyResponse:
     )
 
 
-def closed_columns(prepared: PreparedModel, inlet, T, uniform: bool) -> jax.Array:
+def closed_columns(prepared: PreparedModel, inlet: Inlet, T: jax.Array, uniform: bool) -> jax.Array:
     """All output columns ``(n_T, O)`` of the closed form, including ``D u(T)``."""
     level = jnp.asarray(inlet.initial_level, T.dtype)
-    y = evaluate_exponential(prepared, inlet.exponential_terms(), level, T, uniform)
+    terms = inlet.exponential_terms()
+    assert terms is not None  # the caller (Closed.solve) checked inlet.is_exponential
+    y = evaluate_exponential(prepared, terms, level, T, uniform)
     # At T = 0 the state is the rest state exactly (the residue sums reproduce it only to
     # rounding): D(X, 0) = 0 after a step, bit for bit.
     y = jnp.where((T == 0)[:, None], level * prepared.rest_output[None, :], y)

@@ -18,11 +18,15 @@ Conventions: the actuator is at rest at ``T = 0`` in the steady state of
 
 from __future__ import annotations
 
+from typing import Any
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
 from .._core._inlets import Inlet, Release, Sine, SmoothedRelease, SmoothedStep, Step
+from .._core._model import Model
 from .._core._solution import (
     Response,
     TimeGrid,
@@ -33,6 +37,7 @@ from .._core._solution import (
 )
 from .._core._validate import is_concrete
 from ._closed import _closed as _closed
+from ._costs import AnyModel, Fields, Times
 from ._lti import _hold_grid as _hold_grid
 from ._lti import _lti as _lti
 from ._methods import METHODS, as_solver
@@ -42,12 +47,12 @@ from ._solver import Solver, concrete_times
 __all__ = ["METHODS", "Response", "inlet_values", "prepare_points", "pressure", "response"]
 
 
-def _check_inlet(inlet):
+def _check_inlet(inlet: object) -> None:
     if not isinstance(inlet, Inlet):
         raise TypeError(f"inlet must be an efn_jax inlet (Step, Sine, ...), got {inlet!r}")
 
 
-def _points_for(model, X):
+def _points_for(model: AnyModel, X: ArrayLike | None) -> jax.Array:
     """Output points: X for a Model (default the tip), the prepared points for a PreparedModel."""
     if isinstance(model, PreparedModel):
         if X is not None:
@@ -60,14 +65,14 @@ def _points_for(model, X):
 
 
 def response(
-    model,
+    model: AnyModel,
     inlet: Inlet,
-    T,
-    X=None,
-    method: str | Solver | None = None,
+    T: Times,
+    X: ArrayLike | None = None,
+    method: str | Solver | type[Solver] | None = None,
     *,
-    fields=FIELDS,
-    **options,
+    fields: Fields = FIELDS,
+    **options: Any,
 ) -> Response:
     """Time response of the actuator to an inlet pressure.
 
@@ -141,7 +146,7 @@ def response(
         ) from None
 
 
-def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
+def pressure(model: AnyModel, inlet: Inlet, T: Times, X: ArrayLike = 1.0) -> jax.Array:
     """Pressure ``P(X, T) = p/E`` along the beam, from the exact field where one is known.
 
     For ``Step``, ``Release``, ``SmoothedStep``, ``SmoothedRelease`` and ``Sine`` (zero phase) the field is the
@@ -170,35 +175,39 @@ def pressure(model, inlet: Inlet, T, X=1.0) -> jax.Array:
     if isinstance(model, PreparedModel):
         model = model.model
     X = prepare_points(X)
-    T = as_times(T)
+    times = as_times(T)
     exact = isinstance(inlet, Step | Release | SmoothedStep | SmoothedRelease) or (
         isinstance(inlet, Sine) and is_concrete(inlet.phase) and float(inlet.phase) == 0.0
     )
     if not exact:
-        field = response(model, inlet, T, X, method="lti", fields="pressure").pressure
+        field = response(model, inlet, times, X, method="lti", fields="pressure").pressure
         assert field is not None  # requested above
         return field
-    T, _ = prepare_times(T)
+    grid, _ = prepare_times(times)
     from ._costs import check_pressure
 
-    check_pressure(int(T.shape[0]), int(X.shape[0]))
-    return _exact_pressure(model, inlet, T, X)
+    check_pressure(int(grid.shape[0]), int(X.shape[0]))
+    return _exact_pressure(model, inlet, grid, X)
 
 
 @eqx.filter_jit
-def _exact_pressure(model, inlet, T, X):
+def _exact_pressure(model: Model, inlet: Inlet, T: jax.Array, X: jax.Array) -> jax.Array:
     from .._core import _pressure as fields
 
     X_f = model.channel_coordinate(X)[None, :]
     Tc = T[:, None]
+    field: jax.Array
     if isinstance(inlet, Step):
-        return inlet.amplitude * fields._step_pressure(X_f, Tc, model.tau)
-    if isinstance(inlet, Release):
-        return inlet.amplitude * fields._release_pressure(X_f, Tc, model.tau)
-    if isinstance(inlet, SmoothedStep):
-        return inlet.amplitude * fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
-    if isinstance(inlet, SmoothedRelease):
+        field = inlet.amplitude * fields._step_pressure(X_f, Tc, model.tau)
+    elif isinstance(inlet, Release):
+        field = inlet.amplitude * fields._release_pressure(X_f, Tc, model.tau)
+    elif isinstance(inlet, SmoothedStep):
+        field = inlet.amplitude * fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
+    elif isinstance(inlet, SmoothedRelease):
         # Linearity: held steady level minus the smoothed step that starts at T = 0.
         smoothed = fields._smoothed_step_pressure(X_f, Tc, model.tau, inlet.delta)
-        return inlet.amplitude * jnp.where(Tc > 0, 1.0 - smoothed, 1.0)
-    return inlet.amplitude * fields._sine_pressure(X_f, Tc, model.tau, inlet.frequency)
+        field = inlet.amplitude * jnp.where(Tc > 0, 1.0 - smoothed, 1.0)
+    else:
+        assert isinstance(inlet, Sine)  # the exact fields only (pressure() chose them)
+        field = inlet.amplitude * fields._sine_pressure(X_f, Tc, model.tau, inlet.frequency)
+    return field

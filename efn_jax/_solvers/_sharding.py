@@ -25,6 +25,9 @@ inside ``fn``: traced parameters are checked at run time (``equinox.error_if``).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
+from typing import Any, TypeAlias
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -34,25 +37,27 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 __all__ = ["batch_sharding", "device_mesh", "sweep"]
 
 AXIS = "batch"
+#: Any pytree (of arrays and static leaves).
+PyTree: TypeAlias = Any
 
 
-def device_mesh(devices=None, axis: str = AXIS) -> Mesh:
+def device_mesh(devices: Iterable[jax.Device] | None = None, axis: str = AXIS) -> Mesh:
     """A one-dimensional mesh over ``devices`` (default: all devices of all processes)."""
-    devices = jax.devices() if devices is None else list(devices)
-    return Mesh(np.asarray(devices), (axis,))
+    chosen = jax.devices() if devices is None else list(devices)
+    return Mesh(np.asarray(chosen), (axis,))
 
 
 def batch_sharding(mesh: Mesh, axis: str | None = None) -> NamedSharding:
     """Sharding that splits the leading (batch) axis over the mesh axis, replicating the rest."""
     axis = axis or mesh.axis_names[0]
-    return NamedSharding(mesh, PartitionSpec(axis))
+    return NamedSharding(mesh, PartitionSpec(axis))  # type: ignore[no-untyped-call]
 
 
-def _leaf_name(path) -> str:
+def _leaf_name(path: tuple[Any, ...]) -> str:
     return "batch" + jax.tree_util.keystr(path)
 
 
-def _batch_size(batch) -> int:
+def _batch_size(batch: PyTree) -> int:
     """The common leading size B of the batch's array leaves, or a ValueError that names them.
 
     Refused: a batch with no array leaf (a list of numbers is a pytree of scalars), a 0-d
@@ -92,12 +97,14 @@ def _batch_size(batch) -> int:
     return size
 
 
-def _short(value, limit: int = 60) -> str:
+def _short(value: object, limit: int = 60) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
+def sweep(
+    fn: Callable[[PyTree], PyTree], batch: PyTree, mesh: Mesh | None = None, *, pad: bool = True
+) -> PyTree:
     """Evaluate ``fn`` on each element of ``batch``, vmapped and sharded over ``mesh``.
 
     Args:
@@ -148,13 +155,15 @@ def sweep(fn, batch, mesh: Mesh | None = None, *, pad: bool = True):
     return out
 
 
-def _sharded(fn, static, sharding):
-    def one(arrays):
+def _sharded(
+    fn: Callable[[PyTree], PyTree], static: PyTree, sharding: NamedSharding
+) -> Callable[[PyTree], PyTree]:
+    def one(arrays: PyTree) -> PyTree:
         return fn(eqx.combine(arrays, static))
 
     @eqx.filter_jit
-    def run(arrays):
+    def run(arrays: PyTree) -> PyTree:
         out = eqx.filter_vmap(one)(arrays)
-        return jax.lax.with_sharding_constraint(out, sharding)
+        return jax.lax.with_sharding_constraint(out, sharding)  # type: ignore[no-untyped-call]
 
     return run

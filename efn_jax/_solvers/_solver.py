@@ -19,17 +19,19 @@ from __future__ import annotations
 
 import abc
 import dataclasses
-from typing import ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple, Self
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
+from .._core._inlets import Inlet
 from .._core._model import Model
 from .._core._modes import BeamTheory
 from .._core._solution import Response, TimeGrid
 from .._core._validate import check_final, check_time_grid
-from ._costs import Cost, model_of
+from ._costs import AnyModel, Cost, Fields, Times, model_of
 from ._poles import PreparedModel
 
 __all__ = ["Solver", "Supports", "concrete_times"]
@@ -70,12 +72,12 @@ class Solver(eqx.Module):
     model_types: ClassVar[tuple[type, ...]] = (Model, PreparedModel)
     beam_theories: ClassVar[tuple[type[BeamTheory], ...] | None] = None
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         check_final(cls, Solver)
 
     @classmethod
-    def from_options(cls, options: dict):
+    def from_options(cls, options: dict[str, Any]) -> Self:
         """The solver with these keyword options (refusing an unknown one by name)."""
         names = {field.name for field in dataclasses.fields(cls)}
         unknown = sorted(set(options) - names)
@@ -85,16 +87,16 @@ class Solver(eqx.Module):
             raise TypeError(f"method={cls.name!r} got unknown options {unknown}")
         return cls(**options)
 
-    def options(self) -> dict:
+    def options(self) -> dict[str, Any]:
         """The options by name (every field)."""
         return {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
 
-    def check_model(self, model) -> None:
+    def check_model(self, model: object) -> None:
         """Refuse a model this solver does not solve (its type, its beam theory)."""
         if not isinstance(model, self.model_types):
             names = " or ".join(t.__name__ for t in self.model_types)
             raise TypeError(f"model must be an efn_jax.{names}, got {type(model).__name__}")
-        beam = model_of(model).beam
+        beam = model_of(model).beam  # type: ignore[arg-type]  # checked just above
         if not self.solves_theory(beam):
             allowed = " or ".join(t.title for t in self.beam_theories or ())
             raise ValueError(
@@ -108,7 +110,9 @@ class Solver(eqx.Module):
         return cls.beam_theories is None or isinstance(beam, cls.beam_theories)
 
     @abc.abstractmethod
-    def solve(self, model, inlet, T, X, fields) -> Response:
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
         """The response at times T and points X.
 
         Args:
@@ -121,21 +125,25 @@ class Solver(eqx.Module):
         """
 
     @abc.abstractmethod
-    def cost(self, model, inlet, T, X, fields) -> Cost | None:
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost | None:
         """The estimated cost of :meth:`solve` (``None``: nothing to estimate, e.g. traced T).
 
         Reads shapes, mode counts and, where a step count depends on it, the concrete last
         time; never compiles or runs anything.
         """
 
-    def check_budget(self, model, inlet, T, X, fields) -> None:
+    def check_budget(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> None:
         """Refuse (:class:`~efn_jax.ResourceError`) a call whose :meth:`cost` is over budget."""
         cost = self.cost(model, inlet, T, X, fields)
         if cost is not None:
             cost.check()
 
 
-def concrete_times(T) -> jax.Array:
+def concrete_times(T: Times) -> jax.Array:
     """Concrete output times as a float array, for the solvers that step on a grid.
 
     Their step grids are built from the values (and they read X), so the array is made under

@@ -21,10 +21,14 @@ at any stiffness. ``A`` is block upper-triangular, so its eigenvalues are the mo
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jax.typing import ArrayLike
 
+from .._core._model import Model
 from ._poles import FIELDS, check_fields
 
 __all__ = ["StateSpace", "state_space"]
@@ -64,7 +68,9 @@ class StateSpace(eqx.Module):
         return slice(start, start + P)
 
 
-def state_space(model, X=1.0, fields="deflection") -> StateSpace:
+def state_space(
+    model: Model, X: ArrayLike = 1.0, fields: str | Iterable[str] = "deflection"
+) -> StateSpace:
     """The model as ``x' = A x + B u``, ``y = C x + D u``, for control design and interop.
 
     Args:
@@ -89,7 +95,6 @@ def state_space(model, X=1.0, fields="deflection") -> StateSpace:
         >>> round(float((D - C @ np.linalg.solve(A, B))[0, 0]), 6)  # the static tip, −K/2
         -0.5
     """
-    from .._core._model import Model
     from .._core._solution import prepare_points
 
     if not isinstance(model, Model):
@@ -110,7 +115,9 @@ def state_space(model, X=1.0, fields="deflection") -> StateSpace:
 
 
 @eqx.filter_jit
-def _state_space(model, X, fields, checks=True):
+def _state_space(
+    model: Model, X: jax.Array, fields: tuple[str, ...], checks: bool = True
+) -> StateSpace:
     if checks:
         model = model.checked()
     coupling, (psi, i2phi, d, sines) = model.coupling_and_outputs(X)
@@ -130,7 +137,7 @@ def _state_space(model, X, fields, checks=True):
     B = jnp.concatenate([jnp.zeros(N, dtype), -omega2 * K * h, lam * c])[:, None]
     P = X.shape[0]
     no_velocity = jnp.zeros((P, N), dtype)
-    blocks = {
+    blocks: dict[str, tuple[jax.Array, ...]] = {
         "elastic": (psi, K * psi @ j, K * psi @ h),
         "quasi_static": (jnp.zeros((P, N), dtype), -K * d, -K * (i2phi - d @ c)),
         "pressure": (jnp.zeros((P, N), dtype), sines, 1.0 - sines @ c),
