@@ -2,14 +2,20 @@
 
 ``response(model, inlet, T, X, method=...)`` returns the total deflection ``D(X, T)``, its parts
 ``D_e`` (elastic, modal) and ``D_p`` (quasi-static, ``−K I₂[ΦP]``) and the pressure ``P(X, T)``.
+A method is a solver object (:mod:`efn_jax._solvers._solver`), or its name with keyword
+options, parsed once here (:func:`efn_jax._solvers._methods.as_solver`):
 
-| method | what | inlets |
-| --- | --- | --- |
-| ``closed`` | exact modal superposition (:mod:`efn_jax._system`) | Step, SmoothedStep, Sine, Release |
-| ``lti`` | exact first-order-hold propagation on a time grid | any (exact for Samples) |
-| ``ode`` | the modal ODEs integrated by diffrax | any |
-| ``pde`` | pressure PDE (13) by the method of lines + beam modes, diffrax | any |
-| ``fd`` | the paper's appendix finite differences, stencil and BCs corrected | any |
+| method | solver | what | inlets |
+| --- | --- | --- | --- |
+| ``closed`` | :class:`~efn_jax.Closed` | exact modal superposition (:mod:`efn_jax._poles`) | Step, SmoothedStep, Sine, Release |
+| ``lti`` | :class:`~efn_jax.LTI` | exact first-order-hold propagation on a time grid | any (exact for Samples) |
+| ``ode`` | :class:`~efn_jax.ODE` | the modal ODEs integrated by diffrax | any |
+| ``pde`` | :class:`~efn_jax.PDE` | pressure PDE (13) by the method of lines + beam modes, diffrax | any |
+| ``fd`` | :class:`~efn_jax.FD` | the paper's appendix finite differences, stencil and BCs corrected | any |
+
+The entry reads the solver's :attr:`~efn_jax.Solver.supports` (traced times, forward mode) to
+refuse what it cannot do with one clear line, and holds its :meth:`~efn_jax.Solver.cost`
+against the resource budget before anything runs.
 
 Conventions: the actuator is at rest at ``T = 0`` in the steady state of
 ``inlet.initial_level`` (zero except for ``Release``); outputs at ``T = 0`` are that state, so
