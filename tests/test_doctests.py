@@ -25,6 +25,9 @@ MODULES = sorted(
 HEAVY = {
     "efn_jax._solvers._frf",
     "efn_jax._solvers._ode",
+    "efn_jax._solvers._pde",
+    "efn_jax._solvers._closed",
+    "efn_jax._solvers._lti",
     "efn_jax._core._pressure",
     "efn_jax._solvers._response",
     "efn_jax._solvers._sharding",
