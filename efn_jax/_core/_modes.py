@@ -397,8 +397,9 @@ class BeamTheory(eqx.Module):
     registry of ``efn_jax/_core/_theories.py`` parses them.
 
     Concrete theories are final (equinox's abstract/final pattern): subclass
-    :class:`BeamTheory`, define the class variables and the abstract methods, and register the
-    class in ``efn_jax/_core/_theories.py``.
+    :class:`BeamTheory`, declare its parameters as static fields
+    (``eqx.field(static=True)``), define the class variables and the abstract methods, and
+    register the class in ``efn_jax/_core/_theories.py``.
 
     Class variables:
         name: the theory's name in scenes and summaries (``"timoshenko"``).

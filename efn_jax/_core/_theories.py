@@ -47,7 +47,10 @@ def beam_theory_class(name: object, label: str = "beam") -> type[BeamTheory]:
 
 def _owner(parameter: str) -> type[BeamTheory]:
     """The registered theory that has ``parameter``."""
-    return next(t for t in BEAM_THEORIES.values() if parameter in t.parameter_names())
+    for theory in BEAM_THEORIES.values():
+        if parameter in theory.parameter_names():
+            return theory
+    raise TypeError(f"no beam theory has a parameter named {parameter!r}")
 
 
 def beam_theory(
