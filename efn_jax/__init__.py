@@ -31,6 +31,8 @@ from ._core._layouts import Uniform as Uniform
 from ._core._model import Coupling as Coupling
 from ._core._model import Model as Model
 from ._core._modes import BeamBasis as BeamBasis
+from ._core._modes import BeamTheory as BeamTheory
+from ._core._modes import EulerBernoulli as EulerBernoulli
 from ._core._modes import EulerBernoulliBasis as EulerBernoulliBasis
 from ._core._modes import cantilever_eigenvalues as cantilever_eigenvalues
 from ._core._modes import mode_shape as mode_shape
@@ -52,6 +54,7 @@ from ._core._resources import ResourceError as ResourceError
 from ._core._solution import FrequencyResponse as FrequencyResponse
 from ._core._solution import Response as Response
 from ._core._solution import TimeGrid as TimeGrid
+from ._core._timoshenko import Timoshenko as Timoshenko
 from ._core._timoshenko import TimoshenkoBasis as TimoshenkoBasis
 from ._core._timoshenko import cowper_shear_coefficient as cowper_shear_coefficient
 from ._core._timoshenko import timoshenko_critical_frequency as timoshenko_critical_frequency
@@ -90,17 +93,24 @@ from ._fit._data import read_data as read_data
 from ._io._chamber_files import write_chamber_pattern as write_chamber_pattern
 from ._io._data_files import write_data as write_data
 from ._io._files import write_atomic as write_atomic
+from ._solvers._closed import Closed as Closed
+from ._solvers._fd import FD as FD
 from ._solvers._frf import frf as frf
 from ._solvers._frf import modal_excitation as modal_excitation
 from ._solvers._frf import pressure_frf as pressure_frf
+from ._solvers._lti import LTI as LTI
+from ._solvers._methods import METHODS as METHODS
+from ._solvers._ode import ODE as ODE
+from ._solvers._pde import PDE as PDE
 from ._solvers._poles import PreparedModel as PreparedModel
 from ._solvers._poles import prepare as prepare
-from ._solvers._response import METHODS as METHODS
 from ._solvers._response import pressure as pressure
 from ._solvers._response import response as response
 from ._solvers._sharding import batch_sharding as batch_sharding
 from ._solvers._sharding import device_mesh as device_mesh
 from ._solvers._sharding import sweep as sweep
+from ._solvers._solver import Solver as Solver
+from ._solvers._solver import Supports as Supports
 from ._solvers._state_space import StateSpace as StateSpace
 from ._solvers._state_space import state_space as state_space
 

@@ -25,7 +25,8 @@ import efn_jax as ej
 from efn_jax._analysis._planner import cost_model, panels_for, plan
 from efn_jax._core._model import Coupling
 from efn_jax._core._system import DiagonalSystem, assemble_outputs
-from efn_jax._solvers._response import _hold_grid, inlet_values
+from efn_jax._solvers._lti import _hold_grid
+from efn_jax._solvers._response import inlet_values
 
 N_REF, M_REF = 40, 1024
 N_GRID = [1, 2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 28, 32, 40]
@@ -323,7 +324,7 @@ def test_planner_binds_no_jax_primitive(monkeypatch):
 @pytest.mark.slow
 def test_numpy_modal_data_matches_model(layout, length_ratio):
     """The planner's numpy layout integrals equal the Model's JAX quadrature (a second rule)."""
-    from efn_jax._analysis._planner import _modal_data
+    from efn_jax._analysis._modal_data import modal_data as _modal_data
 
     N, M = 6, 24
     model = ej.Model(
@@ -355,12 +356,10 @@ def test_closed_drive_matches_first_order_hold(inlet):
     Reference: ``_propagate`` integrates ``z' = −r z + P_in'`` exactly for the piecewise-linear
     interpolant of P_in on a grid of step 1e-3, whose error is O(Δ²·max|P_in''|) ~ 1e-5 here.
     """
-    from efn_jax._analysis._planner import (
-        _closed_drive,
-        _exponential_terms,
-        _inlet_pieces,
-        _propagate,
-    )
+    from efn_jax._analysis._drives import closed_drive as _closed_drive
+    from efn_jax._analysis._drives import exponential_terms as _exponential_terms
+    from efn_jax._analysis._drives import inlet_pieces as _inlet_pieces
+    from efn_jax._analysis._drives import propagate as _propagate
 
     T = np.linspace(0.0, 4.0, 21)
     grid = np.union1d(np.linspace(0.0, 4.0, 4001), T)
@@ -402,7 +401,8 @@ def _water(actuator):
 
 def test_beam_choice_slender_is_euler_bernoulli():
     p = plan(_water(SLENDER), ej.Step(1.0), T_STEP, tolerance=1e-3, **SLENDER.beam_parameters())
-    assert p.beam == "euler-bernoulli" and p.apply(_water(SLENDER)).beam == "euler-bernoulli"
+    assert isinstance(p.beam, ej.EulerBernoulli)
+    assert isinstance(p.apply(_water(SLENDER)).beam, ej.EulerBernoulli)
     assert 0 < p.beam_error < 1e-3 and "≤ target" in p.beam_reason
 
 
@@ -412,9 +412,9 @@ def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_o
     groups = TABLE_I.beam_parameters()
     model = _water(TABLE_I)
     p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, **groups)
-    assert p.beam == "timoshenko" and p.beam_error > 1e-3
+    assert isinstance(p.beam, ej.Timoshenko) and p.beam_error > 1e-3
     thick = p.apply(model)
-    assert thick.beam == "timoshenko"
+    assert isinstance(thick.beam, ej.Timoshenko)
     assert (thick.rotary_inertia, thick.shear_flexibility) == pytest.approx(
         (groups["rotary_inertia"], groups["shear_flexibility"]), rel=1e-12
     )
@@ -426,22 +426,24 @@ def test_beam_choice_table_i_step_is_timoshenko_and_estimate_is_the_documented_o
     assert p.beam_error == pytest.approx(ref["estimate"], rel=1e-9)
     assert est["highest_mode"] == ref["highest_mode"] == 2
     # a Timoshenko model of the scene gives its own r², s² to "auto"
-    assert plan(thick, ej.Step(1.0), T_STEP, tolerance=1e-3).beam == "timoshenko"
+    assert isinstance(plan(thick, ej.Step(1.0), T_STEP, tolerance=1e-3).beam, ej.Timoshenko)
 
 
 def test_beam_choice_forced_and_refused():
     groups = TABLE_I.beam_parameters()
     model = _water(TABLE_I)
     p = plan(model, ej.Step(1.0), T_STEP, tolerance=1e-3, beam="euler-bernoulli", **groups)
-    assert p.beam == "euler-bernoulli" and p.beam_error > 1e-3 and "forced" in p.beam_reason
+    assert isinstance(p.beam, ej.EulerBernoulli)
+    assert p.beam_error > 1e-3 and "forced" in p.beam_reason
     q = plan(_water(SLENDER), ej.Step(1.0), T_STEP, beam="timoshenko", **SLENDER.beam_parameters())
-    assert q.beam == "timoshenko" and q.apply(_water(SLENDER)).beam == "timoshenko"
+    assert isinstance(q.beam, ej.Timoshenko)
+    assert isinstance(q.apply(_water(SLENDER)).beam, ej.Timoshenko)
     # a Timoshenko model forced back to Euler–Bernoulli
     back = p.apply(ej.Model.from_actuator(TABLE_I, "water", beam="timoshenko"))
-    assert back.beam == "euler-bernoulli" and back.rotary_inertia == 0.0
+    assert isinstance(back.beam, ej.EulerBernoulli) and back.rotary_inertia == 0.0
     # without r², s² there is nothing to estimate: auto keeps Euler–Bernoulli
     plain = plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP)
-    assert plain.beam == "euler-bernoulli" and plain.beam_error is None
+    assert isinstance(plain.beam, ej.EulerBernoulli) and plain.beam_error is None
     with pytest.raises(ValueError, match="rotary_inertia r² and shear_flexibility"):
         plan(ej.Model(tau=1e-2, zeta=0.11), ej.Step(1.0), T_STEP, beam="timoshenko")
     with pytest.raises(ValueError, match="did you mean 'timoshenko'"):
@@ -462,7 +464,7 @@ def test_beam_choice_binds_no_jax_primitive(monkeypatch):
     # r², s² not seen before: the Timoshenko spectrum is computed here, in numpy
     plan(model, step, T_SHORT, rotary_inertia=2.5e-4, shear_flexibility=9e-4)
     p = plan(model, nu=NU, tolerance=1e-3, **groups)
-    assert p.beam == "timoshenko" and p.beam_estimate["horizon"] is None
+    assert isinstance(p.beam, ej.Timoshenko) and p.beam_estimate["horizon"] is None
 
 
 @pytest.mark.slow

@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from .._core._theories import BEAM_THEORIES
+from .._solvers._methods import METHODS
 from ._keys import (
     InvalidValue,
     Key,
@@ -43,8 +45,8 @@ from ._study_schema import STUDY_TABLES
 
 __all__ = ["SCHEMA", "SceneError", "validate"]
 
-SOLVER_METHODS = ("auto", "closed", "lti", "ode", "pde", "fd")
-BEAM_CHOICES = ("auto", "euler-bernoulli", "timoshenko")
+SOLVER_METHODS = ("auto", *METHODS)
+BEAM_CHOICES = ("auto", *BEAM_THEORIES)
 FLUID_NAMES = ("air", "water", "glycerol", "air_paper", "water_paper", "glycerol_paper")
 
 #: The scene schema: table → key → spec. Unknown tables and keys are errors.

@@ -20,16 +20,23 @@ in which every term is bounded by a small constant for every ``n`` and ``X``.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import functools
 import math
+from typing import Any, ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
+
+from ._validate import check_final
 
 __all__ = [
     "BeamBasis",
+    "BeamTheory",
+    "EulerBernoulli",
     "EulerBernoulliBasis",
     "cantilever_eigenvalues",
     "mode_shape",
@@ -83,7 +90,7 @@ def _check_count(name: str, value: int, maximum: int = 100_000) -> int:
     return int(value)
 
 
-def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
+def cantilever_eigenvalues(n_modes: int, dtype: DTypeLike | None = None) -> jax.Array:
     """Eigenvalues ``α_n`` of the clamped-free Euler–Bernoulli beam.
 
     The ``α_n`` are the positive roots of ``cosh α cos α + 1 = 0`` in increasing order; the
@@ -105,7 +112,7 @@ def cantilever_eigenvalues(n_modes: int, dtype=None) -> jax.Array:
     return jnp.asarray(_eigenvalues_float64(n_modes), dtype=dtype or jnp.result_type(float))
 
 
-def _shape_from_alpha(X, alpha, derivative: int, xp=jnp):
+def _shape_from_alpha(X: Any, alpha: Any, derivative: int, xp: Any = jnp) -> Any:
     """``Ψ^{(k)}(X)`` for eigenvalue(s) ``alpha``, broadcasting ``X[..., None]`` against alpha.
 
     ``xp``: the array namespace (``jax.numpy``, or ``numpy`` for the planner's float64 estimates).
@@ -127,7 +134,7 @@ def _shape_from_alpha(X, alpha, derivative: int, xp=jnp):
     return value * alpha**derivative
 
 
-def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
+def mode_shape(X: ArrayLike, n_modes: int, derivative: int = 0) -> jax.Array:
     """Clamped-free mode shapes ``Ψ_n(X)`` or their X-derivatives, for ``n = 1 … n_modes``.
 
     ``Ψ_n`` solves ``Ψ'''' = α_n⁴ Ψ`` with ``Ψ(0) = Ψ'(0) = Ψ''(1) = Ψ'''(1) = 0``, normalised
@@ -155,10 +162,11 @@ def mode_shape(X, n_modes: int, derivative: int = 0) -> jax.Array:
     if not jnp.issubdtype(X.dtype, jnp.floating):
         X = X.astype(jnp.result_type(float))
     alpha = cantilever_eigenvalues(n_modes, dtype=X.dtype).reshape((1,) * X.ndim + (n_modes,))
-    return _shape_from_alpha(X[..., None], alpha, derivative)
+    shape: jax.Array = _shape_from_alpha(X[..., None], alpha, derivative)
+    return shape
 
 
-def pressure_wavenumbers(n_modes: int, dtype=None) -> jax.Array:
+def pressure_wavenumbers(n_modes: int, dtype: DTypeLike | None = None) -> jax.Array:
     """Pressure-mode wavenumbers ``β_m = (2m − 1)π/2``, ``m = 1 … n_modes`` (eq. (20)).
 
     Args:
@@ -173,7 +181,7 @@ def pressure_wavenumbers(n_modes: int, dtype=None) -> jax.Array:
     return jnp.asarray((2.0 * m - 1.0) * np.pi / 2.0, dtype=dtype or jnp.result_type(float))
 
 
-def pressure_mode(X_f, n_modes: int) -> jax.Array:
+def pressure_mode(X_f: ArrayLike, n_modes: int) -> jax.Array:
     """Pressure modes ``sin(β_m X_f)`` of the sealed channel (eq. (20)).
 
     Args:
@@ -190,7 +198,7 @@ def pressure_mode(X_f, n_modes: int) -> jax.Array:
     return pressure_mode_block(X_f, 0, n_modes)
 
 
-def pressure_mode_block(X_f, first, count: int) -> jax.Array:
+def pressure_mode_block(X_f: jax.Array, first: ArrayLike, count: int) -> jax.Array:
     """``sin(β_m X_f)`` for ``m = first + 1 … first + count``, shape ``X_f.shape + (count,)``.
 
     Above ``_DIRECT_SINES`` modes, by angle addition rather than one sine per entry: with
@@ -230,7 +238,7 @@ def pressure_mode_block(X_f, first, count: int) -> jax.Array:
     return sines.reshape(X_f.shape + (outer * inner,))[..., :count]
 
 
-def pressure_mode_projection(rows, X_f, count: int) -> jax.Array:
+def pressure_mode_projection(rows: jax.Array, X_f: jax.Array, count: int) -> jax.Array:
     """``Σ_q rows[r, q] sin(β_m X_f[q])`` for ``m = 1 … count``, shape ``(R, count)``.
 
     Integrals of weighted pressure modes at quadrature nodes — the coupling
@@ -263,10 +271,10 @@ def pressure_mode_projection(rows, X_f, count: int) -> jax.Array:
     doubled = jnp.concatenate([rows, rows], axis=1).astype(dtype)  # (R, 2n)
     outer_block = max(1, min(outer, _BLOCK_ENTRIES // (2 * n)))
 
-    def group(outer_start, n_a):
+    def group(outer_start: ArrayLike, n_a: int) -> jax.Array:
         theta = x[None, :] * (inner * (outer_start + jnp.arange(n_a, dtype=dtype)) + 0.5)[:, None]
         trig = jnp.concatenate([jnp.sin(theta), jnp.cos(theta)], axis=1)  # (a, 2n)
-        per_row = jax.lax.map(lambda weights: (trig * weights[None, :]) @ right, doubled)
+        per_row: jax.Array = jax.lax.map(lambda weights: (trig * weights[None, :]) @ right, doubled)
         return per_row.reshape(n_rows, n_a * inner)  # (R, a·B)
 
     if outer_block == outer:
@@ -295,15 +303,15 @@ class BeamBasis(eqx.Module):
     n_modes: eqx.AbstractVar[int]
 
     @abc.abstractmethod
-    def frequencies(self, dtype=None) -> jax.Array:
+    def frequencies(self, dtype: DTypeLike | None = None) -> jax.Array:
         """Natural frequencies ``ω_n`` in units of ``Ω``, shape ``(N,)``."""
 
     @abc.abstractmethod
-    def deflection(self, X, derivative: int = 0) -> jax.Array:
+    def deflection(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``W_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
 
     @abc.abstractmethod
-    def rotation(self, X, derivative: int = 0) -> jax.Array:
+    def rotation(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Θ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
 
     @property
@@ -311,19 +319,30 @@ class BeamBasis(eqx.Module):
         """``r²``: the weight of ``Θ_mΘ_n`` in the mass inner product (0 for Euler–Bernoulli)."""
         return 0.0
 
-    def eigenvalues(self, dtype=None) -> jax.Array:
+    def eigenvalues(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``√ω_n``, shape ``(N,)``."""
         return jnp.sqrt(self.frequencies(dtype))
 
-    def shape(self, X, derivative: int = 0) -> jax.Array:
+    def shape(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``W_n(X)`` for ``derivative = 0``, else ``Θ_n^{(derivative − 1)}(X)``; ``X.shape + (N,)``."""
         if derivative == 0:
             return self.deflection(X)
         return self.rotation(X, derivative - 1)
 
-    def curvature(self, X) -> jax.Array:
+    def curvature(self, X: ArrayLike) -> jax.Array:
         """Bending curvature ``Θ_n'(X)``, the kernel of the eigen-curvature coupling."""
         return self.rotation(X, 1)
+
+    def static_projection(self, X: ArrayLike, dtype: DTypeLike | None = None) -> jax.Array:
+        """``Θ_n'(X)/ω_n²``: the static solution's modal kernel, shape ``X.shape + (N,)``.
+
+        The static shape under an eigen-curvature ``f`` is ``I₂[f]`` in either theory (no
+        shear force acts), and its coordinate on mode n is ``⟨mode_n, I₂[f]⟩ = ∫₀¹ f Θ_n'/ω_n²
+        dX`` (by parts, with the clamped-free conditions; ``Ψ_n''/α_n⁴`` for a slender beam):
+        the coupling ``g_n``, ``j_nm`` and the pde's pressure map integrate it.
+        """
+        alpha = self.eigenvalues(dtype)
+        return self.curvature(X) / alpha.reshape((1,) * jnp.ndim(X) + alpha.shape) ** 4
 
 
 class EulerBernoulliBasis(BeamBasis):
@@ -339,27 +358,154 @@ class EulerBernoulliBasis(BeamBasis):
 
     n_modes: int = eqx.field(static=True)
 
-    def __check_init__(self):
+    def __check_init__(self) -> None:
         _check_count("n_modes", self.n_modes)
 
-    def eigenvalues(self, dtype=None) -> jax.Array:
+    def eigenvalues(self, dtype: DTypeLike | None = None) -> jax.Array:
         """``α_n``, shape ``(N,)``."""
         return cantilever_eigenvalues(self.n_modes, dtype=dtype)
 
-    def frequencies(self, dtype=None) -> jax.Array:
+    def frequencies(self, dtype: DTypeLike | None = None) -> jax.Array:
         """Natural frequencies ``ω_n = α_n²`` in units of ``Ω``, shape ``(N,)``."""
         return self.eigenvalues(dtype) ** 2
 
-    def deflection(self, X, derivative: int = 0) -> jax.Array:
+    def deflection(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, ``k ∈ {0, …, 4}``, shape ``X.shape + (N,)``."""
         return mode_shape(X, self.n_modes, derivative)
 
-    def rotation(self, X, derivative: int = 0) -> jax.Array:
+    def rotation(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Θ_n^{(k)} = Ψ_n^{(k+1)}``, ``k ∈ {0, …, 3}``, shape ``X.shape + (N,)``."""
         if derivative not in (0, 1, 2, 3):
             raise ValueError(f"derivative must be one of 0, 1, 2, 3, got {derivative!r}")
         return mode_shape(X, self.n_modes, derivative + 1)
 
-    def shape(self, X, derivative: int = 0) -> jax.Array:
+    def shape(self, X: ArrayLike, derivative: int = 0) -> jax.Array:
         """``Ψ_n^{(k)}(X)``, shape ``X.shape + (N,)``."""
         return mode_shape(X, self.n_modes, derivative)
+
+
+class BeamTheory(eqx.Module):
+    """A beam theory: what a :class:`~efn_jax.Model` knows of its beam, at any mode count.
+
+    A theory is static configuration (every field static, so it is hashable and compared by
+    value): a Model holds it as its ``beam`` field and derives its modal basis at N modes from
+    it (:meth:`basis`), through which the solvers reach frequencies, mode shapes, the coupling
+    kernel and the static solution. The planner and the resource guards read the float64
+    spectrum (:meth:`frequencies`, numpy, nothing compiled), the largest mode count and the
+    simpler theories that approximate this one (:meth:`simpler`). Strings name a theory only
+    at the edge (``Model(beam="timoshenko")``, a scene's ``[solver] beam``), where the
+    registry of ``efn_jax/_core/_theories.py`` parses them.
+
+    Concrete theories are final (equinox's abstract/final pattern): subclass
+    :class:`BeamTheory`, declare its parameters as static fields
+    (``eqx.field(static=True)``), define the class variables and the abstract methods, and
+    register the class in ``efn_jax/_core/_theories.py``.
+
+    Class variables:
+        name: the theory's name in scenes and summaries (``"timoshenko"``).
+        title: its name in sentences (``"Timoshenko"``).
+        max_modes: the largest mode count its basis computes.
+        fidelity: how much of the beam's physics it keeps (0: Euler–Bernoulli); a scene whose
+            outputs were planned with different theories keeps the one of highest fidelity.
+        rotation_is_slope: whether the mode rotation is the deflection's slope (no shear
+            deformation), so that a deflection field alone gives the modal coordinates.
+        symbols: the printed symbol of each parameter (``{"rotary_inertia": "r²"}``).
+    """
+
+    name: eqx.AbstractClassVar[str]
+    title: eqx.AbstractClassVar[str]
+    max_modes: eqx.AbstractClassVar[int]
+    fidelity: eqx.AbstractClassVar[int]
+    rotation_is_slope: eqx.AbstractClassVar[bool]
+    symbols: ClassVar[dict[str, str]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        check_final(cls, BeamTheory)
+
+    @abc.abstractmethod
+    def basis(self, n_modes: int) -> BeamBasis:
+        """The modal basis of this theory at ``n_modes`` modes."""
+
+    @abc.abstractmethod
+    def frequencies(self, n_modes: int) -> np.ndarray:
+        """Natural frequencies ``ω_n`` (units of Ω) of the first ``n_modes`` modes.
+
+        numpy float64, computed without JAX (and cached): the planner and the resource guards
+        read them before anything is compiled.
+        """
+
+    @classmethod
+    @abc.abstractmethod
+    def from_actuator(cls, actuator: Any) -> BeamTheory:
+        """This theory of a physical :class:`~efn_jax.Actuator`'s beam (its section groups)."""
+
+    @classmethod
+    def check_parameter(cls, label: str, value: float) -> float:
+        """``value`` of a parameter, checked against its range (``label`` names it)."""
+        if not math.isfinite(value):
+            raise ValueError(f"{label} must be finite, got {value!r}")
+        return value
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        """The names of the theory's parameters (its fields)."""
+        return tuple(field.name for field in dataclasses.fields(cls))
+
+    def parameters(self) -> dict[str, float]:
+        """The theory's parameters by name (empty for Euler–Bernoulli)."""
+        return {name: getattr(self, name) for name in self.parameter_names()}
+
+    def simpler(self) -> tuple[BeamTheory, ...]:
+        """Cheaper theories that approximate this one, simplest first (the planner's ``auto``
+        tries them in this order before this one)."""
+        return ()
+
+    def describe(self) -> dict[str, str | float]:
+        """``{"beam": name, **parameters}``, for a summary (``summary.json``, design files)."""
+        return {"beam": self.name, **self.parameters()}
+
+    def parameter_text(self) -> str:
+        """The parameters for a sentence, e.g. ``"r²=0.0003, s²=0.00105"`` (empty if none)."""
+        return ", ".join(
+            f"{self.symbols.get(name, name)}={value:.3g}"
+            for name, value in self.parameters().items()
+        )
+
+    def __str__(self) -> str:
+        return self.name
+
+
+class EulerBernoulli(BeamTheory):
+    """The slender (Euler–Bernoulli) beam: no shear deformation, no rotary inertia.
+
+    Its modes solve ``Ψ'''' = α_n⁴ Ψ`` (:class:`EulerBernoulliBasis`), ``ω_n = α_n²``: the
+    paper's theory and a :class:`~efn_jax.Model`'s default.
+
+    Example:
+        >>> import efn_jax as ej
+        >>> theory = ej.EulerBernoulli()
+        >>> theory.name, round(float(theory.frequencies(1)[0]), 6)
+        ('euler-bernoulli', 3.516015)
+    """
+
+    name: ClassVar[str] = "euler-bernoulli"
+    title: ClassVar[str] = "Euler–Bernoulli"
+    max_modes: ClassVar[int] = 100_000
+    fidelity: ClassVar[int] = 0
+    rotation_is_slope: ClassVar[bool] = True
+
+    def basis(self, n_modes: int) -> EulerBernoulliBasis:
+        """:class:`EulerBernoulliBasis` of ``n_modes`` modes."""
+        return EulerBernoulliBasis(n_modes)
+
+    def frequencies(self, n_modes: int) -> np.ndarray:
+        """``α_n²`` in float64 (numpy; the cached roots of ``cosh α cos α + 1 = 0``)."""
+        alpha = _eigenvalues_float64(_check_count("n_modes", n_modes, self.max_modes))
+        omega: np.ndarray = alpha**2
+        return omega
+
+    @classmethod
+    def from_actuator(cls, actuator: Any) -> EulerBernoulli:
+        """The slender beam needs nothing from the actuator."""
+        return cls()

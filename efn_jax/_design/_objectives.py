@@ -37,13 +37,15 @@ the uniform layout Φ ≡ 1 (same normalisation: both have ∫Φ² = 1 under ``"
 
 from __future__ import annotations
 
+from typing import Any
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._core._inlets import Bump
-from .._core._modes import EulerBernoulliBasis, mode_shape
+from .._core._modes import mode_shape
 from ._objective import AbstractModalMeasure
 
 __all__ = [
@@ -430,8 +432,8 @@ def verify_leakage(
     a, b = edges[:-1], edges[1:]
     X = (a[:, None] + 0.5 * (b - a)[:, None] * (t[None, :] + 1.0)).ravel()
     WX = (0.5 * (b - a)[:, None] * w[None, :]).ravel()
-    options = {"max_step": float(bump.width) / 64} if method == "lti" else {}
-    if isinstance(model.basis, EulerBernoulliBasis):
+    options: dict[str, Any] = {"max_step": float(bump.width) / 64} if method == "lti" else {}
+    if model.beam.rotation_is_slope:  # Θ = W': the deflection alone gives a_n
         r = response(model, bump, T, X, method=method, **options)
         psi = np.asarray(mode_shape(jnp.asarray(X), model.n_modes))  # (P, N)
         amplitudes = np.asarray(r.deflection) @ (WX[:, None] * psi)  # (n_T, N)

@@ -58,22 +58,31 @@ linear in the input tangent: ``jax.jvp``, ``jax.grad`` and ``jax.jacrev`` all wo
 float32: the explicit update ``D^{n+1} = 2D^n − D^{n−1} − ΔT² δ⁴D`` accumulates rounding at
 every step, amplified by the grid (max |tip error| / steady tip against float64, τ = 1e-2,
 unit step: 8.2e-4 at n_grid = 16, T = 2 (1 024 steps); 0.10 at n_grid = 32, T = 5 (10 240);
-0.79 at n_grid = 64, T = 20 (164 000; issue 12 saw 24 %)). ``fd_response`` estimates it as
+0.79 at n_grid = 64, T = 20 (164 000; issue 12 saw 24 %)). ``FD.solve`` estimates it as
 ``ε₃₂·n_steps·n_grid²/12`` (2.6e-3, 0.10, 6.7 at those points: at or above every measurement)
 and refuses float32 above ``FLOAT32_LIMIT`` = 1 %, naming float64 and the other methods.
 """
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import equinox as eqx
 import jax
 import jax.flatten_util
 import jax.numpy as jnp
 import numpy as np
+from jax.typing import ArrayLike, DTypeLike
 
+from .._core._inlets import Inlet
+from .._core._layouts import Layout
+from .._core._model import Model
+from .._core._modes import BeamTheory, EulerBernoulli
 from .._core._solution import Response, inlet_values
+from ._costs import AnyModel, Cost, Fields, Times, end_time, model_of
+from ._solver import Solver, Supports
 
-__all__ = ["fd_response"]
+__all__ = ["FD"]
 
 BOUNDARIES = ("corrected", "homogeneous")
 PRESSURE_SCHEMES = ("euler", "crank-nicolson")
@@ -87,13 +96,13 @@ DENSE_PRESSURE_MAX = 96
 UNROLL = 8
 
 
-def _check_int(name, value, minimum):
+def _check_int(name: str, value: object, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"fd option {name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
-def _hat_average(layout, n_grid, dtype, order=8):
+def _hat_average(layout: Layout, n_grid: int, dtype: DTypeLike, order: int = 8) -> jax.Array:
     """``Φ̄_i = ∫ hat_i Φ / ∫ hat_i`` on the beam grid, split at the layout's breakpoints."""
     nodes = np.linspace(0.0, 1.0, n_grid + 1)
     points = np.unique(np.concatenate([nodes, np.asarray(layout.breakpoints(), float)]))
@@ -105,22 +114,23 @@ def _hat_average(layout, n_grid, dtype, order=8):
     cell = np.broadcast_to(cell[:, None], x.shape).ravel()
     t = (x.ravel() * n_grid - cell).clip(0.0, 1.0)
     phi = layout(jnp.asarray(x.ravel(), dtype))
-    w = jnp.asarray(w.ravel(), dtype)
-    t = jnp.asarray(t, dtype)
+    weights, local = jnp.asarray(w.ravel(), dtype), jnp.asarray(t, dtype)
     integral = jnp.zeros(n_grid + 1, phi.dtype)
-    integral = integral.at[cell].add(w * phi * (1.0 - t)).at[cell + 1].add(w * phi * t)
+    integral = (
+        integral.at[cell].add(weights * phi * (1.0 - local)).at[cell + 1].add(weights * phi * local)
+    )
     support = np.full(n_grid + 1, 1.0 / n_grid)
     support[[0, -1]] *= 0.5
     return integral / jnp.asarray(support, dtype)
 
 
-def _double_sum(f, h):
+def _double_sum(f: jax.Array, h: float) -> jax.Array:
     """Discrete ``I₂``: ``u`` with ``δ²u_i = f_i`` (i < N), ``u_0 = 0``, ``u_{−1} = u_1``."""
     slopes = h * (jnp.cumsum(f[:-1]) - 0.5 * f[0])
     return jnp.concatenate([jnp.zeros(1, f.dtype), h * jnp.cumsum(slopes)])
 
 
-def _cubic_weights(X, n_grid):
+def _cubic_weights(X: ArrayLike, n_grid: int) -> tuple[np.ndarray, np.ndarray]:
     """Indices ``(P, 4)`` and 4-point Lagrange weights for node values on the uniform grid."""
     s = np.asarray(X, float) * n_grid
     first = np.clip(np.floor(s).astype(int) - 1, 0, n_grid - 3)
@@ -133,6 +143,10 @@ def _cubic_weights(X, n_grid):
     return idx, w
 
 
+#: The state of the time loop: ``(D^{n−1}, D^n, P^{n−1}, P^n, n)``.
+State = tuple[jax.Array, jax.Array, jax.Array, jax.Array, jax.Array]
+
+
 class _Config(eqx.Module):
     n_grid: int = eqx.field(static=True)
     n_pressure: int = eqx.field(static=True)
@@ -140,23 +154,14 @@ class _Config(eqx.Module):
     scheme: str = eqx.field(static=True)
 
 
-def fd_response(
-    model,
-    inlet,
-    T,
-    X,
-    *,
-    n_grid: int = 64,
-    courant: float = 0.5,
-    pressure_grid: int | None = None,
-    max_steps: int = DEFAULT_MAX_STEPS,
-    boundary: str = "corrected",
-    pressure_scheme: str = "euler",
-) -> Response:
-    """Finite-difference response (module docstring): the appendix scheme, corrected.
+class FD(Solver):
+    """The paper's appendix finite differences, stencil and boundary conditions corrected.
 
-    Args:
-        model, inlet, T, X: as :func:`efn_jax.response` (T concrete, non-decreasing, ≥ 0).
+    Explicit in the beam (35), implicit in the pressure (36), on uniform grids (module
+    docstring). Euler–Bernoulli beams only. Supports ``jax.vmap``, ``jax.grad`` and
+    ``jax.jvp`` (a custom JVP of the step loop); the times must be concrete.
+
+    Attributes:
         n_grid: beam grid intervals ``1/ΔX`` (≥ 4; error ``O(ΔX²)``).
         courant: ``Δ = ΔT/ΔX²`` (stable for ``0 < Δ ≤ 1/2``).
         pressure_grid: pressure grid intervals in ``X_f`` (default ``n_grid``).
@@ -166,74 +171,131 @@ def fd_response(
         pressure_scheme: ``"euler"`` (backward Euler, the paper's; default) or
             ``"crank-nicolson"``.
 
-    Returns:
-        A :class:`Response` with ``method="fd"``.
+    Example:
+        >>> import numpy as np, efn_jax as ej
+        >>> model = ej.Model(tau=1e-2, zeta=0.11)
+        >>> ej.response(model, ej.Step(1.0), np.array([0.1]), method=ej.FD(n_grid=8)).method
+        'fd'
     """
-    if getattr(model, "beam", "euler-bernoulli") != "euler-bernoulli":
-        raise ValueError(
-            f"method='fd' is the paper's Euler–Bernoulli scheme; model.beam = {model.beam!r} "
-            "needs a modal method ('closed', 'lti', 'ode', 'pde')"
+
+    n_grid: int = eqx.field(static=True, default=64)
+    courant: float = eqx.field(static=True, default=0.5, converter=float)
+    pressure_grid: int | None = eqx.field(static=True, default=None)
+    max_steps: int = eqx.field(static=True, default=DEFAULT_MAX_STEPS)
+    boundary: str = eqx.field(static=True, default="corrected")
+    pressure_scheme: str = eqx.field(static=True, default="euler")
+
+    name: ClassVar[str] = "fd"
+    supports: ClassVar[Supports] = Supports(jit=False, vmap=True, grad=True, jvp=True)
+    beam_theories: ClassVar[tuple[type[BeamTheory], ...]] = (EulerBernoulli,)
+
+    def __check_init__(self) -> None:
+        _check_int("n_grid", self.n_grid, 4)
+        _check_int("pressure_grid", self.n_pressure, 2)
+        _check_int("max_steps", self.max_steps, 1)
+        if not (0.0 < self.courant <= 0.5):
+            raise ValueError(
+                f"fd option courant = ΔT/ΔX² must be in (0, 0.5] (explicit scheme (35) is "
+                f"unstable above 1/2), got {self.courant!r}"
+            )
+        if self.boundary not in BOUNDARIES:
+            raise ValueError(
+                f"fd option boundary must be one of {BOUNDARIES}, got {self.boundary!r}"
+            )
+        if self.pressure_scheme not in PRESSURE_SCHEMES:
+            raise ValueError(
+                f"fd option pressure_scheme must be one of {PRESSURE_SCHEMES}, got "
+                f"{self.pressure_scheme!r}"
+            )
+
+    @property
+    def n_pressure(self) -> int:
+        """The pressure grid intervals (``pressure_grid``, default ``n_grid``)."""
+        return self.n_grid if self.pressure_grid is None else self.pressure_grid
+
+    def steps(self, end: float) -> tuple[int, float, float]:
+        """``(n_steps, ΔT, ΔT_max)`` up to ``end``: ``ΔT ≤ courant·ΔX²`` dividing ``end``."""
+        h = 1.0 / self.n_grid
+        dt_max = self.courant * h * h
+        n_total = int(np.ceil(end / dt_max * (1 - 1e-12))) if end > 0 else 0
+        return n_total, (end / n_total if n_total > 0 else dt_max), dt_max
+
+    def solve(
+        self, model: AnyModel, inlet: Inlet, T: Times, X: jax.Array, fields: Fields
+    ) -> Response:
+        model = model_of(model)
+        T_np = np.asarray(T, dtype=float)
+        n_grid = int(self.n_grid)
+        end = float(T_np[-1])
+        n_total, dt, dt_max = self.steps(end)
+        steps = n_total + 1
+        if steps > self.max_steps:
+            raise ValueError(
+                f"method='fd' needs about {steps:.3g} time steps (ΔT = {self.courant}·ΔX² = "
+                f"{dt_max:.3g} with n_grid={n_grid}, up to T = {end:.6g}), more than "
+                f"max_steps={self.max_steps:.3g}: raise the option max_steps, use a coarser "
+                "n_grid, a shorter horizon, or another method ('closed', 'lti')"
+            )
+        dtype = jnp.result_type(float)
+        rounding = float(np.finfo(np.float32).eps) * steps * n_grid**2 / FLOAT32_GROWTH
+        if dtype == jnp.float32 and rounding > FLOAT32_LIMIT:
+            raise ValueError(
+                f"method='fd' in float32 would lose about {100 * rounding:.2g} % of the "
+                f"deflection to rounding over its {steps:.3g} explicit steps (n_grid={n_grid}, "
+                f"up to T = {end:.6g}; 79 % measured at n_grid=64, T=20): enable float64 "
+                "(jax.config.update('jax_enable_x64', True)), use a coarser n_grid or a "
+                "shorter horizon, or method='closed'/'lti' (accurate in float32)"
+            )
+        index = np.minimum(np.floor(T_np / dt + 1e-9).astype(np.int64), n_total)
+        frac = np.clip(T_np / dt - index, 0.0, 1.0)
+        counts = np.diff(np.concatenate([[-1], index]))  # steps to take before each output
+        config = _Config(n_grid, int(self.n_pressure), self.boundary, self.pressure_scheme)
+        grids = _run(
+            model,
+            inlet,
+            jnp.asarray(counts, jnp.int32),
+            jnp.asarray(frac, dtype),
+            jnp.asarray(dt, dtype),
+            config,
         )
-    n_grid = _check_int("n_grid", n_grid, 4)
-    n_pressure = _check_int("pressure_grid", n_grid if pressure_grid is None else pressure_grid, 2)
-    max_steps = _check_int("max_steps", max_steps, 1)
-    courant = float(courant)
-    if not (0.0 < courant <= 0.5):
-        raise ValueError(
-            f"fd option courant = ΔT/ΔX² must be in (0, 0.5] (explicit scheme (35) is unstable "
-            f"above 1/2), got {courant!r}"
+        X_np = np.asarray(X, dtype=float)
+        idx, w = _cubic_weights(X_np, n_grid)
+        T_out, X_out = jnp.asarray(T_np, dtype), jnp.asarray(X_np, dtype)
+        return _outputs(model, config, *grids, T_out, X_out, idx, jnp.asarray(w, dtype))
+
+    def cost(
+        self, model: AnyModel, inlet: Inlet, T: ArrayLike, X: ArrayLike | None, fields: Fields | int
+    ) -> Cost | None:
+        """``T/(courant ΔX²)`` explicit steps of ``O(n_grid + pressure_grid)`` (``None`` for a
+        traced T or beyond ``max_steps``, which the solve refuses naming its options)."""
+        end = end_time(T)
+        if end is None:
+            return None
+        n_grid, n_p = int(self.n_grid), int(self.n_pressure)
+        steps = end / (self.courant / float(n_grid) ** 2) + 1.0
+        if steps > self.max_steps:
+            return None
+        per_step = 60.0 * n_grid + (2.0 * n_p * n_p if n_p <= 96 else 20.0 * n_p)
+        return Cost(
+            f"method='fd' with n_grid={n_grid} up to T = {end:.4g} ({steps:.3g} explicit steps)",
+            flops=steps * per_step,
+            steps=steps,
+            knob="use a coarser n_grid, a shorter horizon or method='closed'/'lti'",
         )
-    if boundary not in BOUNDARIES:
-        raise ValueError(f"fd option boundary must be one of {BOUNDARIES}, got {boundary!r}")
-    if pressure_scheme not in PRESSURE_SCHEMES:
-        raise ValueError(
-            f"fd option pressure_scheme must be one of {PRESSURE_SCHEMES}, got {pressure_scheme!r}"
-        )
-    T_np = np.asarray(T, dtype=float)
-    X_np = np.asarray(X, dtype=float)
-    h = 1.0 / n_grid
-    dt_max = courant * h * h
-    end = float(T_np[-1])
-    n_total = int(np.ceil(end / dt_max * (1 - 1e-12))) if end > 0 else 0
-    dt = end / n_total if n_total > 0 else dt_max
-    steps = n_total + 1
-    if steps > max_steps:
-        raise ValueError(
-            f"method='fd' needs about {steps:.3g} time steps (ΔT = {courant}·ΔX² = {dt_max:.3g} "
-            f"with n_grid={n_grid}, up to T = {end:.6g}), more than max_steps={max_steps:.3g}: "
-            "raise the option max_steps, use a coarser n_grid, a shorter horizon, or another "
-            "method ('closed', 'lti')"
-        )
-    dtype = jnp.result_type(float)
-    rounding = float(np.finfo(np.float32).eps) * steps * n_grid**2 / FLOAT32_GROWTH
-    if dtype == jnp.float32 and rounding > FLOAT32_LIMIT:
-        raise ValueError(
-            f"method='fd' in float32 would lose about {100 * rounding:.2g} % of the deflection "
-            f"to rounding over its {steps:.3g} explicit steps (n_grid={n_grid}, up to "
-            f"T = {end:.6g}; 79 % measured at n_grid=64, T=20): enable float64 "
-            "(jax.config.update('jax_enable_x64', True)), use a coarser n_grid or a shorter "
-            "horizon, or method='closed'/'lti' (accurate in float32)"
-        )
-    index = np.minimum(np.floor(T_np / dt + 1e-9).astype(np.int64), n_total)
-    frac = np.clip(T_np / dt - index, 0.0, 1.0)
-    counts = np.diff(np.concatenate([[-1], index]))  # steps to take before each output
-    config = _Config(n_grid, n_pressure, boundary, pressure_scheme)
-    D_grid, P_grid, Pb_grid = _run(
-        model,
-        inlet,
-        jnp.asarray(counts, jnp.int32),
-        jnp.asarray(frac, dtype),
-        jnp.asarray(dt, dtype),
-        config,
-    )
-    idx, w = _cubic_weights(X_np, n_grid)
-    w = jnp.asarray(w, dtype)
-    Xd = jnp.asarray(X_np, dtype)
-    return _outputs(model, config, D_grid, P_grid, Pb_grid, jnp.asarray(T_np, dtype), Xd, idx, w)
 
 
 @eqx.filter_jit
-def _outputs(model, config, D_grid, P_grid, Pb_grid, T, X, idx, w):
+def _outputs(
+    model: Model,
+    config: _Config,
+    D_grid: jax.Array,
+    P_grid: jax.Array,
+    Pb_grid: jax.Array,
+    T: jax.Array,
+    X: jax.Array,
+    idx: np.ndarray,
+    w: jax.Array,
+) -> Response:
     n_grid = config.n_grid
     h = 1.0 / n_grid
     phi_bar = _hat_average(model.layout, n_grid, T.dtype)
@@ -247,7 +309,14 @@ def _outputs(model, config, D_grid, P_grid, Pb_grid, T, X, idx, w):
 
 
 @eqx.filter_jit
-def _run(model, inlet, counts, frac, dt, config):
+def _run(
+    model: Model,
+    inlet: Inlet,
+    counts: jax.Array,
+    frac: jax.Array,
+    dt: jax.Array,
+    config: _Config,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     """:func:`_march`, differentiable in both modes in the model's and inlet's parameters.
 
     The time loop has a dynamic trip count (a ``while_loop``), which JAX can differentiate in
@@ -262,20 +331,24 @@ def _run(model, inlet, counts, frac, dt, config):
     dyn, static = eqx.partition((model, inlet), eqx.is_inexact_array)
     flat, unravel = jax.flatten_util.ravel_pytree(dyn)
 
-    def march(theta, counts, frac, dt):
+    def march(
+        theta: jax.Array, counts: jax.Array, frac: jax.Array, dt: jax.Array
+    ) -> tuple[jax.Array, jax.Array, jax.Array]:
         m, i = eqx.combine(unravel(theta), static)
         return _march(m, i, counts, frac, dt, config)
 
     @jax.custom_jvp
-    def run(theta, counts, frac, dt):
+    def run(
+        theta: jax.Array, counts: jax.Array, frac: jax.Array, dt: jax.Array
+    ) -> tuple[jax.Array, jax.Array, jax.Array]:
         return march(theta, counts, frac, dt)
 
     @run.defjvp
-    def run_jvp(primals, tangents):
+    def run_jvp(primals: tuple[jax.Array, ...], tangents: tuple[jax.Array, ...]) -> Any:
         theta, counts, frac, dt = primals
         t_theta = tangents[0]  # the time grid (counts, frac, dt) is concrete: not differentiated
 
-        def lane(direction):
+        def lane(direction: jax.Array) -> Any:
             return jax.jvp(lambda x: march(x, counts, frac, dt), (theta,), (direction,))
 
         eye = jnp.eye(theta.shape[0], dtype=theta.dtype)
@@ -285,7 +358,14 @@ def _run(model, inlet, counts, frac, dt, config):
     return run(flat, counts, frac, dt)
 
 
-def _march(model, inlet, counts, frac, dt, config):
+def _march(
+    model: Model,
+    inlet: Inlet,
+    counts: jax.Array,
+    frac: jax.Array,
+    dt: jax.Array,
+    config: _Config,
+) -> tuple[jax.Array, jax.Array, jax.Array]:
     n, n_p = config.n_grid, config.n_pressure
     dtype = dt.dtype
     h = 1.0 / n
@@ -303,7 +383,7 @@ def _march(model, inlet, counts, frac, dt, config):
     upper = jnp.concatenate([-ones[:-1], jnp.zeros(1, dtype)])
     diag = 2.0 * ones
 
-    def apply_L(u, p_in):  # L u with the inlet value entering row 1 through P_0
+    def apply_L(u: jax.Array, p_in: jax.Array) -> jax.Array:  # L u, P_0 = the inlet value
         left = jnp.concatenate([p_in[None], u[:-1]])
         right = jnp.concatenate([u[1:], u[-2:-1]])  # ghost P_{n+1} = P_{n−1}
         return 2.0 * u - left - right
@@ -317,7 +397,7 @@ def _march(model, inlet, counts, frac, dt, config):
         matrix = jnp.diag(d) + jnp.diag(dl[1:], -1) + jnp.diag(du[:-1], 1)
         inverse = jnp.linalg.inv(matrix)
 
-    def pressure_step(P, p_new):
+    def pressure_step(P: jax.Array, p_new: jax.Array) -> jax.Array:
         u, p_old = P[1:], P[0]
         rhs = u - (1.0 - theta) * r * apply_L(u, p_old)
         rhs = rhs.at[0].add(theta * r * p_new)
@@ -327,12 +407,12 @@ def _march(model, inlet, counts, frac, dt, config):
             u_new = inverse @ rhs
         return jnp.concatenate([p_new[None], u_new])
 
-    def on_beam(P):
+    def on_beam(P: jax.Array) -> jax.Array:
         return jnp.interp(Xf_nodes, xf_grid, P)
 
     homogeneous = config.boundary == "homogeneous"
 
-    def accel(D, Pb):  # δ²M at nodes 1..N
+    def accel(D: jax.Array, Pb: jax.Array) -> jax.Array:  # δ²M at nodes 1..N
         f = kphi * Pb
         ext = jnp.concatenate([D[1:2], D])  # D_{−1} = D_1
         m = (ext[2:] - 2.0 * ext[1:-1] + ext[:-2]) / h**2 + f[:-1]  # M_0..M_{N−1}
@@ -340,7 +420,7 @@ def _march(model, inlet, counts, frac, dt, config):
         m = jnp.concatenate([m, m_end[None], m[-1:]])  # ..., M_N, M_{N+1} = M_{N−1}
         return (m[2:] - 2.0 * m[1:-1] + m[:-2]) / h**2
 
-    def step(_, state):
+    def step(_: object, state: State) -> State:
         D_old, D, _, P, k = state
         a = accel(D, on_beam(P))
         D_new = D.at[1:].set((2.0 * D[1:] - (1.0 - zdt) * D_old[1:] - dt**2 * a) / (1.0 + zdt))
@@ -348,7 +428,7 @@ def _march(model, inlet, counts, frac, dt, config):
         P_new = pressure_step(P, p_new)
         return D, D_new, P, P_new, k + 1
 
-    def block(_, state):
+    def block(_: object, state: State) -> State:
         for _ in range(UNROLL):
             state = step(0, state)
         return state
@@ -358,7 +438,9 @@ def _march(model, inlet, counts, frac, dt, config):
     D0 = _double_sum(-kphi * on_beam(P0), h)  # discrete rest state (M = 0): D^{−1} = D^0
     state = (D0, D0, P0, P0, jnp.zeros((), jnp.int32))
 
-    def output(state, item):
+    def output(
+        state: State, item: tuple[jax.Array, jax.Array]
+    ) -> tuple[State, tuple[jax.Array, jax.Array, jax.Array]]:
         count, s = item
         # blocks of UNROLL steps (less loop overhead), then the remainder
         state = jax.lax.fori_loop(0, count // UNROLL, block, state)
@@ -368,5 +450,6 @@ def _march(model, inlet, counts, frac, dt, config):
         Pk = (1.0 - s) * P_old + s * P
         return state, (Dk, Pk, on_beam(Pk))
 
+    outs: tuple[jax.Array, jax.Array, jax.Array]
     _, outs = jax.lax.scan(output, state, (counts, frac))
     return outs
