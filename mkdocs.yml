@@ -72,6 +72,8 @@ nav:
   - Scaling sweeps: scaling.md
   - Benchmarks: benchmarks.md
   - Test references: test-references.md
+  - Architecture: architecture.md
+  - Contributing: contributing.md
   - Notebooks:
       - Paper reproduction: notebooks/01_paper_reproduction.ipynb
       - Layout design: notebooks/02_layout_design.ipynb

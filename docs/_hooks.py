@@ -23,6 +23,7 @@ PAGES = {
     "design-studies.md": "design/README.md",
     "benchmarks.md": "benchmarks/RESULTS.md",
     "test-references.md": "tests/README.md",
+    "contributing.md": "CONTRIBUTING.md",
 }
 #: link target in the repository (relative to the root) -> the same text in the site.
 _TARGETS = {source: page for page, source in PAGES.items()}

@@ -285,8 +285,8 @@ def optimise(
         optimizer: ``"lbfgs"`` (``optax.lbfgs`` with its zoom line search), ``"adam"``
             (``optax.adam(learning_rate)``) or any ``optax.GradientTransformation``.
         steps: maximum number of steps (total, counting resumed ones).
-        tol, target: stop when the objective changes by less than ``tol · max(1, |J|)`` over a
-            step, or when it falls below ``target``.
+        tol: stop when the objective changes by less than ``tol · max(1, |J|)`` over a step.
+        target: stop when the objective falls below it.
         budget: ``"fixed"`` or ``"follow"`` (module docstring).
         rounding: final weight ρ of the rounding penalty (ramped linearly over the steps).
         out_dir: checkpoint folder (``checkpoint.eqx``, ``history.json``: every

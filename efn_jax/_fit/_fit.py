@@ -484,6 +484,19 @@ def _uncertainties(names, theta, r, J, n_res):
     return rss, dof, sigma2, cov, se, corr
 
 
+def _start_values(model, inlet, initial) -> dict[str, float]:
+    """Every parameter's starting value: the model's and inlet's own, unless ``initial`` says."""
+    start = {
+        "tau": float(model.tau),
+        "zeta": float(model.zeta),
+        "gain": float(model.gain),
+        "t0": 0.0,
+        "delta": float(getattr(inlet, "delta", 0.1)),
+    }
+    start.update({k: float(v) for k, v in initial.items()})
+    return start
+
+
 def fit(
     data,
     model: Model,
@@ -521,8 +534,9 @@ def fit(
         actuator: to report the implied physical parameters (λ, A_P or μ, c, seconds).
         fluid: the fluid of ``actuator`` for those physical parameters.
         max_step: ``lti`` only: the largest hold interval (default: the data's own times).
-        rtol, atol, max_steps: Levenberg–Marquardt's relative and absolute tolerances and
-            its step limit.
+        rtol: Levenberg–Marquardt's relative tolerance.
+        atol: Levenberg–Marquardt's absolute tolerance.
+        max_steps: Levenberg–Marquardt's step limit.
 
     Returns:
         A :class:`FitResult` (:func:`efn_jax.write_fit` writes its files).
@@ -540,14 +554,7 @@ def fit(
             f"{data.source}: {data.n} data points are too few to fit {p} parameters {names} "
             f"(need at least {p + 2})"
         )
-    start = {
-        "tau": float(model.tau),
-        "zeta": float(model.zeta),
-        "gain": float(model.gain),
-        "t0": 0.0,
-        "delta": float(getattr(inlet, "delta", 0.1)),
-    }
-    start.update({k: float(v) for k, v in initial.items()})
+    start = _start_values(model, inlet, initial)
     u0 = jnp.asarray([_inverse(PARAMETERS[n], n, start[n]) for n in names], dtype)
     tic = time.perf_counter()
     u, r, J, steps, ok = _solve(problem, u0, rtol, atol, max_steps)
